@@ -1,0 +1,50 @@
+//! # powershift-plant
+//!
+//! The drivetrain of a hydrostatic-mechanical mobile machine with a dual-clutch transmission
+//! (HST + DCT), after Xiang et al., "A novel algorithm for hydrostatic-mechanical mobile
+//! machines with a dual-clutch transmission" (section "System modelling"):
+//! one hydraulic motor, two wet clutches with stick/slip, two gears, a final drive and the
+//! vehicle, with first-order actuators.
+//!
+//! * [`params`]: machine parameters with units, sources and ranges, and presets;
+//! * [`road`]: rolling, grade and aerodynamic resistance;
+//! * [`actuator`]: the first-order lags with their exact zero-order-hold update;
+//! * [`modes`] and [`dynamics`]: the discrete stick/slip state and the 2-DOF/1-DOF equations;
+//! * [`model`]: the hybrid system with an FMI-shaped face (derivatives, event indicators,
+//!   event update), which an integrator with event location drives.
+//!
+//! The crate is `no_std` (it uses `libm`) and allocates nothing.
+//!
+//! ```
+//! use powershift_plant::{ActuatorCommand, Gear, MachineParams, Plant, Road};
+//! use powershift_plant::model::HybridSystem;
+//!
+//! let road = Road { grade_percent: 10.0, rolling_resistance: 0.02 };
+//! let mut plant = Plant::new(MachineParams::wheel_loader_10t(), &road).unwrap();
+//! let mut x = plant.initial_state(2.0, Gear::First);
+//! let cmd = ActuatorCommand { motor_torque_nm: 200.0, capacity_nm: [1500.0, 0.0] };
+//! plant.start(0.0, &mut x, &cmd).unwrap();
+//! // Gear 1 engaged: clutch 1 sticks, and the wheels feel eta * R_1 times its torque.
+//! assert!(plant.modes().clutch[0].is_stuck());
+//! let s = plant.solution(0.0, &x);
+//! let r1 = 3.74 * 15.429;
+//! assert!((s.drive_torque_nm - 0.9 * r1 * s.clutch_torque_nm[0]).abs() < 1e-9);
+//! let mut dx = [0.0; 8];
+//! plant.derivatives(0.0, &x, &mut dx);
+//! assert!((dx[0] - r1 * dx[1]).abs() < 1e-12); // kinematic constraint w_m = R_1 w_v
+//! ```
+#![cfg_attr(not(test), no_std)]
+
+pub mod actuator;
+pub mod dynamics;
+pub mod model;
+pub mod modes;
+pub mod params;
+pub mod road;
+mod select;
+
+pub use dynamics::{Driveline, Inputs, Solution};
+pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};
+pub use modes::{ClutchMode, Dir, Modes, VehicleMode};
+pub use params::{FIELDS, Gear, MachineParams, ParamError, PRESETS, Range, preset};
+pub use road::{Resistance, Road};

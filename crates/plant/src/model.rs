@@ -1,0 +1,335 @@
+//! The drivetrain as a hybrid system with an FMI-shaped face.
+//!
+//! Continuous state ([`State`]): motor speed, wheel speed and the running energy books
+//! (notes section 2). Discrete state: the [`Modes`] of the three friction contacts. Inputs:
+//! the actuator commands, held constant between controller samples ([`Plant::apply_command`]).
+//!
+//! The face follows FMI 2.0 Model Exchange:
+//! * [`HybridSystem::derivatives`]: `dx/dt` in the present mode;
+//! * [`HybridSystem::event_indicators`]: one function per contact that stays `>= 0` while the
+//!   mode is consistent and turns negative when it is not (a slip crossing zero, a stuck
+//!   clutch asked for more than its capacity, the vehicle stopping or breaking loose);
+//! * [`HybridSystem::event_update`]: the new consistent mode at an event.
+//!
+//! Lock-up follows the Filippov rule of the notes: at `s = 0` a clutch sticks if the torque
+//! it must carry fits its static capacity; that is also exactly the case in which the slipping
+//! dynamics on both sides of `s = 0` point back toward zero. Among the consistent modes the
+//! one with the most sticking contacts is taken, and the choice is deterministic.
+
+use crate::actuator::FirstOrderLag;
+use crate::dynamics::{self, Driveline, Inputs, Solution};
+use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
+use crate::params::{Gear, MachineParams, ParamError};
+use crate::road::{Resistance, Road};
+
+/// Number of continuous states.
+pub const N_STATES: usize = 8;
+/// Number of event indicators: clutch 1, clutch 2, vehicle.
+pub const N_EVENTS: usize = 3;
+
+/// Continuous state vector; see the `IDX_*` constants.
+pub type State = [f64; N_STATES];
+
+/// Motor speed `w_m` \[rad/s\].
+pub const IDX_OMEGA_M: usize = 0;
+/// Wheel speed `w_v` \[rad/s\].
+pub const IDX_OMEGA_V: usize = 1;
+/// Motor work `∫ T_m w_m dt` \[J\].
+pub const IDX_E_MOTOR: usize = 2;
+/// Friction heat of clutch 1 `∫ T_c1 s_1 dt` \[J\].
+pub const IDX_E_FRICTION1: usize = 3;
+/// Friction heat of clutch 2 \[J\].
+pub const IDX_E_FRICTION2: usize = 4;
+/// Final drive loss `∫ (1 - eta) i_f (i_1 T_c1 + i_2 T_c2) w_v dt` \[J\].
+pub const IDX_E_FINAL_DRIVE: usize = 5;
+/// Resistance work `∫ T_v w_v dt` \[J\].
+pub const IDX_E_RESISTANCE: usize = 6;
+/// Energy throughput `∫ (|T_m w_m| + |T_v w_v|) dt` \[J\], the scale of the energy balance.
+pub const IDX_E_THROUGHPUT: usize = 7;
+
+/// Below this slip or speed magnitude \[rad/s\] a contact whose indicator went negative is
+/// taken to be at its zero crossing and is projected onto it.
+pub const ZERO_SPEED_TOL_RAD_S: f64 = 1e-6;
+
+/// The interface an integrator with event location needs (FMI 2.0 Model Exchange shaped).
+pub trait HybridSystem<const N: usize, const M: usize> {
+    /// Time derivatives of the continuous state in the present discrete mode.
+    fn derivatives(&self, t_s: f64, x: &[f64; N], dx: &mut [f64; N]);
+    /// Event indicators: all `>= 0` while the discrete mode is consistent.
+    fn event_indicators(&self, t_s: f64, x: &[f64; N], g: &mut [f64; M]);
+    /// Chooses the new discrete mode at an event; may project `x` onto new constraints.
+    fn event_update(&mut self, t_s: f64, x: &mut [f64; N]);
+    /// Removes rounding drift from the algebraic constraints of the present mode.
+    fn project(&self, _x: &mut [f64; N]) {}
+}
+
+/// Actuator commands: the controller's outputs as the plant receives them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActuatorCommand {
+    /// Motor torque command `T_m'` \[N·m\].
+    pub motor_torque_nm: f64,
+    /// Clutch capacity commands `c_k'` \[N·m\].
+    pub capacity_nm: [f64; 2],
+}
+
+/// An error of the plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlantError {
+    /// Invalid machine parameters.
+    Param(ParamError),
+    /// A non-finite actuator command.
+    NonFiniteCommand {
+        /// Which command: `motor_torque`, `clutch1_capacity` or `clutch2_capacity`.
+        field: &'static str,
+    },
+}
+
+impl core::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PlantError::Param(e) => write!(f, "machine.{e}"),
+            PlantError::NonFiniteCommand { field } => {
+                write!(f, "the controller commanded a non-finite {field}")
+            }
+        }
+    }
+}
+
+/// The drivetrain: parameters, actuators and discrete mode.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    params: MachineParams,
+    driveline: Driveline,
+    resistance: Resistance,
+    motor: FirstOrderLag,
+    clutch: [FirstOrderLag; 2],
+    modes: Modes,
+    lock_transitions: [u32; 2],
+    events: u64,
+}
+
+impl Plant {
+    /// A plant for `params` on `road`, with actuators at rest at zero.
+    pub fn new(params: MachineParams, road: &Road) -> Result<Self, PlantError> {
+        params.validate().map_err(PlantError::Param)?;
+        Ok(Self {
+            driveline: Driveline::new(&params),
+            resistance: Resistance::new(&params, road),
+            motor: FirstOrderLag::at_rest(params.theta_m_s, 0.0, 0.0),
+            clutch: [
+                FirstOrderLag::at_rest(params.theta_c1_s, 0.0, 0.0),
+                FirstOrderLag::at_rest(params.theta_c2_s, 0.0, 0.0),
+            ],
+            modes: Modes {
+                clutch: [ClutchMode::Slipping(Dir::Pos); 2],
+                vehicle: VehicleMode::Rolling(Dir::Pos),
+            },
+            lock_transitions: [0; 2],
+            events: 0,
+            params,
+        })
+    }
+
+    /// The machine parameters.
+    pub fn params(&self) -> &MachineParams {
+        &self.params
+    }
+    /// Derived drivetrain constants.
+    pub fn driveline(&self) -> &Driveline {
+        &self.driveline
+    }
+    /// Resistance terms of the road.
+    pub fn resistance(&self) -> &Resistance {
+        &self.resistance
+    }
+    /// Present discrete mode.
+    pub fn modes(&self) -> Modes {
+        self.modes
+    }
+    /// Number of stuck/slipping changes of each clutch so far.
+    pub fn lock_transitions(&self) -> [u32; 2] {
+        self.lock_transitions
+    }
+    /// Number of events handled so far.
+    pub fn event_count(&self) -> u64 {
+        self.events
+    }
+
+    /// State at vehicle speed `speed_m_s` with gear `gear` engaged (`w_m = R_k w_v`) and the
+    /// energy books at zero.
+    pub fn initial_state(&self, speed_m_s: f64, gear: Gear) -> State {
+        let omega_v = speed_m_s / self.params.wheel_radius_m;
+        let mut x = [0.0; N_STATES];
+        x[IDX_OMEGA_V] = omega_v;
+        x[IDX_OMEGA_M] = self.driveline.ratio[gear.index()] * omega_v;
+        x
+    }
+
+    /// Starts the plant at time `t_s` in state `x`, with every actuator at rest at `cmd`
+    /// (the machine has been holding this command for long), and selects the consistent mode.
+    pub fn start(&mut self, t_s: f64, x: &mut State, cmd: &ActuatorCommand) -> Result<(), PlantError> {
+        let cmd = self.clamp_command(cmd)?;
+        self.motor = FirstOrderLag::at_rest(self.params.theta_m_s, t_s, cmd.motor_torque_nm);
+        for k in 0..2 {
+            self.clutch[k] =
+                FirstOrderLag::at_rest(self.clutch[k].theta_s, t_s, cmd.capacity_nm[k]);
+        }
+        for k in 0..2 {
+            self.modes.clutch[k] = ClutchMode::Slipping(Dir::of(self.slip(x, k)));
+        }
+        self.modes.vehicle = VehicleMode::Rolling(Dir::of(x[IDX_OMEGA_V]));
+        self.select_mode(t_s, x);
+        Ok(())
+    }
+
+    /// Applies a new actuator command at `t_s` (zero-order hold until the next call).
+    ///
+    /// The motor command is clipped to `±motor_torque_max_nm` and the capacities to
+    /// `[0, clutch_capacity_max_nm]`, as a real actuator saturates.
+    pub fn apply_command(&mut self, t_s: f64, cmd: &ActuatorCommand) -> Result<(), PlantError> {
+        let cmd = self.clamp_command(cmd)?;
+        self.motor.command(t_s, cmd.motor_torque_nm);
+        for k in 0..2 {
+            self.clutch[k].command(t_s, cmd.capacity_nm[k]);
+        }
+        Ok(())
+    }
+
+    fn clamp_command(&self, cmd: &ActuatorCommand) -> Result<ActuatorCommand, PlantError> {
+        let finite = |v: f64, field| {
+            if v.is_finite() { Ok(v) } else { Err(PlantError::NonFiniteCommand { field }) }
+        };
+        let t_max = self.params.motor_torque_max_nm;
+        let c_max = self.params.clutch_capacity_max_nm;
+        Ok(ActuatorCommand {
+            motor_torque_nm: finite(cmd.motor_torque_nm, "motor_torque")?.clamp(-t_max, t_max),
+            capacity_nm: [
+                finite(cmd.capacity_nm[0], "clutch1_capacity")?.clamp(0.0, c_max),
+                finite(cmd.capacity_nm[1], "clutch2_capacity")?.clamp(0.0, c_max),
+            ],
+        })
+    }
+
+    /// Slip of clutch `k`, `s_k = w_m - R_k w_v` \[rad/s\].
+    #[inline]
+    pub fn slip(&self, x: &State, k: usize) -> f64 {
+        x[IDX_OMEGA_M] - self.driveline.ratio[k] * x[IDX_OMEGA_V]
+    }
+
+    /// Actuator outputs at `t_s`: the motor torque after the power limit at the present motor
+    /// speed, and the real clutch capacities (actuator state times the friction gain).
+    #[inline]
+    pub fn inputs(&self, t_s: f64, x: &State) -> Inputs {
+        let mut t_m = self.motor.value(t_s);
+        let w = libm::fabs(x[IDX_OMEGA_M]);
+        let p_max = self.params.motor_power_max_w;
+        if w * libm::fabs(t_m) > p_max {
+            t_m = libm::copysign(p_max / w, t_m);
+        }
+        Inputs {
+            motor_torque_nm: t_m,
+            capacity_nm: [
+                self.params.clutch1_gain * self.clutch[0].value(t_s),
+                self.params.clutch2_gain * self.clutch[1].value(t_s),
+            ],
+        }
+    }
+
+    /// Motor torque actuator output before the power limit, at `t_s` \[N·m\].
+    pub fn motor_actuator_nm(&self, t_s: f64) -> f64 {
+        self.motor.value(t_s)
+    }
+
+    /// Accelerations and torques at `t_s` in the present mode.
+    #[inline]
+    pub fn solution(&self, t_s: f64, x: &State) -> Solution {
+        let inp = self.inputs(t_s, x);
+        dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp)
+    }
+
+    /// Kinetic energy of motor and vehicle \[J\].
+    pub fn kinetic_energy_j(&self, x: &State) -> f64 {
+        0.5 * self.driveline.j_m * x[IDX_OMEGA_M] * x[IDX_OMEGA_M]
+            + 0.5 * self.driveline.j_v * x[IDX_OMEGA_V] * x[IDX_OMEGA_V]
+    }
+
+    /// Evaluates the dynamics of a candidate mode (used by the mode selection).
+    pub(crate) fn solve_mode(&self, m: &Modes, x: &State, inp: &Inputs) -> Solution {
+        dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], inp)
+    }
+
+    fn select_mode(&mut self, t_s: f64, x: &mut State) {
+        let new = crate::select::select(self, t_s, x);
+        for k in 0..2 {
+            if new.clutch[k].is_stuck() != self.modes.clutch[k].is_stuck() {
+                self.lock_transitions[k] += 1;
+            }
+        }
+        self.modes = new;
+        self.project(x);
+    }
+}
+
+impl HybridSystem<N_STATES, N_EVENTS> for Plant {
+    #[inline]
+    fn derivatives(&self, t_s: f64, x: &State, dx: &mut State) {
+        let inp = self.inputs(t_s, x);
+        let s =
+            dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp);
+        let (w_m, w_v) = (x[IDX_OMEGA_M], x[IDX_OMEGA_V]);
+        let d = &self.driveline;
+        let p_motor = inp.motor_torque_nm * w_m;
+        let p_res = s.resistance_nm * w_v;
+        let gearbox_nm = d.i_final
+            * (self.params.i_1 * s.clutch_torque_nm[0] + self.params.i_2 * s.clutch_torque_nm[1]);
+        dx[IDX_OMEGA_M] = s.accel_m;
+        dx[IDX_OMEGA_V] = s.accel_v;
+        dx[IDX_E_MOTOR] = p_motor;
+        dx[IDX_E_FRICTION1] = s.clutch_torque_nm[0] * (w_m - d.ratio[0] * w_v);
+        dx[IDX_E_FRICTION2] = s.clutch_torque_nm[1] * (w_m - d.ratio[1] * w_v);
+        dx[IDX_E_FINAL_DRIVE] = (1.0 - d.eta) * gearbox_nm * w_v;
+        dx[IDX_E_RESISTANCE] = p_res;
+        dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res);
+    }
+
+    #[inline]
+    fn event_indicators(&self, t_s: f64, x: &State, g: &mut [f64; N_EVENTS]) {
+        let inp = self.inputs(t_s, x);
+        let s =
+            dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp);
+        for k in 0..2 {
+            g[k] = match self.modes.clutch[k] {
+                ClutchMode::Slipping(dir) => dir.sign() * self.slip(x, k),
+                ClutchMode::Stuck => {
+                    dynamics::with_tolerance(self.driveline.peak * inp.capacity_nm[k])
+                        - libm::fabs(s.clutch_torque_nm[k])
+                }
+            };
+        }
+        g[2] = match self.modes.vehicle {
+            VehicleMode::Rolling(dir) => dir.sign() * x[IDX_OMEGA_V],
+            // In a tie-up the transmission holds the vehicle; the clutch indicators watch it.
+            VehicleMode::Held if self.modes.tie_up() => 1.0,
+            VehicleMode::Held => {
+                dynamics::with_tolerance(self.resistance.rolling_nm) - libm::fabs(s.hold_nm)
+            }
+        };
+    }
+
+    fn event_update(&mut self, t_s: f64, x: &mut State) {
+        self.events += 1;
+        self.select_mode(t_s, x);
+    }
+
+    #[inline]
+    fn project(&self, x: &mut State) {
+        if matches!(self.modes.vehicle, VehicleMode::Held) {
+            x[IDX_OMEGA_V] = 0.0;
+        }
+        for k in 0..2 {
+            if self.modes.clutch[k].is_stuck() {
+                x[IDX_OMEGA_M] = self.driveline.ratio[k] * x[IDX_OMEGA_V];
+            }
+        }
+    }
+}

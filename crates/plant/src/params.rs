@@ -1,0 +1,411 @@
+//! Machine parameters of the HST + DCT drivetrain, their units, sources and allowed ranges.
+//!
+//! Every field carries its SI unit in its name. The table [`FIELDS`] lists each field with its
+//! unit, its allowed range and a one-line description; scenario files, `--set` overrides, the
+//! run summary and the docs are all driven from it, so a parameter is declared once.
+//!
+//! The preset [`MachineParams::wheel_loader_10t`] is the paper's 10 t wheel loader (Table
+//! "Vehicle model parameters"). The paper gives no motor limits and no clutch clamp capacity;
+//! the values chosen here are documented on each field as assumptions.
+
+use core::fmt;
+
+/// Parameters of one machine: motor, clutches, gears, final drive, vehicle.
+///
+/// Defaults are those of [`MachineParams::wheel_loader_10t`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachineParams {
+    /// Motor and primary shaft inertia `J_m` \[kg·m²\]. Paper: 1.5.
+    pub j_m_kg_m2: f64,
+    /// Vehicle mass `m_v` \[kg\]. Paper: 9450.
+    pub mass_kg: f64,
+    /// Dynamic wheel radius `r` \[m\]. Paper: 0.615.
+    pub wheel_radius_m: f64,
+    /// Rotating inertia referred to the wheels on top of `m r²` \[kg·m²\]. Paper: 0
+    /// (its `J_v = 3574.2` equals `m r²`).
+    pub j_wheels_kg_m2: f64,
+    /// Aerodynamic drag coefficient `c_w` \[-\]. Paper: 0.8.
+    pub drag_coefficient: f64,
+    /// Aerodynamic reference area `A_v` \[m²\]. Paper: 0.8.
+    pub frontal_area_m2: f64,
+    /// Air density `rho_air` \[kg/m³\]. Paper: 1.293.
+    pub air_density_kg_m3: f64,
+    /// Ratio of gear 1 `i_1` \[-\]. Paper: 3.74.
+    pub i_1: f64,
+    /// Ratio of gear 2 `i_2` \[-\]. Paper: 1.5.
+    pub i_2: f64,
+    /// Final drive ratio `i_final` \[-\]. Paper: 15.429.
+    pub i_final: f64,
+    /// Final drive efficiency `eta` \[-\], a constant factor as in the paper's eq. cp4_td. Paper: 0.9.
+    pub eta: f64,
+    /// Motor torque actuator time constant `theta_m` \[s\]. Paper: 0.08.
+    pub theta_m_s: f64,
+    /// Clutch 1 capacity actuator time constant `theta_c1` \[s\]. Paper: 0.04.
+    pub theta_c1_s: f64,
+    /// Clutch 2 capacity actuator time constant `theta_c2` \[s\]. Paper: 0.04.
+    pub theta_c2_s: f64,
+    /// Motor torque limit \[N·m\]. Assumption: 1000, a 160 cm³ bent-axis motor at 400 bar
+    /// gives `160e-6 m³ · 400e5 Pa / 2π ≈ 1019 N·m`.
+    pub motor_torque_max_nm: f64,
+    /// Motor shaft power limit \[W\]. Assumption: 108 kW, the 120 kW engine of a 10 t wheel
+    /// loader times a pump-plus-motor efficiency of 0.9.
+    pub motor_power_max_w: f64,
+    /// Motor speed limit \[rad/s\]. Assumption: 418.9 (4000 rpm), between the maximum-displacement
+    /// and the reduced-displacement speed limits of a 160 cm³ bent-axis motor. It gives 4.5 m/s
+    /// in gear 1 and 11 m/s (40 km/h) in gear 2. The plant reports overspeed; it does not clip.
+    pub motor_speed_max_rad_s: f64,
+    /// Clutch clamp capacity, the largest capacity either clutch can be commanded to \[N·m\].
+    /// Assumption: 1500, 1.5 times the motor torque limit, a usual safety factor for a wet clutch
+    /// on the motor shaft.
+    pub clutch_capacity_max_nm: f64,
+    /// Static over kinetic friction ratio of both clutches \[-\]; a stuck clutch holds up to this
+    /// times its capacity. Default 1 (no stiction peak).
+    pub static_kinetic_ratio: f64,
+    /// Gain from clutch 1's capacity actuator state to its real capacity \[-\] (friction
+    /// coefficient error). Default 1.
+    pub clutch1_gain: f64,
+    /// Gain from clutch 2's capacity actuator state to its real capacity \[-\]. Default 1.
+    pub clutch2_gain: f64,
+    /// Gravitational acceleration \[m/s²\]. Default 9.81.
+    pub gravity_m_s2: f64,
+}
+
+impl Default for MachineParams {
+    fn default() -> Self {
+        Self::wheel_loader_10t()
+    }
+}
+
+impl MachineParams {
+    /// The paper's 10 t wheel loader (preset `wheel-loader-10t`).
+    pub const fn wheel_loader_10t() -> Self {
+        Self {
+            j_m_kg_m2: 1.5,
+            mass_kg: 9450.0,
+            wheel_radius_m: 0.615,
+            j_wheels_kg_m2: 0.0,
+            drag_coefficient: 0.8,
+            frontal_area_m2: 0.8,
+            air_density_kg_m3: 1.293,
+            i_1: 3.74,
+            i_2: 1.5,
+            i_final: 15.429,
+            eta: 0.9,
+            theta_m_s: 0.08,
+            theta_c1_s: 0.04,
+            theta_c2_s: 0.04,
+            motor_torque_max_nm: 1000.0,
+            motor_power_max_w: 108_000.0,
+            motor_speed_max_rad_s: 418.879_020_478_639_1,
+            clutch_capacity_max_nm: 1500.0,
+            static_kinetic_ratio: 1.0,
+            clutch1_gain: 1.0,
+            clutch2_gain: 1.0,
+            gravity_m_s2: 9.81,
+        }
+    }
+
+    /// Equivalent vehicle inertia at the wheels `J_v = m r² + J_wheels` \[kg·m²\].
+    pub fn j_v_kg_m2(&self) -> f64 {
+        self.mass_kg * self.wheel_radius_m * self.wheel_radius_m + self.j_wheels_kg_m2
+    }
+
+    /// Total ratio of gear `k` (1 or 2) from motor to wheels, `R_k = i_k · i_final`.
+    pub fn total_ratio(&self, gear: Gear) -> f64 {
+        self.gear_ratio(gear) * self.i_final
+    }
+
+    /// Ratio `i_k` of gear `k`.
+    pub fn gear_ratio(&self, gear: Gear) -> f64 {
+        match gear {
+            Gear::First => self.i_1,
+            Gear::Second => self.i_2,
+        }
+    }
+
+    /// Time constant of clutch `k`'s capacity actuator.
+    pub fn theta_c_s(&self, gear: Gear) -> f64 {
+        match gear {
+            Gear::First => self.theta_c1_s,
+            Gear::Second => self.theta_c2_s,
+        }
+    }
+
+    /// Checks every field against its range in [`FIELDS`] and the cross-field rules
+    /// (gear 1 is the lower gear: `i_1 > i_2`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for f in FIELDS {
+            let v = (f.get)(self);
+            if !f.range.contains(v) {
+                return Err(ParamError::OutOfRange { field: f.name, value: v, range: f.range });
+            }
+        }
+        if self.i_1 <= self.i_2 {
+            return Err(ParamError::Relation {
+                field: "i_2",
+                value: self.i_2,
+                rule: "gear 2 must be the higher gear: i_2 < i_1",
+            });
+        }
+        Ok(())
+    }
+
+    /// Looks a field up by name in [`FIELDS`].
+    pub fn field(name: &str) -> Option<&'static Field> {
+        FIELDS.iter().find(|f| f.name == name)
+    }
+}
+
+/// One of the two gears of the dual-clutch transmission. Clutch `k` engages gear `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Gear {
+    /// Gear 1, the low gear, engaged by clutch 1.
+    First,
+    /// Gear 2, the high gear, engaged by clutch 2.
+    Second,
+}
+
+impl Gear {
+    /// Both gears in order.
+    pub const ALL: [Gear; 2] = [Gear::First, Gear::Second];
+
+    /// Gear from its number (1 or 2).
+    pub const fn from_number(n: i64) -> Option<Gear> {
+        match n {
+            1 => Some(Gear::First),
+            2 => Some(Gear::Second),
+            _ => None,
+        }
+    }
+
+    /// The gear's number, 1 or 2.
+    pub const fn number(self) -> u8 {
+        match self {
+            Gear::First => 1,
+            Gear::Second => 2,
+        }
+    }
+
+    /// Index of the gear and of its clutch in two-element arrays (0 or 1).
+    pub const fn index(self) -> usize {
+        match self {
+            Gear::First => 0,
+            Gear::Second => 1,
+        }
+    }
+
+    /// The other gear.
+    pub const fn other(self) -> Gear {
+        match self {
+            Gear::First => Gear::Second,
+            Gear::Second => Gear::First,
+        }
+    }
+}
+
+/// An allowed interval of a parameter, with open or closed ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Whether `lo` itself is allowed.
+    pub lo_closed: bool,
+    /// Whether `hi` itself is allowed.
+    pub hi_closed: bool,
+}
+
+impl Range {
+    /// `(lo, hi]`.
+    pub const fn open_closed(lo: f64, hi: f64) -> Self {
+        Self { lo, hi, lo_closed: false, hi_closed: true }
+    }
+    /// `[lo, hi]`.
+    pub const fn closed(lo: f64, hi: f64) -> Self {
+        Self { lo, hi, lo_closed: true, hi_closed: true }
+    }
+    /// `(lo, hi)`.
+    pub const fn open(lo: f64, hi: f64) -> Self {
+        Self { lo, hi, lo_closed: false, hi_closed: false }
+    }
+    /// Whether `v` is finite and inside the range.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite()
+            && (if self.lo_closed { v >= self.lo } else { v > self.lo })
+            && (if self.hi_closed { v <= self.hi } else { v < self.hi })
+    }
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let l = if self.lo_closed { '[' } else { '(' };
+        let r = if self.hi_closed { ']' } else { ')' };
+        write!(f, "{l}{}, {}{r}", self.lo, self.hi)
+    }
+}
+
+/// A parameter that failed validation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamError {
+    /// A value outside its allowed range, or not finite.
+    OutOfRange {
+        /// Field name as in [`FIELDS`].
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The allowed range.
+        range: Range,
+    },
+    /// A value that breaks a rule relating two fields.
+    Relation {
+        /// Field name as in [`FIELDS`].
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamError::OutOfRange { field, value, range } => {
+                write!(f, "{field} = {value} is outside the allowed range {range}")
+            }
+            ParamError::Relation { field, value, rule } => {
+                write!(f, "{field} = {value} breaks the rule: {rule}")
+            }
+        }
+    }
+}
+
+/// Description of one field of [`MachineParams`].
+#[derive(Clone, Copy)]
+pub struct Field {
+    /// Field name, also the scenario key under `[machine]`.
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Allowed values.
+    pub range: Range,
+    /// What it is and where its value comes from.
+    pub doc: &'static str,
+    /// Reads the field.
+    pub get: fn(&MachineParams) -> f64,
+    /// Writes the field.
+    pub set: fn(&mut MachineParams, f64),
+}
+
+impl fmt::Debug for Field {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Field").field("name", &self.name).field("unit", &self.unit).finish()
+    }
+}
+
+macro_rules! fields {
+    ($( $name:ident, $unit:literal, $range:expr, $doc:literal; )*) => {
+        /// Every field of [`MachineParams`] with its unit, range and description, in a fixed order.
+        pub const FIELDS: &[Field] = &[
+            $( Field {
+                name: stringify!($name),
+                unit: $unit,
+                range: $range,
+                doc: $doc,
+                get: |p| p.$name,
+                set: |p, v| p.$name = v,
+            }, )*
+        ];
+    };
+}
+
+fields! {
+    j_m_kg_m2, "kg m^2", Range::open_closed(0.0, 1e3), "motor and primary shaft inertia J_m";
+    mass_kg, "kg", Range::open_closed(0.0, 1e6), "vehicle mass m_v";
+    wheel_radius_m, "m", Range::open_closed(0.0, 5.0), "dynamic wheel radius r";
+    j_wheels_kg_m2, "kg m^2", Range::closed(0.0, 1e6), "rotating inertia at the wheels on top of m r^2";
+    drag_coefficient, "-", Range::closed(0.0, 5.0), "aerodynamic drag coefficient c_w";
+    frontal_area_m2, "m^2", Range::closed(0.0, 100.0), "aerodynamic reference area A_v";
+    air_density_kg_m3, "kg/m^3", Range::closed(0.0, 5.0), "air density rho_air";
+    i_1, "-", Range::open_closed(0.0, 100.0), "ratio of gear 1";
+    i_2, "-", Range::open_closed(0.0, 100.0), "ratio of gear 2";
+    i_final, "-", Range::open_closed(0.0, 200.0), "final drive ratio";
+    eta, "-", Range::open_closed(0.0, 1.0), "final drive efficiency, a constant factor";
+    theta_m_s, "s", Range::open_closed(0.0, 10.0), "motor torque actuator time constant theta_m";
+    theta_c1_s, "s", Range::open_closed(0.0, 10.0), "clutch 1 capacity actuator time constant theta_c1";
+    theta_c2_s, "s", Range::open_closed(0.0, 10.0), "clutch 2 capacity actuator time constant theta_c2";
+    motor_torque_max_nm, "N m", Range::open_closed(0.0, 1e6), "motor torque limit (assumption)";
+    motor_power_max_w, "W", Range::open_closed(0.0, 1e8), "motor shaft power limit (assumption)";
+    motor_speed_max_rad_s, "rad/s", Range::open_closed(0.0, 1e4), "motor speed limit (assumption; reported, not clipped)";
+    clutch_capacity_max_nm, "N m", Range::open_closed(0.0, 1e6), "clutch clamp capacity (assumption)";
+    static_kinetic_ratio, "-", Range::closed(1.0, 3.0), "static over kinetic clutch friction ratio";
+    clutch1_gain, "-", Range::open_closed(0.0, 3.0), "clutch 1 capacity gain (friction coefficient error)";
+    clutch2_gain, "-", Range::open_closed(0.0, 3.0), "clutch 2 capacity gain (friction coefficient error)";
+    gravity_m_s2, "m/s^2", Range::closed(0.0, 30.0), "gravitational acceleration";
+}
+
+/// A named machine preset.
+#[derive(Debug, Clone, Copy)]
+pub struct Preset {
+    /// Name used in scenario files (`[machine] preset`).
+    pub name: &'static str,
+    /// What machine it is and where its values come from.
+    pub description: &'static str,
+    /// Its parameters.
+    pub params: MachineParams,
+}
+
+/// All machine presets.
+pub const PRESETS: &[Preset] = &[Preset {
+    name: "wheel-loader-10t",
+    description: "the paper's 10 t wheel loader (its Table of vehicle parameters); motor limits \
+                  and clutch clamp capacity are documented assumptions",
+    params: MachineParams::wheel_loader_10t(),
+}];
+
+/// Finds a preset by name.
+pub fn preset(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_vehicle_inertia_is_m_r_squared() {
+        // The paper's table lists J_v = 3574.2 kg m^2 beside m = 9450 kg and r = 615 mm.
+        let p = MachineParams::wheel_loader_10t();
+        assert!((p.j_v_kg_m2() - 3574.2).abs() < 0.1);
+    }
+
+    #[test]
+    fn paper_total_ratios() {
+        // Notes: R1 = 57.70, R2 = 23.14, ratio step 2.49.
+        let p = MachineParams::wheel_loader_10t();
+        assert!((p.total_ratio(Gear::First) - 57.70).abs() < 0.01);
+        assert!((p.total_ratio(Gear::Second) - 23.14).abs() < 0.01);
+    }
+
+    #[test]
+    fn preset_is_valid_and_every_field_round_trips() {
+        let mut p = MachineParams::wheel_loader_10t();
+        p.validate().unwrap();
+        for (k, f) in FIELDS.iter().enumerate() {
+            (f.set)(&mut p, 0.5 + k as f64);
+            assert_eq!((f.get)(&p), 0.5 + k as f64, "{}", f.name);
+        }
+    }
+
+    #[test]
+    fn out_of_range_names_field_value_and_range() {
+        let mut p = MachineParams::wheel_loader_10t();
+        p.eta = 1.2;
+        let e = p.validate().unwrap_err();
+        let msg = format!("{e}");
+        assert_eq!(msg, "eta = 1.2 is outside the allowed range (0, 1]");
+        p.eta = f64::NAN;
+        assert!(p.validate().is_err());
+    }
+}

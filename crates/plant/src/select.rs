@@ -1,0 +1,157 @@
+//! Mode selection at an event: the consistent stick/slip state of the three contacts.
+//!
+//! A contact whose relative speed is zero (or has just crossed zero) may stick, or slip either
+//! way; a contact away from zero slips in the direction of its speed. Every combination is
+//! checked against the complementarity conditions of Coulomb friction:
+//!
+//! * a stuck clutch carries at most its static capacity, `|T_ck| <= peak · c_k`;
+//! * a held vehicle needs a rolling reaction of at most the full rolling resistance;
+//! * a contact that starts to slip from zero must accelerate in its slip direction.
+//!
+//! The first consistent combination with the most sticking contacts wins. At `s = 0` with
+//! `peak = 1` this is exactly the Filippov rule of the notes: `|T_stuck| <= c` holds if and only
+//! if the slipping dynamics on both sides of `s = 0` point back toward zero. Torque bounds carry
+//! a tolerance of `1e-9` relative ([`crate::dynamics::with_tolerance`]), so that a clutch
+//! commanded to exactly the torque it must carry does not chatter on rounding.
+
+use crate::dynamics::{Inputs, Solution, with_tolerance};
+use crate::model::{IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
+use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
+
+/// Returns the new mode and projects `x` onto the constraints of contacts found at zero.
+pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
+    let old = plant.modes();
+    let d = *plant.driveline();
+
+    // Which contacts are at zero relative speed. A slipping contact whose indicator has gone
+    // negative by less than the tolerance has reached its zero crossing and is projected onto
+    // it; by more than that (only at start-up) it simply slips the other way.
+    let near_zero = |v: f64, dir: Dir| dir.sign() * v <= 0.0 && libm::fabs(v) <= ZERO_SPEED_TOL_RAD_S;
+    let mut zero_v = match old.vehicle {
+        VehicleMode::Held => true,
+        VehicleMode::Rolling(dir) => x[IDX_OMEGA_V] == 0.0 || near_zero(x[IDX_OMEGA_V], dir),
+    };
+    let mut zero_c = [false; 2];
+    for k in 0..2 {
+        let s = plant.slip(x, k);
+        zero_c[k] = match old.clutch[k] {
+            ClutchMode::Stuck => true,
+            ClutchMode::Slipping(dir) => s == 0.0 || near_zero(s, dir),
+        };
+    }
+    if zero_c[0] && zero_c[1] {
+        // Both slips zero means w_v = 0 since R_1 != R_2.
+        zero_v = true;
+    }
+    if zero_v {
+        x[IDX_OMEGA_V] = 0.0;
+        // With the wheels stopped, a clutch at zero slip means a stopped motor.
+        if zero_c[0] || zero_c[1] {
+            x[IDX_OMEGA_M] = 0.0;
+        }
+        // Re-derive: with w_v = 0 both slips equal w_m.
+        for (k, z) in zero_c.iter_mut().enumerate() {
+            *z = *z || plant.slip(x, k) == 0.0;
+        }
+    } else {
+        for k in 0..2 {
+            if zero_c[k] {
+                x[IDX_OMEGA_M] = d.ratio[k] * x[IDX_OMEGA_V];
+            }
+        }
+    }
+
+    let inp = plant.inputs(t_s, x);
+    let clutch_opts = |k: usize| -> ([ClutchMode; 3], usize) {
+        if zero_c[k] {
+            (
+                [ClutchMode::Stuck, ClutchMode::Slipping(Dir::Pos), ClutchMode::Slipping(Dir::Neg)],
+                3,
+            )
+        } else {
+            let dir = Dir::of(plant.slip(x, k));
+            ([ClutchMode::Slipping(dir); 3], 1)
+        }
+    };
+    let vehicle_opts: ([VehicleMode; 3], usize) = if zero_v {
+        (
+            [VehicleMode::Held, VehicleMode::Rolling(Dir::Pos), VehicleMode::Rolling(Dir::Neg)],
+            3,
+        )
+    } else {
+        ([VehicleMode::Rolling(Dir::of(x[IDX_OMEGA_V])); 3], 1)
+    };
+    let (c1, n1) = clutch_opts(0);
+    let (c2, n2) = clutch_opts(1);
+    let (vv, nv) = vehicle_opts;
+
+    let mut best: Option<(usize, f64, Modes)> = None;
+    for stuck_wanted in (0..=3usize).rev() {
+        for a in c1.iter().take(n1) {
+            for b in c2.iter().take(n2) {
+                for v in vv.iter().take(nv) {
+                    let m = Modes { clutch: [*a, *b], vehicle: *v };
+                    let n_stuck = a.is_stuck() as usize
+                        + b.is_stuck() as usize
+                        + matches!(v, VehicleMode::Held) as usize;
+                    if n_stuck != stuck_wanted {
+                        continue;
+                    }
+                    // A tie-up locks the wheels: it is only a mode together with Held.
+                    if m.tie_up() && !matches!(v, VehicleMode::Held) {
+                        continue;
+                    }
+                    let viol = violation(plant, &m, x, &inp, zero_c, zero_v);
+                    if viol == 0.0 {
+                        return m;
+                    }
+                    if best.as_ref().is_none_or(|(_, bv, _)| viol < *bv) {
+                        best = Some((n_stuck, viol, m));
+                    }
+                }
+            }
+        }
+    }
+    // No combination is consistent within the tolerances (only on degenerate input): take the
+    // least inconsistent one, deterministically.
+    best.map(|(_, _, m)| m).unwrap_or(old)
+}
+
+/// How far mode `m` is from consistent, in N·m; 0 when consistent.
+fn violation(
+    plant: &Plant,
+    m: &Modes,
+    x: &State,
+    inp: &Inputs,
+    zero_c: [bool; 2],
+    zero_v: bool,
+) -> f64 {
+    let d = plant.driveline();
+    let s: Solution = plant.solve_mode(m, x, inp);
+    let mut viol = 0.0;
+    for k in 0..2 {
+        match m.clutch[k] {
+            ClutchMode::Stuck => {
+                let bound = with_tolerance(d.peak * inp.capacity_nm[k]);
+                viol += (libm::fabs(s.clutch_torque_nm[k]) - bound).max(0.0);
+            }
+            ClutchMode::Slipping(dir) if zero_c[k] => {
+                let slip_accel = s.accel_m - d.ratio[k] * s.accel_v;
+                viol += (-dir.sign() * slip_accel).max(0.0) * d.j_m;
+            }
+            ClutchMode::Slipping(_) => {}
+        }
+    }
+    match m.vehicle {
+        VehicleMode::Held if m.tie_up() => {}
+        VehicleMode::Held => {
+            let bound = with_tolerance(plant.resistance().rolling_nm);
+            viol += (libm::fabs(s.hold_nm) - bound).max(0.0);
+        }
+        VehicleMode::Rolling(dir) if zero_v => {
+            viol += (-dir.sign() * s.accel_v).max(0.0) * d.j_v;
+        }
+        VehicleMode::Rolling(_) => {}
+    }
+    viol
+}
