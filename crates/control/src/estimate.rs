@@ -17,7 +17,13 @@ pub struct RateEstimator {
 impl RateEstimator {
     /// An estimator with filter time constant `tau_s > 0`.
     pub const fn new(tau_s: f64) -> Self {
-        Self { tau_s, last_t_s: 0.0, last_value: 0.0, rate: 0.0, primed: false }
+        Self {
+            tau_s,
+            last_t_s: 0.0,
+            last_value: 0.0,
+            rate: 0.0,
+            primed: false,
+        }
     }
 
     /// Feeds the sample `value` taken at `t_s` and returns the rate estimate. The first sample

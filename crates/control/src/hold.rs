@@ -38,7 +38,11 @@ impl HoldConfig {
             gear: self.gear,
             ratio: r,
             inv_gain: 1.0 / (self.model.eta * r),
-            j_m: if self.inertia_compensation { self.model.j_m_kg_m2 } else { 0.0 },
+            j_m: if self.inertia_compensation {
+                self.model.j_m_kg_m2
+            } else {
+                0.0
+            },
             t_max: self.model.motor_torque_max_nm,
             c_clamp: self.model.clutch_capacity_max_nm,
             accel: RateEstimator::new(ACCEL_FILTER_TAU_S),
@@ -84,7 +88,10 @@ impl Controller for HoldGear {
             tel.reason = Reason::ShiftNotSupported;
         }
         let t_m = d.drive_torque_nm * self.inv_gain + self.j_m * self.ratio * a_v;
-        let mut cmd = Command { motor_torque_nm: t_m.clamp(-self.t_max, self.t_max), capacity_nm: [0.0; 2] };
+        let mut cmd = Command {
+            motor_torque_nm: t_m.clamp(-self.t_max, self.t_max),
+            capacity_nm: [0.0; 2],
+        };
         cmd.capacity_nm[self.gear.index()] = self.c_clamp;
         self.last = cmd;
         (cmd, tel)
@@ -96,16 +103,30 @@ mod tests {
     use super::*;
 
     fn ctrl() -> HoldGear {
-        HoldConfig { model: MachineParams::wheel_loader_10t(), gear: Gear::First, inertia_compensation: true }
-            .build()
-            .unwrap()
+        HoldConfig {
+            model: MachineParams::wheel_loader_10t(),
+            gear: Gear::First,
+            inertia_compensation: true,
+        }
+        .build()
+        .unwrap()
     }
 
     #[test]
     fn steady_command_delivers_the_demand_through_gear_one() {
         let mut c = ctrl();
-        let m = Measurement { t_s: 0.0, omega_m_rad_s: 100.0, omega_v_rad_s: 100.0 / 57.7046 };
-        let (cmd, tel) = c.step(&m, &Demand { drive_torque_nm: 10_000.0, target_gear: None });
+        let m = Measurement {
+            t_s: 0.0,
+            omega_m_rad_s: 100.0,
+            omega_v_rad_s: 100.0 / 57.7046,
+        };
+        let (cmd, tel) = c.step(
+            &m,
+            &Demand {
+                drive_torque_nm: 10_000.0,
+                target_gear: None,
+            },
+        );
         let p = MachineParams::wheel_loader_10t();
         let expected = 10_000.0 / (p.eta * p.i_1 * p.i_final);
         assert!((cmd.motor_torque_nm - expected).abs() < 1e-9);
@@ -116,14 +137,31 @@ mod tests {
     #[test]
     fn nan_measurement_holds_the_last_command_and_says_why() {
         let mut c = ctrl();
-        let d = Demand { drive_torque_nm: 5_000.0, target_gear: None };
-        let ok = Measurement { t_s: 0.0, omega_m_rad_s: 50.0, omega_v_rad_s: 50.0 / 57.7 };
+        let d = Demand {
+            drive_torque_nm: 5_000.0,
+            target_gear: None,
+        };
+        let ok = Measurement {
+            t_s: 0.0,
+            omega_m_rad_s: 50.0,
+            omega_v_rad_s: 50.0 / 57.7,
+        };
         let (good, _) = c.step(&ok, &d);
-        let bad = Measurement { t_s: 0.001, omega_m_rad_s: f64::NAN, omega_v_rad_s: 1.0 };
+        let bad = Measurement {
+            t_s: 0.001,
+            omega_m_rad_s: f64::NAN,
+            omega_v_rad_s: 1.0,
+        };
         let (cmd, tel) = c.step(&bad, &d);
         assert_eq!(cmd, good);
         assert_eq!(tel.reason, Reason::MeasurementNotFinite);
-        let (cmd, tel) = c.step(&ok, &Demand { drive_torque_nm: f64::INFINITY, target_gear: None });
+        let (cmd, tel) = c.step(
+            &ok,
+            &Demand {
+                drive_torque_nm: f64::INFINITY,
+                target_gear: None,
+            },
+        );
         assert_eq!(cmd, good);
         assert_eq!(tel.reason, Reason::DemandNotFinite);
     }
@@ -131,8 +169,18 @@ mod tests {
     #[test]
     fn absurd_demand_is_bounded_by_the_motor_limit() {
         let mut c = ctrl();
-        let m = Measurement { t_s: 0.0, omega_m_rad_s: 10.0, omega_v_rad_s: 0.2 };
-        let (cmd, _) = c.step(&m, &Demand { drive_torque_nm: 1e12, target_gear: Some(Gear::Second) });
+        let m = Measurement {
+            t_s: 0.0,
+            omega_m_rad_s: 10.0,
+            omega_v_rad_s: 0.2,
+        };
+        let (cmd, _) = c.step(
+            &m,
+            &Demand {
+                drive_torque_nm: 1e12,
+                target_gear: Some(Gear::Second),
+            },
+        );
         assert_eq!(cmd.motor_torque_nm, 1000.0);
     }
 }

@@ -23,7 +23,12 @@ pub struct FirstOrderLag {
 impl FirstOrderLag {
     /// A lag at rest at `x` (its command equal to its output) at time `t_s`.
     pub const fn at_rest(theta_s: f64, t_s: f64, x: f64) -> Self {
-        Self { theta_s, t0_s: t_s, x0: x, target: x }
+        Self {
+            theta_s,
+            t0_s: t_s,
+            x0: x,
+            target: x,
+        }
     }
 
     /// Output at time `t_s >= t0_s`.

@@ -86,13 +86,7 @@ pub struct Solution {
 }
 
 /// Solves the dynamics of mode `m` at wheel speed `omega_v` under `inp`.
-pub fn solve(
-    d: &Driveline,
-    res: &Resistance,
-    m: &Modes,
-    omega_v: f64,
-    inp: &Inputs,
-) -> Solution {
+pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inputs) -> Solution {
     let t_m = inp.motor_torque_nm;
     let slip_torque = |k: usize| match m.clutch[k] {
         ClutchMode::Slipping(dir) => inp.capacity_nm[k] * dir.sign(),
@@ -190,7 +184,13 @@ mod tests {
 
     fn setup(grade: f64) -> (MachineParams, Driveline, Resistance) {
         let p = MachineParams::wheel_loader_10t();
-        let r = Resistance::new(&p, &Road { grade_percent: grade, rolling_resistance: 0.02 });
+        let r = Resistance::new(
+            &p,
+            &Road {
+                grade_percent: grade,
+                rolling_resistance: 0.02,
+            },
+        );
         (p, Driveline::new(&p), r)
     }
 
@@ -203,7 +203,10 @@ mod tests {
         };
         let omega_v = 2.0 / p.wheel_radius_m;
         let t_m = 300.0;
-        let inp = Inputs { motor_torque_nm: t_m, capacity_nm: [1500.0, 0.0] };
+        let inp = Inputs {
+            motor_torque_nm: t_m,
+            capacity_nm: [1500.0, 0.0],
+        };
         let s = solve(&d, &res, &m, omega_v, &inp);
         // Paper eq. cp4_tc1_engage, written from its own symbols.
         let (j_v, j_m, eta) = (p.j_v_kg_m2(), p.j_m_kg_m2, p.eta);
@@ -226,7 +229,10 @@ mod tests {
             clutch: [ClutchMode::Slipping(Dir::Pos), ClutchMode::Stuck],
             vehicle: VehicleMode::Rolling(Dir::Pos),
         };
-        let inp = Inputs { motor_torque_nm: 500.0, capacity_nm: [120.0, 1500.0] };
+        let inp = Inputs {
+            motor_torque_nm: 500.0,
+            capacity_nm: [120.0, 1500.0],
+        };
         let s = solve(&d, &res, &m, 3.0, &inp);
         // Motor balance, vehicle balance and kinematics hold at once.
         let tc = s.clutch_torque_nm;
@@ -239,8 +245,14 @@ mod tests {
     #[test]
     fn tie_up_balances_motor_and_grade() {
         let (_, d, res) = setup(20.0);
-        let m = Modes { clutch: [ClutchMode::Stuck; 2], vehicle: VehicleMode::Held };
-        let inp = Inputs { motor_torque_nm: 200.0, capacity_nm: [1500.0; 2] };
+        let m = Modes {
+            clutch: [ClutchMode::Stuck; 2],
+            vehicle: VehicleMode::Held,
+        };
+        let inp = Inputs {
+            motor_torque_nm: 200.0,
+            capacity_nm: [1500.0; 2],
+        };
         let s = solve(&d, &res, &m, 0.0, &inp);
         let tc = s.clutch_torque_nm;
         assert!((tc[0] + tc[1] - 200.0).abs() < 1e-9);

@@ -167,7 +167,12 @@ impl Plant {
 
     /// Starts the plant at time `t_s` in state `x`, with every actuator at rest at `cmd`
     /// (the machine has been holding this command for long), and selects the consistent mode.
-    pub fn start(&mut self, t_s: f64, x: &mut State, cmd: &ActuatorCommand) -> Result<(), PlantError> {
+    pub fn start(
+        &mut self,
+        t_s: f64,
+        x: &mut State,
+        cmd: &ActuatorCommand,
+    ) -> Result<(), PlantError> {
         let cmd = self.clamp_command(cmd)?;
         self.motor = FirstOrderLag::at_rest(self.params.theta_m_s, t_s, cmd.motor_torque_nm);
         for k in 0..2 {
@@ -179,6 +184,8 @@ impl Plant {
         }
         self.modes.vehicle = VehicleMode::Rolling(Dir::of(x[IDX_OMEGA_V]));
         self.select_mode(t_s, x);
+        // The initial mode is where the run starts, not a transition.
+        self.lock_transitions = [0; 2];
         Ok(())
     }
 
@@ -197,7 +204,11 @@ impl Plant {
 
     fn clamp_command(&self, cmd: &ActuatorCommand) -> Result<ActuatorCommand, PlantError> {
         let finite = |v: f64, field| {
-            if v.is_finite() { Ok(v) } else { Err(PlantError::NonFiniteCommand { field }) }
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(PlantError::NonFiniteCommand { field })
+            }
         };
         let t_max = self.params.motor_torque_max_nm;
         let c_max = self.params.clutch_capacity_max_nm;
@@ -244,7 +255,13 @@ impl Plant {
     #[inline]
     pub fn solution(&self, t_s: f64, x: &State) -> Solution {
         let inp = self.inputs(t_s, x);
-        dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp)
+        dynamics::solve(
+            &self.driveline,
+            &self.resistance,
+            &self.modes,
+            x[IDX_OMEGA_V],
+            &inp,
+        )
     }
 
     /// Kinetic energy of motor and vehicle \[J\].
@@ -274,8 +291,13 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
     #[inline]
     fn derivatives(&self, t_s: f64, x: &State, dx: &mut State) {
         let inp = self.inputs(t_s, x);
-        let s =
-            dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp);
+        let s = dynamics::solve(
+            &self.driveline,
+            &self.resistance,
+            &self.modes,
+            x[IDX_OMEGA_V],
+            &inp,
+        );
         let (w_m, w_v) = (x[IDX_OMEGA_M], x[IDX_OMEGA_V]);
         let d = &self.driveline;
         let p_motor = inp.motor_torque_nm * w_m;
@@ -285,8 +307,13 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         dx[IDX_OMEGA_M] = s.accel_m;
         dx[IDX_OMEGA_V] = s.accel_v;
         dx[IDX_E_MOTOR] = p_motor;
-        dx[IDX_E_FRICTION1] = s.clutch_torque_nm[0] * (w_m - d.ratio[0] * w_v);
-        dx[IDX_E_FRICTION2] = s.clutch_torque_nm[1] * (w_m - d.ratio[1] * w_v);
+        // A stuck clutch does no friction work; its slip is zero up to rounding.
+        let heat = |k: usize| match self.modes.clutch[k] {
+            ClutchMode::Stuck => 0.0,
+            ClutchMode::Slipping(_) => s.clutch_torque_nm[k] * (w_m - d.ratio[k] * w_v),
+        };
+        dx[IDX_E_FRICTION1] = heat(0);
+        dx[IDX_E_FRICTION2] = heat(1);
         dx[IDX_E_FINAL_DRIVE] = (1.0 - d.eta) * gearbox_nm * w_v;
         dx[IDX_E_RESISTANCE] = p_res;
         dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res);
@@ -295,8 +322,13 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
     #[inline]
     fn event_indicators(&self, t_s: f64, x: &State, g: &mut [f64; N_EVENTS]) {
         let inp = self.inputs(t_s, x);
-        let s =
-            dynamics::solve(&self.driveline, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp);
+        let s = dynamics::solve(
+            &self.driveline,
+            &self.resistance,
+            &self.modes,
+            x[IDX_OMEGA_V],
+            &inp,
+        );
         for k in 0..2 {
             g[k] = match self.modes.clutch[k] {
                 ClutchMode::Slipping(dir) => dir.sign() * self.slip(x, k),

@@ -137,7 +137,11 @@ impl MachineParams {
         for f in FIELDS {
             let v = (f.get)(self);
             if !f.range.contains(v) {
-                return Err(ParamError::OutOfRange { field: f.name, value: v, range: f.range });
+                return Err(ParamError::OutOfRange {
+                    field: f.name,
+                    value: v,
+                    range: f.range,
+                });
             }
         }
         if self.i_1 <= self.i_2 {
@@ -219,21 +223,44 @@ pub struct Range {
 impl Range {
     /// `(lo, hi]`.
     pub const fn open_closed(lo: f64, hi: f64) -> Self {
-        Self { lo, hi, lo_closed: false, hi_closed: true }
+        Self {
+            lo,
+            hi,
+            lo_closed: false,
+            hi_closed: true,
+        }
     }
     /// `[lo, hi]`.
     pub const fn closed(lo: f64, hi: f64) -> Self {
-        Self { lo, hi, lo_closed: true, hi_closed: true }
+        Self {
+            lo,
+            hi,
+            lo_closed: true,
+            hi_closed: true,
+        }
     }
     /// `(lo, hi)`.
     pub const fn open(lo: f64, hi: f64) -> Self {
-        Self { lo, hi, lo_closed: false, hi_closed: false }
+        Self {
+            lo,
+            hi,
+            lo_closed: false,
+            hi_closed: false,
+        }
     }
     /// Whether `v` is finite and inside the range.
     pub fn contains(&self, v: f64) -> bool {
         v.is_finite()
-            && (if self.lo_closed { v >= self.lo } else { v > self.lo })
-            && (if self.hi_closed { v <= self.hi } else { v < self.hi })
+            && (if self.lo_closed {
+                v >= self.lo
+            } else {
+                v > self.lo
+            })
+            && (if self.hi_closed {
+                v <= self.hi
+            } else {
+                v < self.hi
+            })
     }
 }
 
@@ -271,7 +298,11 @@ pub enum ParamError {
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParamError::OutOfRange { field, value, range } => {
+            ParamError::OutOfRange {
+                field,
+                value,
+                range,
+            } => {
                 write!(f, "{field} = {value} is outside the allowed range {range}")
             }
             ParamError::Relation { field, value, rule } => {
@@ -300,7 +331,10 @@ pub struct Field {
 
 impl fmt::Debug for Field {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Field").field("name", &self.name).field("unit", &self.unit).finish()
+        f.debug_struct("Field")
+            .field("name", &self.name)
+            .field("unit", &self.unit)
+            .finish()
     }
 }
 

@@ -19,7 +19,10 @@ pub struct Road {
 
 impl Default for Road {
     fn default() -> Self {
-        Self { grade_percent: 0.0, rolling_resistance: 0.02 }
+        Self {
+            grade_percent: 0.0,
+            rolling_resistance: 0.02,
+        }
     }
 }
 
@@ -71,7 +74,10 @@ mod tests {
     #[test]
     fn resistance_of_the_paper_machine_on_ten_percent() {
         let m = MachineParams::wheel_loader_10t();
-        let road = Road { grade_percent: 10.0, rolling_resistance: 0.02 };
+        let road = Road {
+            grade_percent: 10.0,
+            rolling_resistance: 0.02,
+        };
         let res = Resistance::new(&m, &road);
         // sin(atan 0.1) = 0.1/sqrt(1.01), cos = 1/sqrt(1.01)
         let s = 1.0 / (1.01f64).sqrt();

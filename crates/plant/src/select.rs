@@ -26,7 +26,8 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     // Which contacts are at zero relative speed. A slipping contact whose indicator has gone
     // negative by less than the tolerance has reached its zero crossing and is projected onto
     // it; by more than that (only at start-up) it simply slips the other way.
-    let near_zero = |v: f64, dir: Dir| dir.sign() * v <= 0.0 && libm::fabs(v) <= ZERO_SPEED_TOL_RAD_S;
+    let near_zero =
+        |v: f64, dir: Dir| dir.sign() * v <= 0.0 && libm::fabs(v) <= ZERO_SPEED_TOL_RAD_S;
     let mut zero_v = match old.vehicle {
         VehicleMode::Held => true,
         VehicleMode::Rolling(dir) => x[IDX_OMEGA_V] == 0.0 || near_zero(x[IDX_OMEGA_V], dir),
@@ -65,7 +66,11 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     let clutch_opts = |k: usize| -> ([ClutchMode; 3], usize) {
         if zero_c[k] {
             (
-                [ClutchMode::Stuck, ClutchMode::Slipping(Dir::Pos), ClutchMode::Slipping(Dir::Neg)],
+                [
+                    ClutchMode::Stuck,
+                    ClutchMode::Slipping(Dir::Pos),
+                    ClutchMode::Slipping(Dir::Neg),
+                ],
                 3,
             )
         } else {
@@ -75,7 +80,11 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     };
     let vehicle_opts: ([VehicleMode; 3], usize) = if zero_v {
         (
-            [VehicleMode::Held, VehicleMode::Rolling(Dir::Pos), VehicleMode::Rolling(Dir::Neg)],
+            [
+                VehicleMode::Held,
+                VehicleMode::Rolling(Dir::Pos),
+                VehicleMode::Rolling(Dir::Neg),
+            ],
             3,
         )
     } else {
@@ -90,7 +99,10 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
         for a in c1.iter().take(n1) {
             for b in c2.iter().take(n2) {
                 for v in vv.iter().take(nv) {
-                    let m = Modes { clutch: [*a, *b], vehicle: *v };
+                    let m = Modes {
+                        clutch: [*a, *b],
+                        vehicle: *v,
+                    };
                     let n_stuck = a.is_stuck() as usize
                         + b.is_stuck() as usize
                         + matches!(v, VehicleMode::Held) as usize;

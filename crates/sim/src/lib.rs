@@ -1,1 +1,24 @@
-//! sim
+//! # powershift-sim
+//!
+//! The simulator of the powershift toolkit: scenario file → validated [`Scenario`] →
+//! simulator loop (plant ⇄ controller at a fixed period, [`run`]) → [`recorder`] →
+//! [`metrics`] and output files ([`output`]).
+//!
+//! * [`integrator`]: fixed-step RK4 with event location for the hybrid plant;
+//! * [`scenario`] and [`signal`]: TOML scenarios, `--set` overrides, validation;
+//! * [`run`]: the fixed-period loop;
+//! * [`recorder`]: the trace rows and their CSV form;
+//! * [`metrics`]: energy books and whole-run figures;
+//! * [`output`]: writing `trace.csv` and `summary.json` all or nothing.
+
+pub mod integrator;
+pub mod metrics;
+pub mod output;
+pub mod recorder;
+pub mod run;
+pub mod scenario;
+pub mod signal;
+
+pub use metrics::RunSummary;
+pub use run::{SimError, simulate, simulate_with};
+pub use scenario::{Scenario, ScenarioError};

@@ -1,0 +1,184 @@
+//! Whole-run figures: the energy books, friction heat, lock transitions, motor limits.
+//!
+//! Energy balance (notes section 2): the motor's work goes into the kinetic energy of motor
+//! and vehicle, clutch heat, final-drive loss and resistance work. All terms are integrated
+//! by the same RK4 as the speeds, so
+//!
+//! `energy_balance_rel_error = |W_motor - ΔE_kin - Q_c1 - Q_c2 - W_final - W_res| / E_through`
+//!
+//! with the throughput `E_through = ∫ (|T_m w_m| + |T_v w_v|) dt`, measures how well the
+//! plant conserves energy across modes, events and projections.
+
+use crate::integrator::Stats;
+use crate::recorder::TraceRow;
+use powershift_plant::model::{
+    IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
+    IDX_E_THROUGHPUT,
+};
+use powershift_plant::{Plant, State};
+use serde::Serialize;
+
+/// Running figures gathered sample by sample.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    kinetic0_j: f64,
+    max_motor_speed_rad_s: f64,
+    overspeed_samples: usize,
+    motor_speed_limit: f64,
+    max_motor_power_w: f64,
+    tie_up_samples: usize,
+    last_t_s: f64,
+    last_gear: u8,
+    last_speed_m_s: f64,
+}
+
+/// The energy books of a run \[J\].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EnergyBooks {
+    /// Motor work `∫ T_m w_m dt`.
+    pub motor_work_j: f64,
+    /// Change of the kinetic energy of motor and vehicle.
+    pub kinetic_energy_change_j: f64,
+    /// Heat of clutch 1.
+    pub clutch1_friction_j: f64,
+    /// Heat of clutch 2.
+    pub clutch2_friction_j: f64,
+    /// Final drive loss.
+    pub final_drive_loss_j: f64,
+    /// Work against the driving resistance.
+    pub resistance_work_j: f64,
+    /// Throughput, the scale of the balance.
+    pub throughput_j: f64,
+    /// What the books fail to account for.
+    pub residual_j: f64,
+}
+
+/// Lock transitions (stick↔slip changes) per clutch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct LockTransitions {
+    /// Clutch 1.
+    pub clutch1: u32,
+    /// Clutch 2.
+    pub clutch2: u32,
+}
+
+/// Whole-run figures, written to `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Relative energy balance error (see the module docs).
+    pub energy_balance_rel_error: f64,
+    /// Total clutch heat \[J\].
+    pub friction_energy_j: f64,
+    /// Lock transitions per clutch.
+    pub lock_transitions: LockTransitions,
+    /// The energy books.
+    pub energy: EnergyBooks,
+    /// Samples written (including `t = 0`).
+    pub samples: usize,
+    /// Events handled by the integrator (lock-ups, break-aways, stops).
+    pub events: u64,
+    /// RK4 steps taken, event location included.
+    pub rk4_steps: u64,
+    /// Time of the last sample \[s\].
+    pub final_time_s: f64,
+    /// Vehicle speed at the end \[m/s\].
+    pub final_speed_m_s: f64,
+    /// Gear at the end.
+    pub final_gear: u8,
+    /// Highest motor speed over the samples \[rad/s\].
+    pub max_motor_speed_rad_s: f64,
+    /// Samples at which the motor turned faster than its limit.
+    pub overspeed_samples: usize,
+    /// Highest motor power over the samples \[W\].
+    pub max_motor_power_w: f64,
+    /// Samples with both clutches stuck.
+    pub tie_up_samples: usize,
+}
+
+impl Metrics {
+    /// Starts the books for `plant` in its initial state `x0`.
+    pub fn new(plant: &Plant, x0: &State) -> Self {
+        Self {
+            kinetic0_j: plant.kinetic_energy_j(x0),
+            max_motor_speed_rad_s: 0.0,
+            overspeed_samples: 0,
+            motor_speed_limit: plant.params().motor_speed_max_rad_s,
+            max_motor_power_w: 0.0,
+            tie_up_samples: 0,
+            last_t_s: 0.0,
+            last_gear: 0,
+            last_speed_m_s: 0.0,
+        }
+    }
+
+    /// Takes one sample.
+    pub fn observe(&mut self, row: &TraceRow) {
+        let w = row.omega_m_rad_s.abs();
+        self.max_motor_speed_rad_s = self.max_motor_speed_rad_s.max(w);
+        if w > self.motor_speed_limit {
+            self.overspeed_samples += 1;
+        }
+        self.max_motor_power_w = self
+            .max_motor_power_w
+            .max((row.motor_torque_nm * row.omega_m_rad_s).abs());
+        if row.locked[0] && row.locked[1] {
+            self.tie_up_samples += 1;
+        }
+        self.last_t_s = row.t_s;
+        self.last_gear = row.gear;
+        self.last_speed_m_s = row.vehicle_speed_m_s;
+    }
+
+    /// Closes the books on the final state `x`.
+    pub fn finish(&self, plant: &Plant, x: &State, stats: &Stats, n: usize) -> RunSummary {
+        let books = energy_books(plant, x, self.kinetic0_j);
+        let lt = plant.lock_transitions();
+        RunSummary {
+            energy_balance_rel_error: if books.throughput_j > 0.0 {
+                books.residual_j.abs() / books.throughput_j
+            } else {
+                0.0
+            },
+            friction_energy_j: books.clutch1_friction_j + books.clutch2_friction_j,
+            lock_transitions: LockTransitions {
+                clutch1: lt[0],
+                clutch2: lt[1],
+            },
+            energy: books,
+            samples: n + 1,
+            events: stats.events,
+            rk4_steps: stats.rk4_steps,
+            final_time_s: self.last_t_s,
+            final_speed_m_s: self.last_speed_m_s,
+            final_gear: self.last_gear,
+            max_motor_speed_rad_s: self.max_motor_speed_rad_s,
+            overspeed_samples: self.overspeed_samples,
+            max_motor_power_w: self.max_motor_power_w,
+            tie_up_samples: self.tie_up_samples,
+        }
+    }
+}
+
+/// The energy books of `plant` in state `x`, with `kinetic0_j` the initial kinetic energy.
+pub fn energy_books(plant: &Plant, x: &State, kinetic0_j: f64) -> EnergyBooks {
+    let dk = plant.kinetic_energy_j(x) - kinetic0_j;
+    let b = EnergyBooks {
+        motor_work_j: x[IDX_E_MOTOR],
+        kinetic_energy_change_j: dk,
+        clutch1_friction_j: x[IDX_E_FRICTION1],
+        clutch2_friction_j: x[IDX_E_FRICTION2],
+        final_drive_loss_j: x[IDX_E_FINAL_DRIVE],
+        resistance_work_j: x[IDX_E_RESISTANCE],
+        throughput_j: x[IDX_E_THROUGHPUT],
+        residual_j: 0.0,
+    };
+    EnergyBooks {
+        residual_j: b.motor_work_j
+            - b.kinetic_energy_change_j
+            - b.clutch1_friction_j
+            - b.clutch2_friction_j
+            - b.final_drive_loss_j
+            - b.resistance_work_j,
+        ..b
+    }
+}

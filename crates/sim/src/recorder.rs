@@ -1,0 +1,216 @@
+//! One trace row per controller sample, and the recorders that keep or write them.
+//!
+//! The CSV columns, in SI units, are [`COLUMNS`]. `slipk = omega_m - i_k i_final omega_v`;
+//! `clutchk_locked` is 1 while clutch k sticks; `phase` is the controller's phase name and
+//! `reason` its telemetry reason (empty when there is nothing to say). Numbers are written in
+//! Rust's shortest round-trip form, so the file is byte-identical across runs.
+
+use powershift_control::{Command, Telemetry};
+use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::{Plant, State};
+use std::io::Write;
+
+/// The trace's column names, in order.
+pub const COLUMNS: [&str; 23] = [
+    "t_s",
+    "gear",
+    "phase",
+    "omega_m_rad_s",
+    "omega_v_rad_s",
+    "slip1_rad_s",
+    "slip2_rad_s",
+    "motor_torque_cmd_nm",
+    "motor_torque_nm",
+    "clutch1_capacity_cmd_nm",
+    "clutch2_capacity_cmd_nm",
+    "clutch1_capacity_nm",
+    "clutch2_capacity_nm",
+    "clutch1_torque_nm",
+    "clutch2_torque_nm",
+    "clutch1_locked",
+    "clutch2_locked",
+    "drive_torque_nm",
+    "drive_torque_demand_nm",
+    "resistance_torque_nm",
+    "vehicle_speed_m_s",
+    "vehicle_accel_m_s2",
+    "reason",
+];
+
+/// The signals at one controller sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceRow {
+    /// Time \[s\].
+    pub t_s: f64,
+    /// Gear the controller considers engaged.
+    pub gear: u8,
+    /// Controller phase name.
+    pub phase: &'static str,
+    /// Controller reason name.
+    pub reason: &'static str,
+    /// Motor speed \[rad/s\].
+    pub omega_m_rad_s: f64,
+    /// Wheel speed \[rad/s\].
+    pub omega_v_rad_s: f64,
+    /// Slips \[rad/s\].
+    pub slip_rad_s: [f64; 2],
+    /// Motor torque command \[N·m\].
+    pub motor_torque_cmd_nm: f64,
+    /// Motor torque delivered (after lag and power limit) \[N·m\].
+    pub motor_torque_nm: f64,
+    /// Capacity commands \[N·m\].
+    pub capacity_cmd_nm: [f64; 2],
+    /// Real capacities \[N·m\].
+    pub capacity_nm: [f64; 2],
+    /// Clutch torques \[N·m\].
+    pub clutch_torque_nm: [f64; 2],
+    /// Whether each clutch sticks.
+    pub locked: [bool; 2],
+    /// Drive torque at the wheels \[N·m\].
+    pub drive_torque_nm: f64,
+    /// Drive-torque demand \[N·m\].
+    pub drive_torque_demand_nm: f64,
+    /// Resistance at the wheels \[N·m\].
+    pub resistance_torque_nm: f64,
+    /// Vehicle speed \[m/s\].
+    pub vehicle_speed_m_s: f64,
+    /// Vehicle acceleration \[m/s²\].
+    pub vehicle_accel_m_s2: f64,
+}
+
+impl TraceRow {
+    /// The row of `plant` in state `x` at `t_s`, with the command and telemetry of that sample.
+    pub fn new(
+        plant: &Plant,
+        t_s: f64,
+        x: &State,
+        cmd: &Command,
+        tel: &Telemetry,
+        demand_nm: f64,
+    ) -> Self {
+        let inp = plant.inputs(t_s, x);
+        let s = plant.solution(t_s, x);
+        let r = plant.params().wheel_radius_m;
+        let m = plant.modes();
+        Self {
+            t_s,
+            gear: tel.gear.number(),
+            phase: tel.phase.name(),
+            reason: tel.reason.name(),
+            omega_m_rad_s: x[IDX_OMEGA_M],
+            omega_v_rad_s: x[IDX_OMEGA_V],
+            slip_rad_s: [plant.slip(x, 0), plant.slip(x, 1)],
+            motor_torque_cmd_nm: cmd.motor_torque_nm,
+            motor_torque_nm: inp.motor_torque_nm,
+            capacity_cmd_nm: cmd.capacity_nm,
+            capacity_nm: inp.capacity_nm,
+            clutch_torque_nm: s.clutch_torque_nm,
+            locked: [m.clutch[0].is_stuck(), m.clutch[1].is_stuck()],
+            drive_torque_nm: s.drive_torque_nm,
+            drive_torque_demand_nm: demand_nm,
+            resistance_torque_nm: s.resistance_nm,
+            vehicle_speed_m_s: x[IDX_OMEGA_V] * r,
+            vehicle_accel_m_s2: s.accel_v * r,
+        }
+    }
+
+    fn fields(&self) -> [String; 23] {
+        let f = fmt_f64;
+        [
+            f(self.t_s),
+            self.gear.to_string(),
+            self.phase.to_string(),
+            f(self.omega_m_rad_s),
+            f(self.omega_v_rad_s),
+            f(self.slip_rad_s[0]),
+            f(self.slip_rad_s[1]),
+            f(self.motor_torque_cmd_nm),
+            f(self.motor_torque_nm),
+            f(self.capacity_cmd_nm[0]),
+            f(self.capacity_cmd_nm[1]),
+            f(self.capacity_nm[0]),
+            f(self.capacity_nm[1]),
+            f(self.clutch_torque_nm[0]),
+            f(self.clutch_torque_nm[1]),
+            (self.locked[0] as u8).to_string(),
+            (self.locked[1] as u8).to_string(),
+            f(self.drive_torque_nm),
+            f(self.drive_torque_demand_nm),
+            f(self.resistance_torque_nm),
+            f(self.vehicle_speed_m_s),
+            f(self.vehicle_accel_m_s2),
+            self.reason.to_string(),
+        ]
+    }
+}
+
+/// Shortest round-trip text of `v`, in exponent form for very large or small magnitudes.
+pub fn fmt_f64(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && !(1e-5..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Receives the rows of a run.
+pub trait Recorder {
+    /// Takes one row.
+    fn record(&mut self, row: &TraceRow) -> std::io::Result<()>;
+}
+
+/// Discards every row (for benchmarks and sweeps).
+#[derive(Debug, Default)]
+pub struct NullRecorder;
+
+impl Recorder for NullRecorder {
+    fn record(&mut self, _row: &TraceRow) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Keeps every row in memory.
+#[derive(Debug, Default)]
+pub struct MemoryRecorder {
+    /// The rows so far.
+    pub rows: Vec<TraceRow>,
+}
+
+impl Recorder for MemoryRecorder {
+    fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.rows.push(*row);
+        Ok(())
+    }
+}
+
+/// Writes rows as CSV with a header line.
+pub struct CsvRecorder<W: Write> {
+    w: csv::Writer<W>,
+}
+
+impl<W: Write> CsvRecorder<W> {
+    /// A recorder writing to `out`; writes the header at once.
+    pub fn new(out: W) -> std::io::Result<Self> {
+        let mut w = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(out);
+        w.write_record(COLUMNS).map_err(std::io::Error::other)?;
+        Ok(Self { w })
+    }
+
+    /// Flushes and returns the writer.
+    pub fn finish(self) -> std::io::Result<W> {
+        self.w
+            .into_inner()
+            .map_err(|e| std::io::Error::other(e.to_string()))
+    }
+}
+
+impl<W: Write> Recorder for CsvRecorder<W> {
+    fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.w
+            .write_record(row.fields())
+            .map_err(std::io::Error::other)
+    }
+}

@@ -1,0 +1,569 @@
+//! Scenario files (TOML): what to simulate, checked once into a [`Scenario`].
+//!
+//! Loading goes text → TOML table (syntax errors carry line and column) → `--set` overrides
+//! applied to the table → typed sections (unknown keys rejected with their path) → physical
+//! validation (every value checked against its allowed range, naming field, value and range).
+//! The keys are documented in `docs/scenarios.md`.
+
+use crate::signal::Signal;
+use powershift_plant::road::{GRADE_RANGE, ROLLING_RANGE};
+use powershift_plant::{FIELDS, Gear, MachineParams, Range, Road, preset};
+use serde::Deserialize;
+use std::path::Path;
+
+/// A scenario that failed to load.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML.
+    #[error("{0}")]
+    Syntax(String),
+    /// A key that the scenario format does not have.
+    #[error("unknown key `{path}`{hint}")]
+    UnknownKey {
+        /// Dotted path of the key.
+        path: String,
+        /// The keys allowed there, if known.
+        hint: String,
+    },
+    /// A value of the wrong type or form.
+    #[error("`{path}`: {message}")]
+    Form {
+        /// Dotted path of the key.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value outside its physical range.
+    #[error("`{field}` = {value} is outside the allowed range {allowed}")]
+    OutOfRange {
+        /// Dotted path of the key.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The allowed range, in interval notation or words.
+        allowed: String,
+    },
+    /// A required key is missing.
+    #[error("missing key `{0}`")]
+    Missing(String),
+    /// A malformed `--set` argument.
+    #[error("--set {arg}: {message}")]
+    Set {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+type Result<T> = std::result::Result<T, ScenarioError>;
+
+/// Kinds of controller a scenario can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// Hold the start gear ([`powershift_control::hold::HoldGear`]).
+    Hold,
+}
+
+impl ControllerKind {
+    /// The name used in scenario files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Hold => "hold",
+        }
+    }
+    const ALL: [ControllerKind; 1] = [ControllerKind::Hold];
+}
+
+/// A validated scenario, every value resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name (from `name`, or the file stem).
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Name of the machine preset the parameters started from.
+    pub machine_preset: String,
+    /// Machine parameters after the overrides.
+    pub machine: MachineParams,
+    /// Road.
+    pub road: Road,
+    /// Initial vehicle speed \[m/s\].
+    pub start_speed_m_s: f64,
+    /// Initially engaged gear.
+    pub start_gear: Gear,
+    /// Drive-torque demand at the wheels \[N·m\] over time.
+    pub demand: Signal,
+    /// Shift request, if any.
+    pub shift: Option<ShiftRequest>,
+    /// Controller and its settings.
+    pub controller: ControllerSpec,
+    /// Length of the run \[s\].
+    pub duration_s: f64,
+    /// Longest integration step \[s\].
+    pub max_step_s: f64,
+}
+
+/// A request to change gear at a given time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShiftRequest {
+    /// When \[s\].
+    pub at_s: f64,
+    /// To which gear.
+    pub to_gear: Gear,
+}
+
+/// The controller of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerSpec {
+    /// Which controller.
+    pub kind: ControllerKind,
+    /// Its sample period \[s\].
+    pub period_s: f64,
+    /// Hold controller: add the motor-inertia term to the motor command.
+    pub inertia_compensation: bool,
+}
+
+/// Allowed controller period \[s\].
+pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
+/// Allowed run length \[s\].
+pub const DURATION_RANGE: Range = Range::open_closed(0.0, 86_400.0);
+/// Allowed initial speed \[m/s\].
+pub const SPEED_RANGE: Range = Range::closed(-20.0, 60.0);
+/// Allowed drive-torque demand \[N·m\].
+pub const DEMAND_RANGE: Range = Range::closed(-1e7, 1e7);
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: Option<String>,
+    description: Option<String>,
+    #[serde(default)]
+    machine: toml::Table,
+    #[serde(default)]
+    road: RoadSection,
+    #[serde(default)]
+    start: StartSection,
+    demand: Option<DemandSection>,
+    shift: Option<ShiftSection>,
+    #[serde(default)]
+    controller: ControllerSection,
+    sim: Option<SimSection>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RoadSection {
+    #[serde(default)]
+    grade_percent: f64,
+    #[serde(default = "default_rolling")]
+    rolling_resistance: f64,
+}
+
+fn default_rolling() -> f64 {
+    Road::default().rolling_resistance
+}
+
+impl Default for RoadSection {
+    fn default() -> Self {
+        Self {
+            grade_percent: 0.0,
+            rolling_resistance: default_rolling(),
+        }
+    }
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct StartSection {
+    #[serde(default)]
+    speed_m_s: f64,
+    gear: Option<i64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DemandSection {
+    drive_torque_nm: Signal,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShiftSection {
+    at_s: f64,
+    to_gear: i64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerSection {
+    #[serde(default = "default_kind")]
+    kind: String,
+    #[serde(default = "default_period")]
+    period_s: f64,
+    inertia_compensation: Option<bool>,
+}
+
+fn default_kind() -> String {
+    ControllerKind::Hold.name().to_string()
+}
+fn default_period() -> f64 {
+    1e-3
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            kind: default_kind(),
+            period_s: default_period(),
+            inertia_compensation: None,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SimSection {
+    duration_s: f64,
+    max_step_s: Option<f64>,
+}
+
+/// Default preset when `[machine] preset` is absent.
+pub const DEFAULT_PRESET: &str = "wheel-loader-10t";
+/// Default longest integration step \[s\] (capped at the controller period).
+pub const DEFAULT_MAX_STEP_S: f64 = 1e-3;
+
+impl Scenario {
+    /// Loads a scenario file and applies `--set key=value` overrides.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Self::from_toml_str(&text, &stem, sets)
+    }
+
+    /// Parses scenario text; `default_name` names it when the file has no `name`.
+    pub fn from_toml_str(text: &str, default_name: &str, sets: &[String]) -> Result<Scenario> {
+        let mut table: toml::Table = toml::from_str(text)
+            .map_err(|e| ScenarioError::Syntax(e.to_string().trim_end().to_string()))?;
+        for s in sets {
+            apply_set(&mut table, s)?;
+        }
+        let file: File = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(classify_serde_error)?;
+        file.resolve(default_name)
+    }
+}
+
+impl File {
+    fn resolve(self, default_name: &str) -> Result<Scenario> {
+        let (machine_preset, machine) = resolve_machine(&self.machine)?;
+        check("road.grade_percent", self.road.grade_percent, GRADE_RANGE)?;
+        check(
+            "road.rolling_resistance",
+            self.road.rolling_resistance,
+            ROLLING_RANGE,
+        )?;
+        let road = Road {
+            grade_percent: self.road.grade_percent,
+            rolling_resistance: self.road.rolling_resistance,
+        };
+        check("start.speed_m_s", self.start.speed_m_s, SPEED_RANGE)?;
+        let start_gear = gear("start.gear", self.start.gear.unwrap_or(1))?;
+        let omega_m =
+            machine.total_ratio(start_gear) * self.start.speed_m_s / machine.wheel_radius_m;
+        if omega_m.abs() > machine.motor_speed_max_rad_s {
+            return Err(ScenarioError::OutOfRange {
+                field: "start.speed_m_s".into(),
+                value: self.start.speed_m_s,
+                allowed: format!(
+                    "[{:.3}, {:.3}] in gear {} (the motor would turn at {omega_m:.1} rad/s, above machine.motor_speed_max_rad_s = {})",
+                    -machine.motor_speed_max_rad_s * machine.wheel_radius_m
+                        / machine.total_ratio(start_gear),
+                    machine.motor_speed_max_rad_s * machine.wheel_radius_m
+                        / machine.total_ratio(start_gear),
+                    start_gear.number(),
+                    machine.motor_speed_max_rad_s
+                ),
+            });
+        }
+        let demand = self
+            .demand
+            .ok_or_else(|| ScenarioError::Missing("demand.drive_torque_nm".into()))?;
+        demand
+            .drive_torque_nm
+            .validate("demand.drive_torque_nm", DEMAND_RANGE)?;
+        let sim = self
+            .sim
+            .ok_or_else(|| ScenarioError::Missing("sim.duration_s".into()))?;
+        check("sim.duration_s", sim.duration_s, DURATION_RANGE)?;
+        let c = self.controller;
+        let kind = ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == c.kind)
+            .ok_or_else(|| ScenarioError::Form {
+                path: "controller.kind".into(),
+                message: format!(
+                    "unknown controller {:?}; the kinds are: {}",
+                    c.kind,
+                    ControllerKind::ALL.map(|k| k.name()).join(", ")
+                ),
+            })?;
+        check("controller.period_s", c.period_s, PERIOD_RANGE)?;
+        let max_step_s = sim.max_step_s.unwrap_or(DEFAULT_MAX_STEP_S.min(c.period_s));
+        check(
+            "sim.max_step_s",
+            max_step_s,
+            Range::closed(1e-7, c.period_s),
+        )?;
+        let shift = match self.shift {
+            None => None,
+            Some(s) => {
+                check("shift.at_s", s.at_s, Range::closed(0.0, sim.duration_s))?;
+                Some(ShiftRequest {
+                    at_s: s.at_s,
+                    to_gear: gear("shift.to_gear", s.to_gear)?,
+                })
+            }
+        };
+        Ok(Scenario {
+            name: self.name.unwrap_or_else(|| default_name.to_string()),
+            description: self.description.unwrap_or_default(),
+            machine_preset,
+            machine,
+            road,
+            start_speed_m_s: self.start.speed_m_s,
+            start_gear,
+            demand: demand.drive_torque_nm,
+            shift,
+            controller: ControllerSpec {
+                kind,
+                period_s: c.period_s,
+                inertia_compensation: c.inertia_compensation.unwrap_or(true),
+            },
+            duration_s: sim.duration_s,
+            max_step_s,
+        })
+    }
+}
+
+fn resolve_machine(t: &toml::Table) -> Result<(String, MachineParams)> {
+    let name = match t.get("preset") {
+        None => DEFAULT_PRESET.to_string(),
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(v) => {
+            return Err(ScenarioError::Form {
+                path: "machine.preset".into(),
+                message: format!("expected a preset name (a string), found {v}"),
+            });
+        }
+    };
+    let mut p = preset(&name)
+        .ok_or_else(|| ScenarioError::Form {
+            path: "machine.preset".into(),
+            message: format!(
+                "unknown preset {name:?}; the presets are: {}",
+                powershift_plant::PRESETS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?
+        .params;
+    for (key, value) in t {
+        if key == "preset" {
+            continue;
+        }
+        let field = MachineParams::field(key).ok_or_else(|| ScenarioError::UnknownKey {
+            path: format!("machine.{key}"),
+            hint: format!(
+                "; the machine keys are: preset, {}",
+                FIELDS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
+            ),
+        })?;
+        let v = match value {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            other => {
+                return Err(ScenarioError::Form {
+                    path: format!("machine.{key}"),
+                    message: format!("expected a number in {}, found {other}", field.unit),
+                });
+            }
+        };
+        (field.set)(&mut p, v);
+    }
+    p.validate().map_err(|e| match e {
+        powershift_plant::ParamError::OutOfRange {
+            field,
+            value,
+            range,
+        } => ScenarioError::OutOfRange {
+            field: format!("machine.{field}"),
+            value,
+            allowed: range.to_string(),
+        },
+        powershift_plant::ParamError::Relation { field, value, rule } => {
+            ScenarioError::OutOfRange {
+                field: format!("machine.{field}"),
+                value,
+                allowed: format!("values where {rule}"),
+            }
+        }
+    })?;
+    Ok((name, p))
+}
+
+/// Checks `value` against `range`, naming `field` in the error.
+pub(crate) fn check(field: &str, value: f64, range: Range) -> Result<()> {
+    if range.contains(value) {
+        Ok(())
+    } else {
+        Err(ScenarioError::OutOfRange {
+            field: field.into(),
+            value,
+            allowed: range.to_string(),
+        })
+    }
+}
+
+fn gear(field: &str, n: i64) -> Result<Gear> {
+    Gear::from_number(n).ok_or_else(|| ScenarioError::OutOfRange {
+        field: field.into(),
+        value: n as f64,
+        allowed: "{1, 2} (the transmission has gears 1 and 2)".into(),
+    })
+}
+
+fn classify_serde_error(e: serde_path_to_error::Error<toml::de::Error>) -> ScenarioError {
+    let path = e.path().to_string();
+    let inner = e.into_inner();
+    let msg = inner.message().to_string();
+    if let Some(rest) = msg.strip_prefix("unknown field `") {
+        let (key, hint) = rest.split_once('`').unwrap_or((rest, ""));
+        let parent = path.rsplit_once('.').map(|(p, _)| p).unwrap_or("");
+        let full = if path.ends_with(key) {
+            path.clone()
+        } else if path == "." || path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{path}.{key}")
+        };
+        let _ = parent;
+        let hint = hint.trim_start_matches(',').trim();
+        let hint = if hint.is_empty() {
+            String::new()
+        } else {
+            format!("; {hint}")
+        };
+        return ScenarioError::UnknownKey { path: full, hint };
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        let key = rest.split('`').next().unwrap_or(rest);
+        let full = if path == "." || path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{path}.{key}")
+        };
+        return ScenarioError::Missing(full);
+    }
+    ScenarioError::Form { path, message: msg }
+}
+
+/// Applies one `--set key.path=value` to the table. The value is read as a TOML value
+/// (`3.5`, `true`, `"text"`, `[[0, 1], [2, 3]]`); a bare word is taken as a string.
+fn apply_set(table: &mut toml::Table, arg: &str) -> Result<()> {
+    let err = |message: String| ScenarioError::Set {
+        arg: arg.to_string(),
+        message,
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| err("expected key=value".into()))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+        return Err(err("the key is empty or has an empty part".into()));
+    }
+    let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").ok_or_else(|| err("no value".into()))?,
+        Err(_)
+            if !raw.trim().is_empty()
+                && raw
+                    .trim()
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || "-_".contains(c)) =>
+        {
+            toml::Value::String(raw.trim().to_string())
+        }
+        Err(e) => {
+            return Err(err(format!(
+                "the value is not a TOML value: {}",
+                e.message()
+            )));
+        }
+    };
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    let mut cur = table;
+    for (i, part) in parts.iter().enumerate() {
+        if i + 1 == parts.len() {
+            cur.insert(part.to_string(), value);
+            return Ok(());
+        }
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(err(format!("`{}` is not a table", parts[..=i].join(".")))),
+        };
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// Every value the run used, machine parameters included, as JSON (keys in a fixed order).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut machine = serde_json::Map::new();
+        machine.insert("preset".into(), self.machine_preset.clone().into());
+        for f in FIELDS {
+            machine.insert(f.name.into(), (f.get)(&self.machine).into());
+        }
+        machine.insert("derived_j_v_kg_m2".into(), self.machine.j_v_kg_m2().into());
+        let shift = match &self.shift {
+            None => serde_json::Value::Null,
+            Some(s) => serde_json::json!({ "at_s": s.at_s, "to_gear": s.to_gear.number() }),
+        };
+        serde_json::json!({
+            "name": self.name,
+            "description": self.description,
+            "machine": machine,
+            "road": {
+                "grade_percent": self.road.grade_percent,
+                "rolling_resistance": self.road.rolling_resistance,
+            },
+            "start": { "speed_m_s": self.start_speed_m_s, "gear": self.start_gear.number() },
+            "demand": { "drive_torque_nm": self.demand.to_json() },
+            "shift": shift,
+            "controller": {
+                "kind": self.controller.kind.name(),
+                "period_s": self.controller.period_s,
+                "inertia_compensation": self.controller.inertia_compensation,
+            },
+            "sim": { "duration_s": self.duration_s, "max_step_s": self.max_step_s },
+        })
+    }
+}
