@@ -134,7 +134,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         sc.controller.period_s * 1e3,
         r.final_time_s,
         r.samples,
-        r.events
+        r.event_count
     );
     println!(
         "  end: {:.3} m/s in gear {}; highest motor speed {:.1} rad/s (limit {:.1}){}",

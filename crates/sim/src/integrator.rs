@@ -89,8 +89,9 @@ pub fn rk4_step<const N: usize, const M: usize, S: HybridSystem<N, M>>(
 }
 
 /// Integrates `sys` from `t0` to `t1` in equal sub-steps no longer than `max_step`, handling
-/// every event on the way. The model's inputs must be smooth on `[t0, t1]` (a controller
-/// sample), which is why the caller advances one sample at a time.
+/// every event on the way; `on_event` is called after each event update with its time. The
+/// model's inputs must be smooth on `[t0, t1]` (a controller sample), which is why the caller
+/// advances one sample at a time.
 pub fn advance<const N: usize, const M: usize, S: HybridSystem<N, M>>(
     sys: &mut S,
     x: &mut [f64; N],
@@ -98,6 +99,7 @@ pub fn advance<const N: usize, const M: usize, S: HybridSystem<N, M>>(
     t1: f64,
     max_step: f64,
     stats: &mut Stats,
+    on_event: &mut dyn FnMut(f64, &S, &[f64; N]),
 ) -> Result<(), IntegrationError> {
     let span = t1 - t0;
     if span <= 0.0 {
@@ -113,7 +115,7 @@ pub fn advance<const N: usize, const M: usize, S: HybridSystem<N, M>>(
         } else {
             t0 + span * ((i + 1) as f64) / (n as f64)
         };
-        step_with_events(sys, x, ta, tb, stats)?;
+        step_with_events(sys, x, ta, tb, stats, on_event)?;
     }
     Ok(())
 }
@@ -124,6 +126,7 @@ fn step_with_events<const N: usize, const M: usize, S: HybridSystem<N, M>>(
     ta: f64,
     tb: f64,
     stats: &mut Stats,
+    on_event: &mut dyn FnMut(f64, &S, &[f64; N]),
 ) -> Result<(), IntegrationError> {
     let mut t = ta;
     let mut events = 0;
@@ -170,6 +173,7 @@ fn step_with_events<const N: usize, const M: usize, S: HybridSystem<N, M>>(
                 }
                 check_finite(x, t)?;
                 sys.event_update(t, x);
+                on_event(t, sys, x);
                 stats.events += 1;
                 events += 1;
                 if events > MAX_EVENTS_PER_STEP {
@@ -272,7 +276,7 @@ mod tests {
         let mut sys = Oscillator { events: vec![] };
         let mut x = [1.0, 0.0];
         let mut st = Stats::default();
-        advance(&mut sys, &mut x, 0.0, 2.0, h, &mut st).unwrap();
+        advance(&mut sys, &mut x, 0.0, 2.0, h, &mut st, &mut |_, _, _| {}).unwrap();
         (x[0], sys.events[0])
     }
 
@@ -313,7 +317,16 @@ mod tests {
     fn a_mode_that_never_settles_is_an_error_not_a_hang() {
         let mut sys = Immediate(0);
         let mut x = [0.0];
-        let err = advance(&mut sys, &mut x, 0.0, 1e-3, 1e-3, &mut Stats::default()).unwrap_err();
+        let err = advance(
+            &mut sys,
+            &mut x,
+            0.0,
+            1e-3,
+            1e-3,
+            &mut Stats::default(),
+            &mut |_, _, _| {},
+        )
+        .unwrap_err();
         assert!(matches!(err, IntegrationError::EventStorm { .. }));
     }
 }

@@ -15,7 +15,7 @@ use powershift_plant::model::{
     IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
     IDX_E_THROUGHPUT,
 };
-use powershift_plant::{Plant, State};
+use powershift_plant::{ClutchMode, Modes, Plant, State, VehicleMode};
 use serde::Serialize;
 
 /// Running figures gathered sample by sample.
@@ -75,8 +75,10 @@ pub struct RunSummary {
     pub energy: EnergyBooks,
     /// Samples written (including `t = 0`).
     pub samples: usize,
-    /// Events handled by the integrator (lock-ups, break-aways, stops).
-    pub events: u64,
+    /// Events handled by the integrator, including those that left every mode as it was.
+    pub event_count: u64,
+    /// Every change of a contact's mode, in time order.
+    pub events: Vec<ModeEvent>,
     /// RK4 steps taken, event location included.
     pub rk4_steps: u64,
     /// Time of the last sample \[s\].
@@ -130,7 +132,14 @@ impl Metrics {
     }
 
     /// Closes the books on the final state `x`.
-    pub fn finish(&self, plant: &Plant, x: &State, stats: &Stats, n: usize) -> RunSummary {
+    pub fn finish(
+        &self,
+        plant: &Plant,
+        x: &State,
+        stats: &Stats,
+        n: usize,
+        events: Vec<ModeEvent>,
+    ) -> RunSummary {
         let books = energy_books(plant, x, self.kinetic0_j);
         let lt = plant.lock_transitions();
         RunSummary {
@@ -146,7 +155,8 @@ impl Metrics {
             },
             energy: books,
             samples: n + 1,
-            events: stats.events,
+            event_count: stats.events,
+            events,
             rk4_steps: stats.rk4_steps,
             final_time_s: self.last_t_s,
             final_speed_m_s: self.last_speed_m_s,
@@ -180,5 +190,69 @@ pub fn energy_books(plant: &Plant, x: &State, kinetic0_j: f64) -> EnergyBooks {
             - b.final_drive_loss_j
             - b.resistance_work_j,
         ..b
+    }
+}
+
+/// A change of one contact's mode at an event.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeEvent {
+    /// Event time \[s\].
+    pub t_s: f64,
+    /// `clutch1`, `clutch2` or `vehicle`.
+    pub contact: &'static str,
+    /// `lock-up`, `break-away`, `slip-reversal` for a clutch; `stop`, `start`, `reversal`
+    /// for the vehicle.
+    pub change: &'static str,
+}
+
+/// Collects [`ModeEvent`]s by comparing the modes before and after each event.
+#[derive(Debug, Clone, Default)]
+pub struct EventLog {
+    last: Option<Modes>,
+    /// The events so far.
+    pub events: Vec<ModeEvent>,
+}
+
+impl EventLog {
+    /// Sets the modes the run starts from.
+    pub fn reset(&mut self, m: Modes) {
+        self.last = Some(m);
+    }
+
+    /// Records what changed at an event at `t_s` that left the modes `m`, with clutch
+    /// capacities `capacity_nm` at that instant. A slip reversal of an empty clutch (zero
+    /// capacity, so zero torque) is not recorded: it transmits nothing either way.
+    pub fn observe(&mut self, t_s: f64, m: Modes, capacity_nm: [f64; 2]) {
+        let Some(old) = self.last.replace(m) else {
+            return;
+        };
+        for (k, contact) in ["clutch1", "clutch2"].into_iter().enumerate() {
+            let change = match (old.clutch[k], m.clutch[k]) {
+                (ClutchMode::Slipping(_), ClutchMode::Stuck) => "lock-up",
+                (ClutchMode::Stuck, ClutchMode::Slipping(_)) => "break-away",
+                (ClutchMode::Slipping(a), ClutchMode::Slipping(b))
+                    if a != b && capacity_nm[k] > 0.0 =>
+                {
+                    "slip-reversal"
+                }
+                _ => continue,
+            };
+            self.events.push(ModeEvent {
+                t_s,
+                contact,
+                change,
+            });
+        }
+        let change = match (old.vehicle, m.vehicle) {
+            (VehicleMode::Rolling(_), VehicleMode::Held) => "stop",
+            (VehicleMode::Held, VehicleMode::Rolling(_)) => "start",
+            (VehicleMode::Rolling(a), VehicleMode::Rolling(b)) if a != b => "reversal",
+            _ => return,
+        };
+        self.events.push(ModeEvent {
+            t_s,
+            contact: "vehicle",
+            change,
+        });
     }
 }

@@ -10,7 +10,7 @@
 //! the state it would reach by holding that command, which avoids a start-up transient.
 
 use crate::integrator::{self, IntegrationError, Stats};
-use crate::metrics::{Metrics, RunSummary};
+use crate::metrics::{EventLog, Metrics, RunSummary};
 use crate::recorder::{Recorder, TraceRow};
 use crate::scenario::{ControllerKind, Scenario};
 use powershift_control::hold::HoldConfig;
@@ -93,6 +93,7 @@ pub fn simulate_with(
     let n = sample_count(sc);
     let mut stats = Stats::default();
     let mut metrics = Metrics::new(&plant, &x);
+    let mut events = EventLog::default();
 
     let demand = |t: f64| Demand {
         drive_torque_nm: sc.demand.value(t),
@@ -100,6 +101,7 @@ pub fn simulate_with(
     };
     let (mut cmd, mut tel) = ctrl.step(&measure(0.0, &x), &demand(0.0));
     plant.start(0.0, &mut x, &cmd)?;
+    events.reset(plant.modes());
     for k in 0..=n {
         let t = k as f64 * period;
         if k > 0 {
@@ -120,9 +122,12 @@ pub fn simulate_with(
             (k + 1) as f64 * period,
             sc.max_step_s,
             &mut stats,
+            &mut |t_ev, p: &Plant, xe| {
+                events.observe(t_ev, p.modes(), p.inputs(t_ev, xe).capacity_nm)
+            },
         )?;
     }
-    Ok(metrics.finish(&plant, &x, &stats, n))
+    Ok(metrics.finish(&plant, &x, &stats, n, events.events))
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.
