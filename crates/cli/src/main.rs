@@ -25,7 +25,7 @@ enum Command {
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Output folder [default: out/<scenario name>].
+        /// Output folder [default: out/NAME, NAME the scenario's name].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Overwrite existing outputs.

@@ -11,12 +11,18 @@ use powershift_control::Command;
 const T_M: f64 = 200.0;
 
 fn hold_command(_t: f64) -> Command {
-    Command { motor_torque_nm: T_M, capacity_nm: [1500.0, 0.0] }
+    Command {
+        motor_torque_nm: T_M,
+        capacity_nm: [1500.0, 0.0],
+    }
 }
 
 #[test]
 fn constant_torque_gives_the_paper_one_dof_acceleration_without_drag() {
-    let sc = scenario_with(UPHILL, &["machine.drag_coefficient=0.0", "sim.duration_s=2.0"]);
+    let sc = scenario_with(
+        UPHILL,
+        &["machine.drag_coefficient=0.0", "sim.duration_s=2.0"],
+    );
     let (_, rows) = run_scripted(&sc, hold_command);
     let m = &sc.machine;
     // Paper, 1-DOF system in gear 1: (J_v + J_m i_1² i_f² eta) dw_v = T_m i_1 i_f eta - T_v.
@@ -28,7 +34,11 @@ fn constant_torque_gives_the_paper_one_dof_acceleration_without_drag() {
     for row in &rows {
         let omega = 2.0 / m.wheel_radius_m + accel * row.t_s;
         assert!((row.omega_v_rad_s - omega).abs() < 1e-9, "t = {}", row.t_s);
-        assert!((row.omega_m_rad_s - r1 * omega).abs() < 1e-7, "w_m = R_1 w_v at t = {}", row.t_s);
+        assert!(
+            (row.omega_m_rad_s - r1 * omega).abs() < 1e-7,
+            "w_m = R_1 w_v at t = {}",
+            row.t_s
+        );
         assert!(row.locked[0] && !row.locked[1]);
     }
 }

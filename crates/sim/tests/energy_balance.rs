@@ -11,12 +11,31 @@ fn energy_books_close_through_slips_and_lock_ups() {
     let (r, rows) = run_scripted(&sc, slip_and_lock_script);
     // The script must really produce what this test is about.
     let lockups: Vec<_> = r.events.iter().filter(|e| e.change == "lock-up").collect();
-    let breaks: Vec<_> = r.events.iter().filter(|e| e.change == "break-away").collect();
-    assert!(lockups.iter().any(|e| e.contact == "clutch1"), "{:?}", r.events);
-    assert!(lockups.iter().any(|e| e.contact == "clutch2"), "{:?}", r.events);
+    let breaks: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.change == "break-away")
+        .collect();
+    assert!(
+        lockups.iter().any(|e| e.contact == "clutch1"),
+        "{:?}",
+        r.events
+    );
+    assert!(
+        lockups.iter().any(|e| e.contact == "clutch2"),
+        "{:?}",
+        r.events
+    );
     assert!(!breaks.is_empty(), "{:?}", r.events);
-    assert!(rows.iter().any(|row| !row.locked[0] && !row.locked[1]), "a 2-DOF phase");
-    assert!(r.friction_energy_j > 1000.0, "real slip work: {}", r.friction_energy_j);
+    assert!(
+        rows.iter().any(|row| !row.locked[0] && !row.locked[1]),
+        "a 2-DOF phase"
+    );
+    assert!(
+        r.friction_energy_j > 1000.0,
+        "real slip work: {}",
+        r.friction_energy_j
+    );
     assert!(r.energy_balance_rel_error < 1e-4, "{:?}", r.energy);
     // Friction heat is never negative: the clutch torque always opposes its slip.
     assert!(r.energy.clutch1_friction_j >= 0.0 && r.energy.clutch2_friction_j >= 0.0);
@@ -39,7 +58,12 @@ fn friction_heat_equals_the_integral_of_torque_times_slip() {
     // The trapezoidal estimate is only as good as 1 ms sampling across lock-up kinks.
     for k in 0..2 {
         let books = [r.energy.clutch1_friction_j, r.energy.clutch2_friction_j][k];
-        assert!((q[k] - books).abs() < 1e-3 * books.max(1.0), "clutch {}: {} vs {}", k + 1, q[k], books);
+        assert!(
+            (q[k] - books).abs() < 1e-3 * books.max(1.0),
+            "clutch {}: {} vs {}",
+            k + 1,
+            q[k],
+            books
+        );
     }
 }
-

@@ -20,7 +20,11 @@ fn stuck_torque_along_a_hold_run_is_eq_cp4_tc1_engage() {
         assert!(row.locked[0]);
         let (t_m, t_v) = (row.motor_torque_nm, row.resistance_torque_nm);
         let paper = (t_m * j_v + m.j_m_kg_m2 * t_v * r1) / (j_v + r1 * r1 * m.eta * m.j_m_kg_m2);
-        assert!((row.clutch_torque_nm[0] - paper).abs() < 1e-9 * paper.abs(), "t = {}", row.t_s);
+        assert!(
+            (row.clutch_torque_nm[0] - paper).abs() < 1e-9 * paper.abs(),
+            "t = {}",
+            row.t_s
+        );
         // And the drive torque is that clutch torque through gear 1 and the final drive.
         assert!((row.drive_torque_nm - m.eta * r1 * paper).abs() < 1e-8 * paper.abs());
     }
@@ -42,13 +46,22 @@ fn capacity_exactly_equal_to_the_needed_torque_neither_chatters_nor_drifts() {
     let sc = scenario(UPHILL);
     let t_m = equilibrium_torque(&sc);
     // In equilibrium dw_v = 0, so by eq. cp4_tc1_engage the clutch carries exactly T_m.
-    let (r, rows) =
-        run_scripted(&sc, |_| Command { motor_torque_nm: t_m, capacity_nm: [t_m, 0.0] });
+    let (r, rows) = run_scripted(&sc, |_| Command {
+        motor_torque_nm: t_m,
+        capacity_nm: [t_m, 0.0],
+    });
     assert!(r.lock_transitions.clutch1 <= 2, "{:?}", r.events);
     assert_eq!(r.lock_transitions.clutch1, 0, "{:?}", r.events);
     let last = rows.last().unwrap();
-    assert!((last.vehicle_speed_m_s - 2.0).abs() < 1e-9, "drift: {}", last.vehicle_speed_m_s);
-    assert!(rows.iter().all(|row| row.locked[0] && row.slip_rad_s[0] == 0.0));
+    assert!(
+        (last.vehicle_speed_m_s - 2.0).abs() < 1e-9,
+        "drift: {}",
+        last.vehicle_speed_m_s
+    );
+    assert!(
+        rows.iter()
+            .all(|row| row.locked[0] && row.slip_rad_s[0] == 0.0)
+    );
     assert!(r.friction_energy_j == 0.0);
 }
 
@@ -64,7 +77,10 @@ fn capacity_lowered_onto_the_needed_torque_through_the_actuator_lag_holds() {
     });
     assert!(r.lock_transitions.clutch1 <= 2, "{:?}", r.events);
     let last = rows.last().unwrap();
-    assert!((last.capacity_nm[0] - t_m).abs() < 1e-9 * t_m, "capacity settled on the torque");
+    assert!(
+        (last.capacity_nm[0] - t_m).abs() < 1e-9 * t_m,
+        "capacity settled on the torque"
+    );
     assert!((last.vehicle_speed_m_s - 2.0).abs() < 1e-6);
 }
 
@@ -79,5 +95,8 @@ fn capacity_a_little_below_the_needed_torque_breaks_away() {
     });
     assert_eq!(r.lock_transitions.clutch1, 1, "{:?}", r.events);
     let last = rows.last().unwrap();
-    assert!(!last.locked[0] && last.slip_rad_s[0] > 0.0, "the motor runs ahead of gear 1");
+    assert!(
+        !last.locked[0] && last.slip_rad_s[0] > 0.0,
+        "the motor runs ahead of gear 1"
+    );
 }

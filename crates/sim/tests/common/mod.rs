@@ -1,7 +1,9 @@
 //! Helpers shared by the physics tests: scenarios from TOML snippets and scripted controllers.
 #![allow(dead_code)]
 
-use powershift_control::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
+use powershift_control::{
+    Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
+};
 use powershift_sim::Scenario;
 use powershift_sim::metrics::RunSummary;
 use powershift_sim::recorder::{MemoryRecorder, TraceRow};
@@ -88,5 +90,8 @@ pub fn slip_and_lock_script(t: f64) -> Command {
         ramp(t, 0.8, 1.0, 120.0, 1500.0).min(ramp(t, 1.3, 1.7, 1500.0, 0.0))
     };
     let c2 = ramp(t, 1.3, 1.7, 0.0, 700.0);
-    Command { motor_torque_nm: 300.0, capacity_nm: [c1, c2] }
+    Command {
+        motor_torque_nm: 300.0,
+        capacity_nm: [c1, c2],
+    }
 }

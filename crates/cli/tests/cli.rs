@@ -1,0 +1,164 @@
+//! The `powershift` command as a user types it.
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn powershift() -> Command {
+    let mut c = Command::cargo_bin("powershift").unwrap();
+    c.current_dir(repo());
+    c
+}
+
+/// The trace columns the foundation issue fixes, in order.
+const COLUMNS: &str = "t_s,gear,phase,omega_m_rad_s,omega_v_rad_s,slip1_rad_s,slip2_rad_s,\
+motor_torque_cmd_nm,motor_torque_nm,clutch1_capacity_cmd_nm,clutch2_capacity_cmd_nm,\
+clutch1_capacity_nm,clutch2_capacity_nm,clutch1_torque_nm,clutch2_torque_nm,clutch1_locked,\
+clutch2_locked,drive_torque_nm,drive_torque_demand_nm,resistance_torque_nm,vehicle_speed_m_s,\
+vehicle_accel_m_s2";
+
+fn run_into(scenario: &str, dir: &Path) -> String {
+    let out = powershift()
+        .args(["run", scenario, "--out"])
+        .arg(dir)
+        .assert()
+        .success();
+    String::from_utf8(out.get_output().stdout.clone()).unwrap()
+}
+
+#[test]
+fn run_writes_trace_and_summary_and_says_where() {
+    let tmp = tempfile::tempdir().unwrap();
+    let stdout = run_into("scenarios/hold-uphill.toml", tmp.path());
+    assert!(
+        stdout.contains("trace.csv") && stdout.contains("summary.json"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("energy balance error"), "{stdout}");
+    let trace = std::fs::read_to_string(tmp.path().join("trace.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    assert!(header.starts_with(COLUMNS), "{header}");
+    // 3 s at 1 ms: 3001 samples including t = 0.
+    assert_eq!(trace.lines().count(), 1 + 3001);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["scenario"]["machine"]["preset"], "wheel-loader-10t");
+    assert_eq!(summary["scenario"]["machine"]["j_m_kg_m2"], 1.5);
+    assert_eq!(summary["scenario"]["road"]["grade_percent"], 10.0);
+    assert!(summary["energy_balance_rel_error"].as_f64().unwrap() < 1e-4);
+    assert!(summary["friction_energy_j"].is_number());
+    assert!(summary["lock_transitions"]["clutch1"].is_u64());
+    assert!(summary["lock_transitions"]["clutch2"].is_u64());
+}
+
+#[test]
+fn two_runs_are_byte_identical() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for s in [
+        "scenarios/hold-uphill.toml",
+        "scenarios/standstill-start.toml",
+    ] {
+        run_into(s, a.path());
+        powershift()
+            .args(["run", s, "--force", "--out"])
+            .arg(b.path())
+            .assert()
+            .success();
+        for f in ["trace.csv", "summary.json"] {
+            let x = std::fs::read(a.path().join(f)).unwrap();
+            let y = std::fs::read(b.path().join(f)).unwrap();
+            assert!(x == y, "{s}: {f} differs between runs");
+        }
+        std::fs::remove_file(a.path().join("trace.csv")).unwrap();
+        std::fs::remove_file(a.path().join("summary.json")).unwrap();
+    }
+}
+
+#[test]
+fn existing_outputs_are_kept_unless_forced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let trace = tmp.path().join("trace.csv");
+    std::fs::write(&trace, "mine").unwrap();
+    let out = powershift()
+        .args(["run", "scenarios/hold-uphill.toml", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(stderr.contains("--force"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&trace).unwrap(), "mine");
+    assert!(!tmp.path().join("summary.json").exists());
+    powershift()
+        .args(["run", "scenarios/hold-uphill.toml", "--force", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(&trace).unwrap().starts_with("t_s,"));
+}
+
+#[test]
+fn a_bad_scenario_fails_with_the_field_named_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = powershift()
+        .args([
+            "run",
+            "scenarios/hold-uphill.toml",
+            "--set",
+            "machine.eta=1.5",
+            "--out",
+        ])
+        .arg(tmp.path().join("o"))
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(
+        stderr.contains("`machine.eta` = 1.5 is outside the allowed range (0, 1]"),
+        "{stderr}"
+    );
+    assert!(!tmp.path().join("o").exists());
+}
+
+#[test]
+fn every_shipped_scenario_runs_and_closes_its_energy_books() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for entry in std::fs::read_dir(repo().join("scenarios")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let dir = tmp.path().join(p.file_stem().unwrap());
+            powershift()
+                .arg("run")
+                .arg(&p)
+                .arg("--out")
+                .arg(&dir)
+                .assert()
+                .success();
+            let s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                    .unwrap();
+            let err = s["energy_balance_rel_error"].as_f64().unwrap();
+            assert!(err < 1e-4, "{}: {err}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 2);
+}
+
+#[test]
+fn check_prints_the_resolved_scenario() {
+    let out = powershift()
+        .args([
+            "check",
+            "scenarios/standstill-start.toml",
+            "--set",
+            "road.grade_percent=7",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(v["road"]["grade_percent"], 7.0);
+    assert_eq!(v["machine"]["clutch_capacity_max_nm"], 1500.0);
+}
