@@ -54,7 +54,16 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Each error's text already carries its cause; print a cause only when it adds
+            // something.
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("error: {msg}");
             ExitCode::FAILURE
         }
     }
@@ -69,7 +78,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             sets,
         } => {
             let sc = load(&scenario, &sets)?;
-            let dir = out.unwrap_or_else(|| Path::new("out").join(&sc.name));
+            let dir = out.unwrap_or_else(|| Path::new("out").join(folder_name(&sc.name)));
             let files = run_to_dir(&sc, &dir, force)?;
             print_summary(&scenario, &sc, &files);
             Ok(())
@@ -164,4 +173,24 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
     );
     println!("  wrote {} ({} rows)", files.trace.display(), r.samples);
     println!("        {}", files.summary.display());
+}
+
+/// A folder name from a scenario name: letters, digits, `-`, `_` and `.` kept, anything else
+/// replaced by `_`, so that a name can never point outside `out/`.
+fn folder_name(name: &str) -> String {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if clean.is_empty() || clean.chars().all(|c| c == '.') {
+        "run".to_string()
+    } else {
+        clean
+    }
 }

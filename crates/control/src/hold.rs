@@ -67,10 +67,9 @@ pub struct HoldGear {
 impl Controller for HoldGear {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
         let mut tel = Telemetry {
-            phase: Phase::Drive,
-            gear: self.gear,
-            reason: Reason::None,
             accel_v_est_rad_s2: self.accel.rate(),
+            demand_tracked_nm: d.drive_torque_nm,
+            ..Telemetry::drive(self.gear)
         };
         if !(m.t_s.is_finite() && m.omega_m_rad_s.is_finite() && m.omega_v_rad_s.is_finite()) {
             tel.phase = Phase::Safe;

@@ -7,14 +7,23 @@
 //! [`Telemetry`]. Time passes in explicitly; there is no clock, no I/O and no heap, so the same
 //! code runs in simulation, in replay and on a transmission control unit.
 //!
-//! Configurations are validated once into a runtime form (see [`hold::HoldConfig::build`]).
+//! Configurations are validated once into a runtime form (for example
+//! [`paper::PaperConfig::build`]).
 //!
 //! Controllers here:
+//! * [`paper::PaperController`]: the paper's power-shift controller (phase selector and torque
+//!   generator, upshift torque and inertia phases, downshift phases P0–P4);
+//! * [`openloop::OpenLoop`]: a conventional open-loop overlapping shift, the baseline;
 //! * [`hold::HoldGear`]: holds the engaged gear and tracks the drive-torque demand.
 #![cfg_attr(not(test), no_std)]
 
+pub mod actuators;
+pub mod detect;
 pub mod estimate;
 pub mod hold;
+pub mod limits;
+pub mod openloop;
+pub mod paper;
 
 pub use powershift_plant::{ActuatorCommand as Command, Gear};
 
@@ -39,47 +48,85 @@ pub struct Demand {
     pub target_gear: Option<Gear>,
 }
 
-/// Phase of a controller, as the phase selector names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Phase {
-    /// Driving in gear, one clutch clamped.
-    Drive,
-    /// Inputs implausible: the controller holds a safe output.
-    Safe,
+macro_rules! named_enum {
+    ($(#[$m:meta])* $name:ident { $( $(#[$vm:meta])* $v:ident => $s:literal, )* }) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum $name { $( $(#[$vm])* $v, )* }
+        impl $name {
+            /// Every value, in declaration order.
+            pub const ALL: &'static [$name] = &[$($name::$v),*];
+            /// Short name used in traces and reports.
+            pub const fn name(self) -> &'static str {
+                match self { $( $name::$v => $s, )* }
+            }
+            /// Integer code (the declaration index), for FFI and FMI.
+            pub const fn code(self) -> u32 {
+                self as u32
+            }
+        }
+    };
 }
 
-impl Phase {
-    /// Short name used in traces and reports.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Phase::Drive => "drive",
-            Phase::Safe => "safe",
-        }
+named_enum! {
+    /// Phase of a controller, as its phase selector names it.
+    Phase {
+        /// Driving in gear, one clutch clamped.
+        Drive => "drive",
+        /// Upshift torque phase: the off-going clutch is brought down to its tracking capacity.
+        TorqueRelease => "torque-release",
+        /// Upshift torque phase: the motor makes the off-going clutch slip a little.
+        TorqueSlip => "torque-slip",
+        /// Upshift torque phase: the torque is handed over from the off-going to the oncoming clutch.
+        TorqueHandover => "torque-handover",
+        /// Upshift inertia phase: fast reduction of the oncoming clutch's slip.
+        InertiaFast => "inertia-fast",
+        /// Upshift inertia phase: controlled (critically damped) reduction of the slip.
+        InertiaSmooth => "inertia-smooth",
+        /// Upshift inertia phase: forced engagement through zero slip.
+        InertiaForced => "inertia-forced",
+        /// Downshift P0, first fast phase: the motor speeds up toward the low gear.
+        P0FirstFast => "p0-first-fast",
+        /// Downshift P1, first smooth phase: critically damped approach to a small positive slip.
+        P1FirstSmooth => "p1-first-smooth",
+        /// Downshift P2, second fast phase: cross-shift, then fast reduction of the slip.
+        P2SecondFast => "p2-second-fast",
+        /// Downshift P3, second smooth phase: critically damped approach to zero slip.
+        P3SecondSmooth => "p3-second-smooth",
+        /// Downshift P4, forcibly engaged phase.
+        P4Forced => "p4-forced",
+        /// After lock-up: the oncoming clutch is raised to its clamp capacity.
+        Clamp => "lockup-clamp",
+        /// Open-loop baseline: overlapping capacity ramps.
+        Overlap => "overlap",
+        /// Open-loop baseline: synchronisation by clutch overpressure.
+        Sync => "sync",
+        /// Inputs implausible: the controller holds a safe output.
+        Safe => "safe",
     }
 }
 
-/// Why the controller did what it did, when that is worth saying.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Reason {
-    /// Nothing to report.
-    None,
-    /// A shift was requested but this controller does not shift.
-    ShiftNotSupported,
-    /// A measurement was not finite; the last command is held.
-    MeasurementNotFinite,
-    /// The demand was not finite; the last command is held.
-    DemandNotFinite,
-}
-
-impl Reason {
-    /// Short name used in traces and reports.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Reason::None => "",
-            Reason::ShiftNotSupported => "shift-not-supported",
-            Reason::MeasurementNotFinite => "measurement-not-finite",
-            Reason::DemandNotFinite => "demand-not-finite",
-        }
+named_enum! {
+    /// Why the controller did what it did, when that is worth saying.
+    Reason {
+        /// Nothing to report.
+        None => "",
+        /// A shift was requested but this controller does not shift.
+        ShiftNotSupported => "shift-not-supported",
+        /// A measurement was not finite; the last command is held.
+        MeasurementNotFinite => "measurement-not-finite",
+        /// A measurement was outside its plausible range; the last command is held.
+        MeasurementImplausible => "measurement-implausible",
+        /// The demand was not finite; the last command is held.
+        DemandNotFinite => "demand-not-finite",
+        /// The downshift was refused: the motor would exceed its speed limit in the low gear.
+        DownshiftWouldOverspeed => "refused-downshift-overspeed",
+        /// The shift was refused: a power shift needs a positive drive-torque demand.
+        ShiftNeedsPositiveDemand => "refused-nonpositive-demand",
+        /// A new shift request arrived during a shift; it waits for the shift to end.
+        ShiftInProgress => "shift-in-progress",
+        /// The tracked drive torque is bounded by the motor's torque or power limit.
+        DemandBoundedByMotor => "demand-bounded-by-motor-limit",
     }
 }
 
@@ -88,12 +135,30 @@ impl Reason {
 pub struct Telemetry {
     /// Present phase.
     pub phase: Phase,
-    /// Gear the controller considers engaged.
+    /// Gear whose clutch carries the drive (the off-going gear until lock-up of the oncoming).
     pub gear: Gear,
     /// Why, if anything is worth saying.
     pub reason: Reason,
     /// The controller's own estimate of the wheel acceleration \[rad/s²\].
     pub accel_v_est_rad_s2: f64,
+    /// The controller's estimate of the rate of the controlled slip \[rad/s²\] (0 in drive).
+    pub slip_rate_est_rad_s2: f64,
+    /// The drive torque the controller tracks after its limits \[N·m\].
+    pub demand_tracked_nm: f64,
+}
+
+impl Telemetry {
+    /// Telemetry in drive in `gear`, with nothing to report.
+    pub const fn drive(gear: Gear) -> Self {
+        Self {
+            phase: Phase::Drive,
+            gear,
+            reason: Reason::None,
+            accel_v_est_rad_s2: 0.0,
+            slip_rate_est_rad_s2: 0.0,
+            demand_tracked_nm: 0.0,
+        }
+    }
 }
 
 /// A controller stepped at a fixed period.

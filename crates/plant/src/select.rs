@@ -14,7 +14,7 @@
 //! a tolerance of `1e-9` relative ([`crate::dynamics::with_tolerance`]), so that a clutch
 //! commanded to exactly the torque it must carry does not chatter on rounding.
 
-use crate::dynamics::{Inputs, Solution, with_tolerance};
+use crate::dynamics::{Inputs, Solution, TORQUE_TOL_ABS_NM, with_tolerance};
 use crate::model::{IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
 use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 
@@ -63,8 +63,20 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     }
 
     let inp = plant.inputs(t_s, x);
+    // An open clutch (no capacity) cannot stick: it would carry zero torque by accident of
+    // the equations, and leave a spurious break-away behind when anything moves.
+    let can_stick = |k: usize| d.peak * inp.capacity_nm[k] > TORQUE_TOL_ABS_NM;
     let clutch_opts = |k: usize| -> ([ClutchMode; 3], usize) {
-        if zero_c[k] {
+        if zero_c[k] && !can_stick(k) {
+            (
+                [
+                    ClutchMode::Slipping(Dir::Pos),
+                    ClutchMode::Slipping(Dir::Neg),
+                    ClutchMode::Slipping(Dir::Neg),
+                ],
+                2,
+            )
+        } else if zero_c[k] {
             (
                 [
                     ClutchMode::Stuck,

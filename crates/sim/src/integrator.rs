@@ -185,7 +185,7 @@ fn step_with_events<const N: usize, const M: usize, S: HybridSystem<N, M>>(
 }
 
 /// Finds the crossing of indicator `i` in `(0, h]` (as an offset from `t`), returning a point
-/// where the indicator is already negative (or exactly zero).
+/// where the indicator is already strictly negative.
 fn locate<const N: usize, const M: usize, S: HybridSystem<N, M>>(
     sys: &S,
     x: &[f64; N],
@@ -217,9 +217,8 @@ fn locate<const N: usize, const M: usize, S: HybridSystem<N, M>>(
         stats.rk4_steps += 1;
         sys.event_indicators(t + c, &xc, &mut g);
         let fc = g[i];
-        if fc == 0.0 {
-            return c;
-        }
+        // The returned point must have the indicator strictly negative, so that the event
+        // update sees the inconsistency it has to resolve; zero counts as not yet crossed.
         if fc < 0.0 {
             b = c;
             fb = fc;

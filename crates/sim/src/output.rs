@@ -66,6 +66,7 @@ pub fn run_to_dir(sc: &Scenario, dir: &Path, force: bool) -> Result<RunFiles, Ou
             }
         }
     }
+    let created = !dir.exists();
     fs::create_dir_all(dir).map_err(io(dir))?;
     let trace_tmp = dir.join(".trace.csv.tmp");
     let summary_tmp = dir.join(".summary.json.tmp");
@@ -87,6 +88,10 @@ pub fn run_to_dir(sc: &Scenario, dir: &Path, force: bool) -> Result<RunFiles, Ou
         Err(e) => {
             let _ = fs::remove_file(&trace_tmp);
             let _ = fs::remove_file(&summary_tmp);
+            if created {
+                // Leave no empty folder behind a failed run.
+                let _ = fs::remove_dir(dir);
+            }
             return Err(e);
         }
     };

@@ -6,14 +6,20 @@
 //! sees only [`Measurement`]: time, motor speed and output speed. Times are computed as
 //! `k · period`, never accumulated, so a run is bit-for-bit repeatable.
 //!
-//! At `t = 0` the actuators start at rest at the controller's first command: the machine is in
-//! the state it would reach by holding that command, which avoids a start-up transient.
+//! The run starts in equilibrium (notes, "Initial conditions"). Before `t = 0` the controller
+//! is stepped for [`SETTLE_S`] on the measurements of the steady motion the machine would
+//! have if it delivered the demand exactly (wheel acceleration `a* = (T_d*(0) - T_v)/J_v`, or
+//! standing still when it starts at standstill), so that its estimates have converged; at
+//! `t = 0` the actuators start at rest at its command. The controller sees only those
+//! measurements, never the plant's state.
 
 use crate::integrator::{self, IntegrationError, Stats};
 use crate::metrics::{EventLog, Metrics, RunSummary};
 use crate::recorder::{Recorder, TraceRow};
 use crate::scenario::{ControllerKind, Scenario};
 use powershift_control::hold::HoldConfig;
+use powershift_control::openloop::OpenLoopConfig;
+use powershift_control::paper::PaperConfig;
 use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
 use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
 use powershift_plant::{Plant, PlantError, State};
@@ -44,6 +50,10 @@ impl From<PlantError> for SimError {
 /// Any controller a scenario can name.
 #[derive(Debug, Clone)]
 pub enum AnyController {
+    /// The paper's controller.
+    Paper(powershift_control::paper::PaperController),
+    /// The open-loop baseline.
+    OpenLoop(powershift_control::openloop::OpenLoop),
     /// Hold the engaged gear.
     Hold(powershift_control::hold::HoldGear),
 }
@@ -51,16 +61,48 @@ pub enum AnyController {
 impl Controller for AnyController {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
         match self {
+            AnyController::Paper(c) => c.step(m, d),
+            AnyController::OpenLoop(c) => c.step(m, d),
             AnyController::Hold(c) => c.step(m, d),
         }
     }
 }
 
-/// Builds the controller a scenario names, with the scenario's machine as its model.
+/// The controller's model of the machine: the scenario's machine with the clutch friction
+/// gains at their nominal 1, since those gains describe a friction error the controller does
+/// not know.
+pub fn controller_model(sc: &Scenario) -> powershift_plant::MachineParams {
+    powershift_plant::MachineParams {
+        clutch1_gain: 1.0,
+        clutch2_gain: 1.0,
+        ..sc.machine
+    }
+}
+
+/// Builds the controller a scenario names, with [`controller_model`] as its model.
 pub fn build_controller(sc: &Scenario) -> Result<AnyController, SimError> {
-    match sc.controller.kind {
+    let c = &sc.controller;
+    let model = controller_model(sc);
+    let err = |e: &dyn std::fmt::Display| SimError::Controller(e.to_string());
+    match c.kind {
+        ControllerKind::Paper => PaperConfig {
+            gamma_21: c.gamma_21,
+            gamma_22: c.gamma_22,
+            ..PaperConfig::new(model, sc.start_gear, c.period_s)
+        }
+        .build()
+        .map(AnyController::Paper)
+        .map_err(|e| err(&e)),
+        ControllerKind::OpenLoop => OpenLoopConfig {
+            overlap_s: c.overlap_s,
+            overpressure: c.overpressure,
+            ..OpenLoopConfig::new(model, sc.start_gear, c.period_s)
+        }
+        .build()
+        .map(AnyController::OpenLoop)
+        .map_err(|e| err(&e)),
         ControllerKind::Hold => HoldConfig {
-            model: sc.machine,
+            model,
             gear: sc.start_gear,
             inertia_compensation: sc.controller.inertia_compensation,
         }
@@ -99,6 +141,7 @@ pub fn simulate_with(
         drive_torque_nm: sc.demand.value(t),
         target_gear: sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear),
     };
+    settle(sc, &plant, &x, ctrl);
     let (mut cmd, mut tel) = ctrl.step(&measure(0.0, &x), &demand(0.0));
     plant.start(0.0, &mut x, &cmd)?;
     events.reset(plant.modes());
@@ -128,6 +171,41 @@ pub fn simulate_with(
         )?;
     }
     Ok(metrics.finish(&plant, &x, &stats, n, events.events))
+}
+
+/// Length of the pre-roll that lets the controller's estimates converge before `t = 0` \[s\].
+pub const SETTLE_S: f64 = 0.2;
+
+/// Steps `ctrl` on the measurements of steady motion at the start conditions, for
+/// [`SETTLE_S`] up to (not including) `t = 0`.
+fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) {
+    let period = sc.controller.period_s;
+    let n = (SETTLE_S / period).round() as usize;
+    let omega_v0 = x[IDX_OMEGA_V];
+    let accel = if omega_v0 == 0.0 {
+        0.0
+    } else {
+        let res = plant.resistance();
+        let t_v = res.grade_nm + res.rolling_nm * omega_v0.signum() + res.aero_nm(omega_v0);
+        (sc.demand.value(0.0) - t_v) / plant.driveline().j_v
+    };
+    let ratio = plant.driveline().ratio[sc.start_gear.index()];
+    let d = Demand {
+        drive_torque_nm: sc.demand.value(0.0),
+        target_gear: None,
+    };
+    for j in 0..n {
+        let t = -((n - j) as f64) * period;
+        let omega_v = omega_v0 + accel * t;
+        ctrl.step(
+            &Measurement {
+                t_s: t,
+                omega_m_rad_s: ratio * omega_v,
+                omega_v_rad_s: omega_v,
+            },
+            &d,
+        );
+    }
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.

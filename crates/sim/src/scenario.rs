@@ -51,6 +51,16 @@ pub enum ScenarioError {
         /// The allowed range, in interval notation or words.
         allowed: String,
     },
+    /// A value that breaks a rule relating it to another value.
+    #[error("`{field}` = {value} breaks the rule: {rule}")]
+    Rule {
+        /// Dotted path of the key.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The rule.
+        rule: String,
+    },
     /// A required key is missing.
     #[error("missing key `{0}`")]
     Missing(String),
@@ -69,6 +79,10 @@ type Result<T> = std::result::Result<T, ScenarioError>;
 /// Kinds of controller a scenario can name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControllerKind {
+    /// The paper's power-shift controller ([`powershift_control::paper::PaperController`]).
+    Paper,
+    /// The conventional open-loop overlapping shift ([`powershift_control::openloop::OpenLoop`]).
+    OpenLoop,
     /// Hold the start gear ([`powershift_control::hold::HoldGear`]).
     Hold,
 }
@@ -77,10 +91,26 @@ impl ControllerKind {
     /// The name used in scenario files.
     pub const fn name(self) -> &'static str {
         match self {
+            ControllerKind::Paper => "paper",
+            ControllerKind::OpenLoop => "open-loop",
             ControllerKind::Hold => "hold",
         }
     }
-    const ALL: [ControllerKind; 1] = [ControllerKind::Hold];
+    /// Every kind.
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::Paper,
+        ControllerKind::OpenLoop,
+        ControllerKind::Hold,
+    ];
+
+    /// The settings a kind takes besides `kind` and `period_s`.
+    pub const fn settings(self) -> &'static [&'static str] {
+        match self {
+            ControllerKind::Paper => &["gamma_21", "gamma_22"],
+            ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
+            ControllerKind::Hold => &["inertia_compensation"],
+        }
+    }
 }
 
 /// A validated scenario, every value resolved.
@@ -130,6 +160,14 @@ pub struct ControllerSpec {
     pub period_s: f64,
     /// Hold controller: add the motor-inertia term to the motor command.
     pub inertia_compensation: bool,
+    /// Paper controller: `Γ2,1` \[rad/s²\].
+    pub gamma_21: f64,
+    /// Paper controller: `Γ2,2` \[rad/s²\].
+    pub gamma_22: f64,
+    /// Open-loop baseline: overlap time \[s\].
+    pub overlap_s: f64,
+    /// Open-loop baseline: overpressure factor \[-\].
+    pub overpressure: f64,
 }
 
 /// Allowed controller period \[s\].
@@ -210,10 +248,14 @@ struct ControllerSection {
     #[serde(default = "default_period")]
     period_s: f64,
     inertia_compensation: Option<bool>,
+    gamma_21: Option<f64>,
+    gamma_22: Option<f64>,
+    overlap_s: Option<f64>,
+    overpressure: Option<f64>,
 }
 
 fn default_kind() -> String {
-    ControllerKind::Hold.name().to_string()
+    ControllerKind::Paper.name().to_string()
 }
 fn default_period() -> f64 {
     1e-3
@@ -225,6 +267,10 @@ impl Default for ControllerSection {
             kind: default_kind(),
             period_s: default_period(),
             inertia_compensation: None,
+            gamma_21: None,
+            gamma_22: None,
+            overlap_s: None,
+            overpressure: None,
         }
     }
 }
@@ -323,6 +369,60 @@ impl File {
                 ),
             })?;
         check("controller.period_s", c.period_s, PERIOD_RANGE)?;
+        let given: [(&str, bool); 5] = [
+            ("inertia_compensation", c.inertia_compensation.is_some()),
+            ("gamma_21", c.gamma_21.is_some()),
+            ("gamma_22", c.gamma_22.is_some()),
+            ("overlap_s", c.overlap_s.is_some()),
+            ("overpressure", c.overpressure.is_some()),
+        ];
+        for (key, present) in given {
+            if present && !kind.settings().contains(&key) {
+                let owner = ControllerKind::ALL
+                    .into_iter()
+                    .find(|k| k.settings().contains(&key));
+                return Err(ScenarioError::Form {
+                    path: format!("controller.{key}"),
+                    message: format!(
+                        "a setting of controller kind {:?}, not of {:?}",
+                        owner.map(|k| k.name()).unwrap_or(""),
+                        kind.name()
+                    ),
+                });
+            }
+        }
+        let gamma_21 = c
+            .gamma_21
+            .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_21);
+        check(
+            "controller.gamma_21",
+            gamma_21,
+            powershift_control::paper::GAMMA_21_RANGE,
+        )?;
+        let gamma_22 = c
+            .gamma_22
+            .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22);
+        check(
+            "controller.gamma_22",
+            gamma_22,
+            powershift_control::paper::GAMMA_22_RANGE,
+        )?;
+        let overlap_s = c
+            .overlap_s
+            .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S);
+        check(
+            "controller.overlap_s",
+            overlap_s,
+            powershift_control::openloop::OVERLAP_RANGE,
+        )?;
+        let overpressure = c
+            .overpressure
+            .unwrap_or(powershift_control::openloop::DEFAULT_OVERPRESSURE);
+        check(
+            "controller.overpressure",
+            overpressure,
+            powershift_control::openloop::OVERPRESSURE_RANGE,
+        )?;
         let max_step_s = sim.max_step_s.unwrap_or(DEFAULT_MAX_STEP_S.min(c.period_s));
         check(
             "sim.max_step_s",
@@ -353,6 +453,10 @@ impl File {
                 kind,
                 period_s: c.period_s,
                 inertia_compensation: c.inertia_compensation.unwrap_or(true),
+                gamma_21,
+                gamma_22,
+                overlap_s,
+                overpressure,
             },
             duration_s: sim.duration_s,
             max_step_s,
@@ -401,7 +505,7 @@ fn resolve_machine(t: &toml::Table) -> Result<(String, MachineParams)> {
             other => {
                 return Err(ScenarioError::Form {
                     path: format!("machine.{key}"),
-                    message: format!("expected a number in {}, found {other}", field.unit),
+                    message: format!("expected a number (unit {}), found {other}", field.unit),
                 });
             }
         };
@@ -417,13 +521,11 @@ fn resolve_machine(t: &toml::Table) -> Result<(String, MachineParams)> {
             value,
             allowed: range.to_string(),
         },
-        powershift_plant::ParamError::Relation { field, value, rule } => {
-            ScenarioError::OutOfRange {
-                field: format!("machine.{field}"),
-                value,
-                allowed: format!("values where {rule}"),
-            }
-        }
+        powershift_plant::ParamError::Relation { field, value, rule } => ScenarioError::Rule {
+            field: format!("machine.{field}"),
+            value,
+            rule: rule.to_string(),
+        },
     })?;
     Ok((name, p))
 }
@@ -481,7 +583,15 @@ fn classify_serde_error(e: serde_path_to_error::Error<toml::de::Error>) -> Scena
         };
         return ScenarioError::Missing(full);
     }
-    ScenarioError::Form { path, message: msg }
+    // Say it in the words of the file, not of Rust's types.
+    let mut message = msg
+        .replace("expected f64", "expected a number")
+        .replace("expected i64", "expected a whole number");
+    if let Some(i) = message.find("expected struct ") {
+        message.truncate(i);
+        message.push_str("expected a table");
+    }
+    ScenarioError::Form { path, message }
 }
 
 /// Applies one `--set key.path=value` to the table. The value is read as a TOML value
@@ -500,8 +610,9 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<()> {
     }
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
         Ok(mut t) => t.remove("v").ok_or_else(|| err("no value".into()))?,
+        // A bare word (not a number) is a string: `--set controller.kind=hold`.
         Err(_)
-            if !raw.trim().is_empty()
+            if raw.trim().chars().next().is_some_and(|c| c.is_alphabetic())
                 && raw
                     .trim()
                     .chars()
@@ -558,12 +669,31 @@ impl Scenario {
             "start": { "speed_m_s": self.start_speed_m_s, "gear": self.start_gear.number() },
             "demand": { "drive_torque_nm": self.demand.to_json() },
             "shift": shift,
-            "controller": {
-                "kind": self.controller.kind.name(),
-                "period_s": self.controller.period_s,
-                "inertia_compensation": self.controller.inertia_compensation,
-            },
+            "controller": self.controller_json(),
             "sim": { "duration_s": self.duration_s, "max_step_s": self.max_step_s },
         })
+    }
+}
+
+impl Scenario {
+    fn controller_json(&self) -> serde_json::Value {
+        let c = &self.controller;
+        let mut m = serde_json::Map::new();
+        m.insert("kind".into(), c.kind.name().into());
+        m.insert("period_s".into(), c.period_s.into());
+        match c.kind {
+            ControllerKind::Paper => {
+                m.insert("gamma_21".into(), c.gamma_21.into());
+                m.insert("gamma_22".into(), c.gamma_22.into());
+            }
+            ControllerKind::OpenLoop => {
+                m.insert("overlap_s".into(), c.overlap_s.into());
+                m.insert("overpressure".into(), c.overpressure.into());
+            }
+            ControllerKind::Hold => {
+                m.insert("inertia_compensation".into(), c.inertia_compensation.into());
+            }
+        }
+        serde_json::Value::Object(m)
     }
 }

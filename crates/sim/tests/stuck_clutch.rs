@@ -100,3 +100,38 @@ fn capacity_a_little_below_the_needed_torque_breaks_away() {
         "the motor runs ahead of gear 1"
     );
 }
+
+#[test]
+fn a_clutch_that_locks_up_and_then_must_carry_exactly_its_capacity_holds() {
+    // Clutch 1 breaks away, locks up again by its slip crossing zero (a real lock-up event),
+    // then the motor torque creeps up to the value at which the stuck clutch must carry
+    // exactly its capacity (eq. cp4_tc1_engage = c): the Filippov boundary, approached
+    // from inside. Drag is off so that the needed torque is constant.
+    let sc = scenario_with(UPHILL, &["machine.drag_coefficient=0.0", "sim.duration_s=4.0"]);
+    let m = sc.machine;
+    let c = 150.0;
+    let r1 = m.i_1 * m.i_final;
+    let j_v = m.mass_kg * m.wheel_radius_m.powi(2);
+    let alpha = (10.0f64 / 100.0).atan();
+    let t_v = m.wheel_radius_m * m.mass_kg * m.gravity_m_s2 * (alpha.sin() + 0.02 * alpha.cos());
+    // Invert eq. cp4_tc1_engage for T_m at T_c1 = c.
+    let t_eq = (c * (j_v + r1 * r1 * m.eta * m.j_m_kg_m2) - m.j_m_kg_m2 * t_v * r1) / j_v;
+    let (r, rows) = run_scripted(&sc, |t| {
+        let (t_m, c1) = if t < 0.1 {
+            (250.0, 1500.0)
+        } else if t < 0.4 {
+            (250.0, c)
+        } else if t < 1.0 {
+            (t_eq - 60.0, c)
+        } else {
+            (t_eq, c)
+        };
+        Command { motor_torque_nm: t_m, capacity_nm: [c1, 0.0] }
+    });
+    let c1: Vec<_> = r.events.iter().filter(|e| e.contact == "clutch1").map(|e| e.change).collect();
+    assert_eq!(c1, ["break-away", "lock-up"], "{:?}", r.events);
+    assert!(r.lock_transitions.clutch1 <= 2);
+    let last = rows.last().unwrap();
+    assert!(last.locked[0] && last.slip_rad_s[0] == 0.0);
+    assert!((last.clutch_torque_nm[0] / c - 1.0).abs() < 1e-9, "carries {}", last.clutch_torque_nm[0]);
+}

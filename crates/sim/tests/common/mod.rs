@@ -26,12 +26,7 @@ pub struct Scripted<F: FnMut(f64) -> Command> {
 
 impl<F: FnMut(f64) -> Command> Controller for Scripted<F> {
     fn step(&mut self, m: &Measurement, _d: &Demand) -> (Command, Telemetry) {
-        let tel = Telemetry {
-            phase: Phase::Drive,
-            gear: Gear::First,
-            reason: Reason::None,
-            accel_v_est_rad_s2: 0.0,
-        };
+        let tel = Telemetry::drive(Gear::First);
         ((self.f)(m.t_s), tel)
     }
 }

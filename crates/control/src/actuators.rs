@@ -1,0 +1,94 @@
+//! The controller's own model of its actuators, and their inverse.
+//!
+//! The controller knows what it commanded and the actuators' first-order model (paper,
+//! "Actuator"), so it tracks their outputs `T̂_m, ĉ_1, ĉ_2` with the same exact zero-order-hold
+//! update as the plant, without measuring them. Its inverse is the deadbeat command that
+//! brings a lag from `x̂` to a wanted value `x*` at the end of one sample `T`:
+//!
+//! `x' = (x* - x̂ e^(-T/theta)) / (1 - e^(-T/theta))`,
+//!
+//! clipped to the actuator's range: this is the "inversed actuator dynamics" the paper asks
+//! the torque generator to pre-consider.
+
+use powershift_plant::MachineParams;
+use powershift_plant::actuator::FirstOrderLag;
+
+/// Model of the motor torque actuator and both clutch actuators.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorModel {
+    motor: FirstOrderLag,
+    clutch: [FirstOrderLag; 2],
+    decay: [f64; 3],
+}
+
+impl ActuatorModel {
+    /// A model for `p`, sampled every `period_s`, with every actuator at zero.
+    pub fn new(p: &MachineParams, period_s: f64) -> Self {
+        let d = |theta: f64| libm::exp(-period_s / theta);
+        Self {
+            motor: FirstOrderLag::at_rest(p.theta_m_s, 0.0, 0.0),
+            clutch: [
+                FirstOrderLag::at_rest(p.theta_c1_s, 0.0, 0.0),
+                FirstOrderLag::at_rest(p.theta_c2_s, 0.0, 0.0),
+            ],
+            decay: [d(p.theta_m_s), d(p.theta_c1_s), d(p.theta_c2_s)],
+        }
+    }
+
+    /// Starts every actuator at rest at `x` at time `t_s`.
+    pub fn reset(&mut self, t_s: f64, motor_nm: f64, capacity_nm: [f64; 2]) {
+        self.motor = FirstOrderLag::at_rest(self.motor.theta_s, t_s, motor_nm);
+        for k in 0..2 {
+            self.clutch[k] = FirstOrderLag::at_rest(self.clutch[k].theta_s, t_s, capacity_nm[k]);
+        }
+    }
+
+    /// Modelled motor actuator output at `t_s` \[N·m\].
+    pub fn motor_nm(&self, t_s: f64) -> f64 {
+        self.motor.value(t_s)
+    }
+
+    /// Modelled capacity of clutch `k` at `t_s` \[N·m\].
+    pub fn capacity_nm(&self, k: usize, t_s: f64) -> f64 {
+        self.clutch[k].value(t_s)
+    }
+
+    /// Rate of change of clutch `k`'s capacity just after commanding `cmd` at `t_s`.
+    pub fn capacity_rate(&self, k: usize, t_s: f64, cmd: f64) -> f64 {
+        (cmd - self.clutch[k].value(t_s)) / self.clutch[k].theta_s
+    }
+
+    /// Time constant of the motor actuator \[s\].
+    pub fn theta_m_s(&self) -> f64 {
+        self.motor.theta_s
+    }
+
+    /// The capacity command that brings clutch `k` to `target` one sample after `t_s`.
+    pub fn deadbeat_capacity(&self, k: usize, t_s: f64, target: f64) -> f64 {
+        let e = self.decay[1 + k];
+        (target - self.clutch[k].value(t_s) * e) / (1.0 - e)
+    }
+
+    /// Records the commands sent at `t_s`.
+    pub fn command(&mut self, t_s: f64, motor_nm: f64, capacity_nm: [f64; 2]) {
+        self.motor.command(t_s, motor_nm);
+        for k in 0..2 {
+            self.clutch[k].command(t_s, capacity_nm[k]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deadbeat_command_lands_on_the_target_after_one_sample() {
+        let p = MachineParams::wheel_loader_10t();
+        let mut m = ActuatorModel::new(&p, 1e-3);
+        m.reset(0.0, 0.0, [300.0, 0.0]);
+        let cmd = m.deadbeat_capacity(0, 0.0, 280.0);
+        m.command(0.0, 0.0, [cmd, 0.0]);
+        assert!((m.capacity_nm(0, 1e-3) - 280.0).abs() < 1e-9);
+    }
+}

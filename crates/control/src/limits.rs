@@ -1,0 +1,54 @@
+//! The motor's limits as the controller sees them.
+//!
+//! Torque `|T_m| <= motor_torque_max_nm`, power `|T_m w_m| <= motor_power_max_w` and speed
+//! `|w_m| <= motor_speed_max_rad_s` (documented on [`powershift_plant::MachineParams`]). The
+//! controller bounds every motor command by [`MotorLimits::torque_max_at`] at the measured
+//! speed, so that it never asks for what the motor cannot give.
+
+use powershift_plant::MachineParams;
+
+/// Motor limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorLimits {
+    /// Torque limit \[N·m\].
+    pub torque_max_nm: f64,
+    /// Power limit \[W\].
+    pub power_max_w: f64,
+    /// Speed limit \[rad/s\].
+    pub speed_max_rad_s: f64,
+}
+
+impl MotorLimits {
+    /// The limits of machine `p`.
+    pub fn of(p: &MachineParams) -> Self {
+        Self {
+            torque_max_nm: p.motor_torque_max_nm,
+            power_max_w: p.motor_power_max_w,
+            speed_max_rad_s: p.motor_speed_max_rad_s,
+        }
+    }
+
+    /// Largest torque magnitude available at motor speed `omega_m` \[N·m\].
+    #[inline]
+    pub fn torque_max_at(&self, omega_m_rad_s: f64) -> f64 {
+        let w = libm::fabs(omega_m_rad_s);
+        if w * self.torque_max_nm > self.power_max_w {
+            self.power_max_w / w
+        } else {
+            self.torque_max_nm
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corner_speed_separates_torque_and_power_limits() {
+        let l = MotorLimits::of(&MachineParams::wheel_loader_10t());
+        let corner = l.power_max_w / l.torque_max_nm;
+        assert_eq!(l.torque_max_at(0.5 * corner), l.torque_max_nm);
+        assert!((l.torque_max_at(2.0 * corner) - 0.5 * l.torque_max_nm).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,45 @@
+//! The documented constants of the paper's controller. None of them is a calibration
+//! parameter: the trade-off between rapidity and smoothness is set by `Γ2,1` and `Γ2,2` alone.
+
+/// Slip the motor holds on the off-going clutch during the upshift torque phase, `Ω_tp`
+/// \[rad/s\]. Small, so that the off-going clutch's heat stays small, and large enough that the
+/// slip never crosses zero while that clutch still carries torque (the notes' weak spot).
+pub const TORQUE_PHASE_SLIP_RAD_S: f64 = 2.0;
+
+/// Slip of the oncoming clutch at which the downshift cross-shift starts, `Ω2,1` \[rad/s\].
+pub const CROSS_SHIFT_SLIP_RAD_S: f64 = 2.0;
+
+/// Slip below which the second smooth phase gives way to the forced engagement, `Ω_f`
+/// \[rad/s\]. It is below `2 theta_m |Γ2,2|` for every allowed `Γ2,2` with the paper's
+/// `theta_m`, so the smooth trajectory itself would cross zero at `Γ2,2`.
+pub const FORCED_SLIP_RAD_S: f64 = 0.15;
+
+/// Duration of a torque handover in clutch time constants: `3 theta_c` lets the capacity
+/// actuators follow the linear ramps closely.
+pub const HANDOVER_THETA_C: f64 = 3.0;
+
+/// A release is done when the capacity is within this fraction of its target.
+pub const RELEASE_TOLERANCE: f64 = 0.02;
+
+/// A handover is done when the off-going capacity is below this fraction of its tracking
+/// value.
+pub const EMPTY_FRACTION: f64 = 0.01;
+
+/// The clamp phase ends when the oncoming capacity reaches this fraction of the clamp value.
+pub const CLAMP_DONE_FRACTION: f64 = 0.9;
+
+/// Lowest motor torque commanded during a shift \[N·m\]: zero, the paper keeps the power flow
+/// positive.
+pub const SHIFT_MOTOR_TORQUE_MIN_NM: f64 = 0.0;
+
+/// Fraction of the motor torque available that a held clutch capacity may take during a
+/// shift; the rest is the motor's margin for slip control.
+pub const MOTOR_MARGIN: f64 = 0.95;
+
+/// A downshift is refused if the low gear would put the motor above this fraction of its
+/// speed limit.
+pub const DOWNSHIFT_SPEED_FRACTION: f64 = 0.95;
+
+/// Time constant of the wheel-acceleration estimate \[s\]
+/// ([`crate::estimate::RateEstimator`]).
+pub const ACCEL_FILTER_TAU_S: f64 = 0.02;

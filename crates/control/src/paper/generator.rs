@@ -1,0 +1,104 @@
+//! The torque generator: motor and clutch commands for the phase the selector chose.
+
+use super::{Constants, constants};
+use crate::Gear;
+use crate::actuators::ActuatorModel;
+
+/// Signals of one sample that every phase uses.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Sample {
+    pub t_s: f64,
+    pub slip: [f64; 2],
+    pub accel_v: f64,
+    /// Modelled motor torque after the power limit at the measured speed.
+    pub motor_nm: f64,
+    /// Modelled clutch capacities.
+    pub capacity: [f64; 2],
+    /// Motor torque available at the measured speed.
+    pub motor_max_nm: f64,
+}
+
+impl Sample {
+    pub fn new(
+        k: &Constants,
+        act: &ActuatorModel,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        accel_v: f64,
+    ) -> Self {
+        let motor_max_nm = k.limits.torque_max_at(omega_m);
+        Self {
+            t_s,
+            slip: [
+                omega_m - k.ratio[0] * omega_v,
+                omega_m - k.ratio[1] * omega_v,
+            ],
+            accel_v,
+            motor_nm: act.motor_nm(t_s).clamp(-motor_max_nm, motor_max_nm),
+            capacity: [act.capacity_nm(0, t_s), act.capacity_nm(1, t_s)],
+            motor_max_nm,
+        }
+    }
+
+    /// Torque of the slipping clutches on the motor shaft, each at its capacity in the
+    /// direction of its slip.
+    pub fn clutch_torque(&self) -> f64 {
+        sgn(self.slip[0]) * self.capacity[0] + sgn(self.slip[1]) * self.capacity[1]
+    }
+}
+
+fn sgn(v: f64) -> f64 {
+    if v < 0.0 { -1.0 } else { 1.0 }
+}
+
+/// Capacity that delivers `drive_nm` at the wheels through gear `g` alone, `T_d / (eta R_g)`.
+pub(super) fn tracking_capacity(k: &Constants, g: Gear, drive_nm: f64) -> f64 {
+    drive_nm / (k.eta * k.ratio[g.index()])
+}
+
+/// Drive law in gear `g`: `T_d*/(eta R_g) + J_m R_g â_v`, bounded by the motor.
+pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
+    let r = k.ratio[g.index()];
+    (drive_nm / (k.eta * r) + k.j_m * r * s.accel_v).clamp(-s.motor_max_nm, s.motor_max_nm)
+}
+
+/// Critically damped slip law toward `omega0`: `u = -(s - Ω0)/(4 theta_m²)`.
+pub(super) fn critically_damped(k: &Constants, slip: f64, omega0: f64) -> f64 {
+    -(slip - omega0) / (4.0 * k.theta_m * k.theta_m)
+}
+
+/// Motor command realising `s'' + s'/theta_m = u` for the slip of the clutch of gear `g`
+/// (eq. ddws inverted): `T_m' = T_c + J_m R â_v + theta_m (J_m u + T_c')`, bounded to the
+/// shift range `[SHIFT_MOTOR_TORQUE_MIN_NM, available]`. `cap_cmd` are the capacity
+/// commands of this sample, from which `T_c'` follows through the actuator model.
+pub(super) fn slip_motor(
+    k: &Constants,
+    act: &ActuatorModel,
+    s: &Sample,
+    g: Gear,
+    u: f64,
+    cap_cmd: [f64; 2],
+) -> f64 {
+    let r = k.ratio[g.index()];
+    let mut tc_rate = 0.0;
+    for (c, cmd) in cap_cmd.iter().enumerate() {
+        tc_rate += sgn(s.slip[c]) * act.capacity_rate(c, s.t_s, *cmd);
+    }
+    let t = s.clutch_torque() + k.j_m * r * s.accel_v + k.theta_m * (k.j_m * u + tc_rate);
+    bound_shift_motor(s, t)
+}
+
+/// Bounds a motor command to the shift range.
+pub(super) fn bound_shift_motor(s: &Sample, t: f64) -> f64 {
+    t.clamp(
+        constants::SHIFT_MOTOR_TORQUE_MIN_NM.min(s.motor_max_nm),
+        s.motor_max_nm,
+    )
+}
+
+/// The controller's estimate of the rate of the slip of the clutch of gear `g`, from the
+/// motor balance `J_m w_m' = T_m - T_c`: `ṡ = (T̂_m - T_c)/J_m - R â_v`.
+pub(super) fn slip_rate(k: &Constants, s: &Sample, g: Gear) -> f64 {
+    (s.motor_nm - s.clutch_torque()) / k.j_m - k.ratio[g.index()] * s.accel_v
+}

@@ -1,0 +1,307 @@
+//! The paper's power-shift controller: a phase selector and a torque generator.
+//!
+//! Xiang et al., sections "Power shift Controller" and "Control algorithm", read with the
+//! signs of the project notes (section 3). The controller tracks the drive-torque demand
+//! `T_d*` through the whole shift with the clutch capacities, while the motor controls the
+//! slip of the clutch that decides the shift. It is tuned by two calibration parameters:
+//!
+//! * `Γ2,1 > 0` \[rad/s²\]: the slip rate at which the downshift's first smooth phase (P1)
+//!   reaches the cross-shift slip `Ω2,1`;
+//! * `Γ2,2 < 0` \[rad/s²\]: the slip rate at lock-up of the oncoming clutch, in both
+//!   directions. It sets the lock-up torque step, paper eq. TorqueDrop:
+//!   `T_d(+) - T_d(-) = R eta J_m J_v Γ2,2 / (J_v + J_m R² eta)`.
+//!
+//! Everything else is derived from the machine's parameters and limits, or is one of the
+//! documented constants in [`constants`].
+//!
+//! ## Torque generator
+//!
+//! *Clutches.* While clutch k slips forward it transmits exactly its capacity, so the
+//! capacity that delivers `T_d*` through gear k alone is `c_k* = T_d* / (eta R_k)`; during a
+//! handover the off-going target is `φ c_off*` and the oncoming one `(1 - φ) c_on*`, with `φ`
+//! falling linearly from 1 to 0, which keeps `eta i_f (i_1 c_1 + i_2 c_2) = T_d*` (paper
+//! eq. cp4_td). Commands are the deadbeat inverse of the actuator lag
+//! ([`crate::actuators::ActuatorModel::deadbeat_capacity`]).
+//!
+//! *Motor* (paper eq. ddws and torqueDesired). With the motor lag the slip `s` of the
+//! controlled clutch obeys `s'' + s'/theta_m = u`, and the motor command that realises `u` is
+//!
+//! `T_m' = T_c + J_m R â_v + theta_m (J_m u + T_c')`,
+//!
+//! with `T_c` the torque of the slipping clutches and `T_c'` its rate, both from the actuator
+//! model, and `â_v` the estimated wheel acceleration (the vehicle's jerk `w_p''` is
+//! neglected). The smooth phases use the critically damped law
+//! `u = -(s - Ω0)/(4 theta_m²)`, whose exponential trajectories satisfy
+//! `s + 2 theta_m s' = Ω0`; with `Ω0 = Ω2 + 2 theta_m Γ2` they pass `s = Ω2` at the rate `Γ2`.
+//! A fast phase gives way to its smooth phase at the paper's trigger
+//! `s = Ω1(t) = Ω2 + 2 theta_m (Γ2 - ṡ(t))`, i.e. when `s + 2 theta_m ṡ` reaches `Ω0`. The
+//! forced phase holds `u = Γ2,2 / theta_m`, which keeps `ṡ = Γ2,2` through zero slip.
+//!
+//! ## Phase selector
+//!
+//! Upshift 1 → 2 (s_2 > 0 from the start):
+//! 1. `torque-release`: clutch 1 goes down to `c_1*` (it stays stuck, so `T_d` is still
+//!    tracked by the motor in gear 1); ends when `ĉ_1` is within 2 % of `c_1*`.
+//! 2. `torque-slip`: the motor makes clutch 1 slip toward `Ω_tp` (critically damped); a
+//!    slipping clutch transmits exactly its capacity, which makes its torque controllable.
+//!    Ends when `s_1 >= Ω_tp / 2`.
+//! 3. `torque-handover`: `φ` goes from 1 to 0 in `3 theta_c`; the motor keeps `s_1` at
+//!    `Ω_tp` so that clutch 1 never reverses. Ends when `φ = 0` and `ĉ_1` is below 1 %.
+//! 4. `inertia-fast`: clutch 2 at `c_2*`, motor torque at its shift minimum (zero: the paper
+//!    keeps the power flow positive); ends at the trigger with `Γ2,2` and `Ω2 = Ω_f`.
+//! 5. `inertia-smooth`: critically damped toward `Ω0 = Ω_f + 2 theta_m Γ2,2`; ends at
+//!    `s_2 <= Ω_f`.
+//! 6. `inertia-forced`: `ṡ_2` held at `Γ2,2` until lock-up is seen in the speeds.
+//! 7. `lockup-clamp`: clutch 2 raised to its clamp capacity, motor back to the drive law.
+//!
+//! Downshift 2 → 1 (s_1 < 0 from the start):
+//! * `p0-first-fast`: clutch 2 down to `c_2*` (as in the upshift's release), then the motor at
+//!   its limit speeds up; ends at the trigger with `Γ2,1` and `Ω2 = Ω2,1`;
+//! * `p1-first-smooth`: critically damped toward `Ω2,1 + 2 theta_m Γ2,1`; ends at `s_1 >= Ω2,1`;
+//! * `p2-second-fast`: the cross-shift (handover from clutch 2 to clutch 1, `s_1` held at
+//!   `Ω2,1`), then motor torque at its minimum until the trigger with `Γ2,2` and `Ω_f`;
+//! * `p3-second-smooth`, `p4-forced`, `lockup-clamp`: as the upshift's steps 5 to 7.
+//!
+//! ## Refusals and limits
+//!
+//! A shift is refused, and the reason reported, if the demand is not positive (a power shift
+//! carries positive torque) or if a downshift would take the motor above 95 % of its speed
+//! limit. While shifting, the tracked demand is bounded so that the clutch being held at
+//! `c*` needs at most 95 % of the motor torque available at the relevant speed (the present
+//! motor speed for an upshift, the low gear's speed for a downshift): the controller then
+//! delivers the closest feasible drive torque and says so. Every motor command is bounded by
+//! the torque and power limits at the measured speed.
+
+pub mod constants;
+mod generator;
+mod selector;
+
+use crate::actuators::ActuatorModel;
+use crate::estimate::RateEstimator;
+use crate::limits::MotorLimits;
+use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
+use powershift_plant::{MachineParams, ParamError, Range};
+
+/// Default `Γ2,1` \[rad/s²\].
+pub const DEFAULT_GAMMA_21: f64 = 20.0;
+/// Default `Γ2,2` \[rad/s²\].
+pub const DEFAULT_GAMMA_22: f64 = -10.0;
+/// Allowed `Γ2,1` \[rad/s²\].
+pub const GAMMA_21_RANGE: Range = Range::closed(1.0, 200.0);
+/// Allowed `Γ2,2` \[rad/s²\].
+pub const GAMMA_22_RANGE: Range = Range::closed(-200.0, -1.0);
+/// Allowed controller period \[s\].
+pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
+
+/// Settings of the paper's controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperConfig {
+    /// The controller's model of the machine (nominal parameters and limits).
+    pub model: MachineParams,
+    /// The gear engaged at start.
+    pub gear: Gear,
+    /// Sample period \[s\].
+    pub period_s: f64,
+    /// `Γ2,1` \[rad/s²\], > 0.
+    pub gamma_21: f64,
+    /// `Γ2,2` \[rad/s²\], < 0.
+    pub gamma_22: f64,
+}
+
+/// A setting of [`PaperConfig`] outside its range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConfigError {
+    /// A machine parameter of the model.
+    Model(ParamError),
+    /// A controller setting.
+    OutOfRange {
+        /// `gamma_21`, `gamma_22` or `period_s`.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// The allowed range.
+        range: Range,
+    },
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ConfigError::Model(e) => write!(f, "model: {e}"),
+            ConfigError::OutOfRange {
+                field,
+                value,
+                range,
+            } => {
+                write!(f, "{field} = {value} is outside the allowed range {range}")
+            }
+        }
+    }
+}
+
+impl PaperConfig {
+    /// Default calibration for `model` starting in `gear` at `period_s`.
+    pub fn new(model: MachineParams, gear: Gear, period_s: f64) -> Self {
+        Self {
+            model,
+            gear,
+            period_s,
+            gamma_21: DEFAULT_GAMMA_21,
+            gamma_22: DEFAULT_GAMMA_22,
+        }
+    }
+
+    /// Validates the settings into a runnable controller.
+    pub fn build(&self) -> Result<PaperController, ConfigError> {
+        self.model.validate().map_err(ConfigError::Model)?;
+        for (field, value, range) in [
+            ("gamma_21", self.gamma_21, GAMMA_21_RANGE),
+            ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
+            ("period_s", self.period_s, PERIOD_RANGE),
+        ] {
+            if !range.contains(value) {
+                return Err(ConfigError::OutOfRange {
+                    field,
+                    value,
+                    range,
+                });
+            }
+        }
+        let p = &self.model;
+        let theta_m = p.theta_m_s;
+        Ok(PaperController {
+            k: Constants {
+                ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
+                eta: p.eta,
+                j_m: p.j_m_kg_m2,
+                theta_m,
+                theta_c: [p.theta_c1_s, p.theta_c2_s],
+                clamp_nm: p.clutch_capacity_max_nm,
+                limits: MotorLimits::of(p),
+                period_s: self.period_s,
+                gamma_22: self.gamma_22,
+                omega0_first: constants::CROSS_SHIFT_SLIP_RAD_S + 2.0 * theta_m * self.gamma_21,
+                omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
+            },
+            act: ActuatorModel::new(p, self.period_s),
+            accel: RateEstimator::new(constants::ACCEL_FILTER_TAU_S),
+            phase: Phase::Drive,
+            gear: self.gear,
+            t_phase_s: 0.0,
+            substep_done: false,
+            last_slip_rad_s: [0.0; 2],
+            last: Command::default(),
+            started: false,
+        })
+    }
+}
+
+/// Constants of one controller, derived once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Constants {
+    ratio: [f64; 2],
+    eta: f64,
+    j_m: f64,
+    theta_m: f64,
+    theta_c: [f64; 2],
+    clamp_nm: f64,
+    limits: MotorLimits,
+    period_s: f64,
+    gamma_22: f64,
+    /// `Ω0` of the first smooth phase, `Ω2,1 + 2 theta_m Γ2,1`.
+    omega0_first: f64,
+    /// `Ω0` of the second smooth phase, `Ω_f + 2 theta_m Γ2,2`.
+    omega0_second: f64,
+}
+
+/// Runtime form of the paper's controller. Its state is a few hundred bytes and its `step`
+/// has no loop whose count depends on data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperController {
+    k: Constants,
+    act: ActuatorModel,
+    accel: RateEstimator,
+    phase: Phase,
+    /// The gear whose clutch carries the drive: the off-going one until lock-up.
+    gear: Gear,
+    t_phase_s: f64,
+    /// Within P0 and P2: the first sub-step (release, cross-shift) is done.
+    substep_done: bool,
+    last_slip_rad_s: [f64; 2],
+    last: Command,
+    started: bool,
+}
+
+impl PaperController {
+    /// Present phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+}
+
+impl Controller for PaperController {
+    fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
+        let mut tel = Telemetry {
+            phase: self.phase,
+            gear: self.gear,
+            reason: Reason::None,
+            accel_v_est_rad_s2: self.accel.rate(),
+            slip_rate_est_rad_s2: 0.0,
+            demand_tracked_nm: d.drive_torque_nm,
+        };
+        if let Some(reason) = self.implausible(m) {
+            tel.phase = Phase::Safe;
+            tel.reason = reason;
+            return (self.last, tel);
+        }
+        let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
+        tel.accel_v_est_rad_s2 = a_v;
+        if !d.drive_torque_nm.is_finite() {
+            tel.phase = Phase::Safe;
+            tel.reason = Reason::DemandNotFinite;
+            return (self.last, tel);
+        }
+        let cmd = selector::step(self, m, d, a_v, &mut tel);
+        let cmd = Command {
+            motor_torque_nm: finite_or(cmd.motor_torque_nm, self.last.motor_torque_nm)
+                .clamp(-self.k.limits.torque_max_nm, self.k.limits.torque_max_nm),
+            capacity_nm: [
+                finite_or(cmd.capacity_nm[0], self.last.capacity_nm[0]).clamp(0.0, self.k.clamp_nm),
+                finite_or(cmd.capacity_nm[1], self.last.capacity_nm[1]).clamp(0.0, self.k.clamp_nm),
+            ],
+        };
+        if self.started {
+            self.act
+                .command(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+        } else {
+            // The machine is taken to start at rest at the controller's first command.
+            self.act.reset(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+            self.started = true;
+        }
+        self.last = cmd;
+        tel.phase = self.phase;
+        tel.gear = self.gear;
+        (cmd, tel)
+    }
+}
+
+impl PaperController {
+    /// Plausibility of the measurements: finite, and speeds within three times what the
+    /// motor can reach.
+    fn implausible(&self, m: &Measurement) -> Option<Reason> {
+        if !(m.t_s.is_finite() && m.omega_m_rad_s.is_finite() && m.omega_v_rad_s.is_finite()) {
+            return Some(Reason::MeasurementNotFinite);
+        }
+        let w_max = 3.0 * self.k.limits.speed_max_rad_s;
+        if libm::fabs(m.omega_m_rad_s) > w_max
+            || libm::fabs(m.omega_v_rad_s * self.k.ratio[1]) > w_max
+        {
+            return Some(Reason::MeasurementImplausible);
+        }
+        None
+    }
+}
+
+fn finite_or(v: f64, fallback: f64) -> f64 {
+    if v.is_finite() { v } else { fallback }
+}
