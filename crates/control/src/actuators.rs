@@ -69,6 +69,17 @@ impl ActuatorModel {
         (target - self.clutch[k].value(t_s) * e) / (1.0 - e)
     }
 
+    /// Motor actuator output one sample after `t_s` if `cmd` is commanded at `t_s`.
+    pub fn predict_motor(&self, t_s: f64, cmd: f64) -> f64 {
+        cmd + (self.motor.value(t_s) - cmd) * self.decay[0]
+    }
+
+    /// Clutch `k`'s capacity one sample after `t_s` if `cmd` is commanded at `t_s`.
+    pub fn predict_capacity(&self, k: usize, t_s: f64, cmd: f64) -> f64 {
+        let e = self.decay[1 + k];
+        cmd + (self.clutch[k].value(t_s) - cmd) * e
+    }
+
     /// Records the commands sent at `t_s`.
     pub fn command(&mut self, t_s: f64, motor_nm: f64, capacity_nm: [f64; 2]) {
         self.motor.command(t_s, motor_nm);

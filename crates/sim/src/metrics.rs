@@ -205,6 +205,10 @@ pub struct ModeEvent {
     pub change: &'static str,
 }
 
+/// Fraction of the clamp capacity above which a clutch counts as carrying torque (7.5 N m for
+/// the paper's machine): below it a slip reversal moves the drive torque by well under 1 %.
+pub const LOADED_CAPACITY_FRACTION: f64 = 0.005;
+
 /// Collects [`ModeEvent`]s by comparing the modes before and after each event.
 #[derive(Debug, Clone, Default)]
 pub struct EventLog {
@@ -220,9 +224,11 @@ impl EventLog {
     }
 
     /// Records what changed at an event at `t_s` that left the modes `m`, with clutch
-    /// capacities `capacity_nm` at that instant. A slip reversal of an empty clutch (zero
-    /// capacity, so zero torque) is not recorded: it transmits nothing either way.
-    pub fn observe(&mut self, t_s: f64, m: Modes, capacity_nm: [f64; 2]) {
+    /// capacities `capacity_nm` at that instant and `loaded_nm` the capacity above which a
+    /// clutch counts as carrying torque. A slip reversal of an emptied clutch (an open clutch,
+    /// or the decaying residual of one) is not recorded: it transmits next to nothing either
+    /// way.
+    pub fn observe(&mut self, t_s: f64, m: Modes, capacity_nm: [f64; 2], loaded_nm: f64) {
         let Some(old) = self.last.replace(m) else {
             return;
         };
@@ -231,7 +237,7 @@ impl EventLog {
                 (ClutchMode::Slipping(_), ClutchMode::Stuck) => "lock-up",
                 (ClutchMode::Stuck, ClutchMode::Slipping(_)) => "break-away",
                 (ClutchMode::Slipping(a), ClutchMode::Slipping(b))
-                    if a != b && capacity_nm[k] > 0.0 =>
+                    if a != b && capacity_nm[k] > loaded_nm =>
                 {
                     "slip-reversal"
                 }

@@ -136,6 +136,7 @@ pub fn simulate_with(
     let mut stats = Stats::default();
     let mut metrics = Metrics::new(&plant, &x);
     let mut events = EventLog::default();
+    let loaded_nm = crate::metrics::LOADED_CAPACITY_FRACTION * sc.machine.clutch_capacity_max_nm;
 
     let demand = |t: f64| Demand {
         drive_torque_nm: sc.demand.value(t),
@@ -166,7 +167,7 @@ pub fn simulate_with(
             sc.max_step_s,
             &mut stats,
             &mut |t_ev, p: &Plant, xe| {
-                events.observe(t_ev, p.modes(), p.inputs(t_ev, xe).capacity_nm)
+                events.observe(t_ev, p.modes(), p.inputs(t_ev, xe).capacity_nm, loaded_nm)
             },
         )?;
     }

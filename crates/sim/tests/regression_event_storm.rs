@@ -37,13 +37,18 @@ impl powershift_control::Controller for NoPreRoll {
         d: &powershift_control::Demand,
     ) -> (powershift_control::Command, powershift_control::Telemetry) {
         if m.t_s < 0.0 {
-            return (Default::default(), powershift_control::Telemetry::drive(powershift_control::Gear::First));
+            return (
+                Default::default(),
+                powershift_control::Telemetry::drive(powershift_control::Gear::First),
+            );
         }
         self.0.step(m, d)
     }
 }
 
-fn run_as_reported(sc: &powershift_sim::Scenario) -> Result<powershift_sim::RunSummary, powershift_sim::SimError> {
+fn run_as_reported(
+    sc: &powershift_sim::Scenario,
+) -> Result<powershift_sim::RunSummary, powershift_sim::SimError> {
     let hold = powershift_control::hold::HoldConfig {
         model: sc.machine,
         gear: sc.start_gear,
@@ -58,7 +63,12 @@ fn run_as_reported(sc: &powershift_sim::Scenario) -> Result<powershift_sim::RunS
 #[test]
 fn the_reported_case_runs_with_one_break_away() {
     let r = run_as_reported(&scenario(STORM)).unwrap();
-    let c1: Vec<_> = r.events.iter().filter(|e| e.contact == "clutch1").map(|e| e.change).collect();
+    let c1: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.contact == "clutch1")
+        .map(|e| e.change)
+        .collect();
     assert_eq!(c1, ["break-away"], "{:?}", r.events);
     assert!((r.events[0].t_s - 0.413).abs() < 1e-3, "{:?}", r.events);
 }

@@ -107,7 +107,10 @@ fn a_clutch_that_locks_up_and_then_must_carry_exactly_its_capacity_holds() {
     // then the motor torque creeps up to the value at which the stuck clutch must carry
     // exactly its capacity (eq. cp4_tc1_engage = c): the Filippov boundary, approached
     // from inside. Drag is off so that the needed torque is constant.
-    let sc = scenario_with(UPHILL, &["machine.drag_coefficient=0.0", "sim.duration_s=4.0"]);
+    let sc = scenario_with(
+        UPHILL,
+        &["machine.drag_coefficient=0.0", "sim.duration_s=4.0"],
+    );
     let m = sc.machine;
     let c = 150.0;
     let r1 = m.i_1 * m.i_final;
@@ -126,12 +129,24 @@ fn a_clutch_that_locks_up_and_then_must_carry_exactly_its_capacity_holds() {
         } else {
             (t_eq, c)
         };
-        Command { motor_torque_nm: t_m, capacity_nm: [c1, 0.0] }
+        Command {
+            motor_torque_nm: t_m,
+            capacity_nm: [c1, 0.0],
+        }
     });
-    let c1: Vec<_> = r.events.iter().filter(|e| e.contact == "clutch1").map(|e| e.change).collect();
+    let c1: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.contact == "clutch1")
+        .map(|e| e.change)
+        .collect();
     assert_eq!(c1, ["break-away", "lock-up"], "{:?}", r.events);
     assert!(r.lock_transitions.clutch1 <= 2);
     let last = rows.last().unwrap();
     assert!(last.locked[0] && last.slip_rad_s[0] == 0.0);
-    assert!((last.clutch_torque_nm[0] / c - 1.0).abs() < 1e-9, "carries {}", last.clutch_torque_nm[0]);
+    assert!(
+        (last.clutch_torque_nm[0] / c - 1.0).abs() < 1e-9,
+        "carries {}",
+        last.clutch_torque_nm[0]
+    );
 }

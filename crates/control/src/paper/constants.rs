@@ -4,7 +4,16 @@
 /// Slip the motor holds on the off-going clutch during the upshift torque phase, `Ω_tp`
 /// \[rad/s\]. Small, so that the off-going clutch's heat stays small, and large enough that the
 /// slip never crosses zero while that clutch still carries torque (the notes' weak spot).
-pub const TORQUE_PHASE_SLIP_RAD_S: f64 = 2.0;
+pub const TORQUE_PHASE_SLIP_RAD_S: f64 = 4.0;
+
+/// The torque phase regulates the off-going slip with a critically damped law this many
+/// times faster than the smooth phases' `1/(2 theta_m)`, using the slip-rate estimate, so
+/// that the off-going clutch slips within a few tens of milliseconds.
+pub const TORQUE_PHASE_BANDWIDTH_FACTOR: f64 = 4.0;
+
+/// The handover starts once the off-going slip reaches this fraction of the torque-phase
+/// slip target: the clutch then surely slips, and the slip bank is built.
+pub const HANDOVER_START_FRACTION: f64 = 0.6;
 
 /// Slip of the oncoming clutch at which the downshift cross-shift starts, `Ω2,1` \[rad/s\].
 pub const CROSS_SHIFT_SLIP_RAD_S: f64 = 2.0;
@@ -43,3 +52,11 @@ pub const DOWNSHIFT_SPEED_FRACTION: f64 = 0.95;
 /// Time constant of the wheel-acceleration estimate \[s\]
 /// ([`crate::estimate::RateEstimator`]).
 pub const ACCEL_FILTER_TAU_S: f64 = 0.02;
+
+/// During the upshift handover, the off-going clutch is opened at once if its slip falls to
+/// this fraction of `Ω_tp`.
+pub const HANDOVER_GUARD_FRACTION: f64 = 0.1;
+
+/// Lead of the drive law over the motor lag: `T_m' = T* + G (T* - T̂_m)`, which shortens the
+/// motor's settling from `theta_m` to `theta_m / (1 + G)`.
+pub const DRIVE_LEAD_GAIN: f64 = 3.0;

@@ -63,9 +63,31 @@ pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> 
     (drive_nm / (k.eta * r) + k.j_m * r * s.accel_v).clamp(-s.motor_max_nm, s.motor_max_nm)
 }
 
+/// The drive law with the motor lag compensated: the command leads the target by
+/// `DRIVE_LEAD_GAIN` times the modelled error, `T_m' = T* + G (T* - T̂_m)`, so that the motor
+/// settles with `theta_m / (1 + G)` instead of `theta_m` (after a lock-up, for instance).
+pub(super) fn drive_motor_led(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
+    let target = drive_motor(k, s, g, drive_nm);
+    (target + constants::DRIVE_LEAD_GAIN * (target - s.motor_nm))
+        .clamp(-s.motor_max_nm, s.motor_max_nm)
+}
+
 /// Critically damped slip law toward `omega0`: `u = -(s - Ω0)/(4 theta_m²)`.
 pub(super) fn critically_damped(k: &Constants, slip: f64, omega0: f64) -> f64 {
     -(slip - omega0) / (4.0 * k.theta_m * k.theta_m)
+}
+
+/// Critically damped slip law of natural frequency `wn` toward `omega0`, with slip-rate
+/// feedback: `u = -wn² (s - Ω0) - (2 wn - 1/theta_m) ṡ`. With `wn = 1/(2 theta_m)` the rate
+/// term vanishes and this is [`critically_damped`], whose damping comes from the motor lag.
+pub(super) fn critically_damped_at(
+    k: &Constants,
+    slip: f64,
+    rate: f64,
+    omega0: f64,
+    wn: f64,
+) -> f64 {
+    -wn * wn * (slip - omega0) - (2.0 * wn - 1.0 / k.theta_m) * rate
 }
 
 /// Motor command realising `s'' + s'/theta_m = u` for the slip of the clutch of gear `g`

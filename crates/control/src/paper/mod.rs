@@ -189,6 +189,7 @@ impl PaperConfig {
             gear: self.gear,
             t_phase_s: 0.0,
             substep_done: false,
+            substep_target_zero: false,
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
             started: false,
@@ -227,6 +228,8 @@ pub struct PaperController {
     t_phase_s: f64,
     /// Within P0 and P2: the first sub-step (release, cross-shift) is done.
     substep_done: bool,
+    /// Within a handover: the off-going clutch's target has reached zero.
+    substep_target_zero: bool,
     last_slip_rad_s: [f64; 2],
     last: Command,
     started: bool,
