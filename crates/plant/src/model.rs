@@ -264,6 +264,13 @@ impl Plant {
         )
     }
 
+    /// Accelerations and torques at `t_s` as they would be in mode `m` (for instance the mode
+    /// just before an event).
+    pub fn solution_in(&self, m: &Modes, t_s: f64, x: &State) -> Solution {
+        let inp = self.inputs(t_s, x);
+        dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], &inp)
+    }
+
     /// Kinetic energy of motor and vehicle \[J\].
     pub fn kinetic_energy_j(&self, x: &State) -> f64 {
         0.5 * self.driveline.j_m * x[IDX_OMEGA_M] * x[IDX_OMEGA_M]

@@ -8,15 +8,19 @@
 //! * [`scenario`] and [`signal`]: TOML scenarios, `--set` overrides, validation;
 //! * [`run`]: the fixed-period loop;
 //! * [`recorder`]: the trace rows and their CSV form;
+//! * [`events`]: the log of lock-ups, break-aways and stops, with lock-up torque steps;
 //! * [`metrics`]: energy books and whole-run figures;
+//! * [`shift`]: shift-quality figures (duration, tracking, lock-up step, heat, jerk);
 //! * [`output`]: writing `trace.csv` and `summary.json` all or nothing.
 
+pub mod events;
 pub mod integrator;
 pub mod metrics;
 pub mod output;
 pub mod recorder;
 pub mod run;
 pub mod scenario;
+pub mod shift;
 pub mod signal;
 
 pub use metrics::RunSummary;

@@ -9,13 +9,14 @@
 //! with the throughput `E_through = ∫ (|T_m w_m| + |T_v w_v|) dt`, measures how well the
 //! plant conserves energy across modes, events and projections.
 
+use crate::events::ModeEvent;
 use crate::integrator::Stats;
 use crate::recorder::TraceRow;
 use powershift_plant::model::{
     IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
     IDX_E_THROUGHPUT,
 };
-use powershift_plant::{ClutchMode, Modes, Plant, State, VehicleMode};
+use powershift_plant::{Plant, State};
 use serde::Serialize;
 
 /// Running figures gathered sample by sample.
@@ -30,6 +31,7 @@ pub struct Metrics {
     last_t_s: f64,
     last_gear: u8,
     last_speed_m_s: f64,
+    reasons: Vec<ReasonEntry>,
 }
 
 /// The energy books of a run \[J\].
@@ -95,6 +97,21 @@ pub struct RunSummary {
     pub max_motor_power_w: f64,
     /// Samples with both clutches stuck.
     pub tie_up_samples: usize,
+    /// What the controller said, reason by reason: refusals, bounds, implausible inputs.
+    pub reasons: Vec<ReasonEntry>,
+    /// Shift-quality figures, if the scenario requests a shift ([`crate::shift`]).
+    pub shift: Option<crate::shift::ShiftMetrics>,
+}
+
+/// One reason the controller gave, with when it first gave it and how often.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReasonEntry {
+    /// The reason's name.
+    pub reason: &'static str,
+    /// First sample that gave it \[s\].
+    pub first_t_s: f64,
+    /// Samples that gave it.
+    pub samples: usize,
 }
 
 impl Metrics {
@@ -110,6 +127,7 @@ impl Metrics {
             last_t_s: 0.0,
             last_gear: 0,
             last_speed_m_s: 0.0,
+            reasons: Vec::new(),
         }
     }
 
@@ -125,6 +143,16 @@ impl Metrics {
             .max((row.motor_torque_nm * row.omega_m_rad_s).abs());
         if row.locked[0] && row.locked[1] {
             self.tie_up_samples += 1;
+        }
+        if !row.reason.is_empty() {
+            match self.reasons.iter_mut().find(|r| r.reason == row.reason) {
+                Some(r) => r.samples += 1,
+                None => self.reasons.push(ReasonEntry {
+                    reason: row.reason,
+                    first_t_s: row.t_s,
+                    samples: 1,
+                }),
+            }
         }
         self.last_t_s = row.t_s;
         self.last_gear = row.gear;
@@ -165,6 +193,8 @@ impl Metrics {
             overspeed_samples: self.overspeed_samples,
             max_motor_power_w: self.max_motor_power_w,
             tie_up_samples: self.tie_up_samples,
+            reasons: self.reasons.clone(),
+            shift: None,
         }
     }
 }
@@ -190,75 +220,5 @@ pub fn energy_books(plant: &Plant, x: &State, kinetic0_j: f64) -> EnergyBooks {
             - b.final_drive_loss_j
             - b.resistance_work_j,
         ..b
-    }
-}
-
-/// A change of one contact's mode at an event.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ModeEvent {
-    /// Event time \[s\].
-    pub t_s: f64,
-    /// `clutch1`, `clutch2` or `vehicle`.
-    pub contact: &'static str,
-    /// `lock-up`, `break-away`, `slip-reversal` for a clutch; `stop`, `start`, `reversal`
-    /// for the vehicle.
-    pub change: &'static str,
-}
-
-/// Fraction of the clamp capacity above which a clutch counts as carrying torque (7.5 N m for
-/// the paper's machine): below it a slip reversal moves the drive torque by well under 1 %.
-pub const LOADED_CAPACITY_FRACTION: f64 = 0.005;
-
-/// Collects [`ModeEvent`]s by comparing the modes before and after each event.
-#[derive(Debug, Clone, Default)]
-pub struct EventLog {
-    last: Option<Modes>,
-    /// The events so far.
-    pub events: Vec<ModeEvent>,
-}
-
-impl EventLog {
-    /// Sets the modes the run starts from.
-    pub fn reset(&mut self, m: Modes) {
-        self.last = Some(m);
-    }
-
-    /// Records what changed at an event at `t_s` that left the modes `m`, with clutch
-    /// capacities `capacity_nm` at that instant and `loaded_nm` the capacity above which a
-    /// clutch counts as carrying torque. A slip reversal of an emptied clutch (an open clutch,
-    /// or the decaying residual of one) is not recorded: it transmits next to nothing either
-    /// way.
-    pub fn observe(&mut self, t_s: f64, m: Modes, capacity_nm: [f64; 2], loaded_nm: f64) {
-        let Some(old) = self.last.replace(m) else {
-            return;
-        };
-        for (k, contact) in ["clutch1", "clutch2"].into_iter().enumerate() {
-            let change = match (old.clutch[k], m.clutch[k]) {
-                (ClutchMode::Slipping(_), ClutchMode::Stuck) => "lock-up",
-                (ClutchMode::Stuck, ClutchMode::Slipping(_)) => "break-away",
-                (ClutchMode::Slipping(a), ClutchMode::Slipping(b))
-                    if a != b && capacity_nm[k] > loaded_nm =>
-                {
-                    "slip-reversal"
-                }
-                _ => continue,
-            };
-            self.events.push(ModeEvent {
-                t_s,
-                contact,
-                change,
-            });
-        }
-        let change = match (old.vehicle, m.vehicle) {
-            (VehicleMode::Rolling(_), VehicleMode::Held) => "stop",
-            (VehicleMode::Held, VehicleMode::Rolling(_)) => "start",
-            (VehicleMode::Rolling(a), VehicleMode::Rolling(b)) if a != b => "reversal",
-            _ => return,
-        };
-        self.events.push(ModeEvent {
-            t_s,
-            contact: "vehicle",
-            change,
-        });
     }
 }

@@ -2,16 +2,18 @@
 //!
 //! The CSV columns, in SI units, are [`COLUMNS`]. `slipk = omega_m - i_k i_final omega_v`;
 //! `clutchk_locked` is 1 while clutch k sticks; `phase` is the controller's phase name and
-//! `reason` its telemetry reason (empty when there is nothing to say). Numbers are written in
+//! `reason` its telemetry reason (empty when there is nothing to say); `friction_energy_j` is
+//! the clutch heat since the start and `demand_tracked_nm` the drive torque the controller
+//! tracks after its limits. Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
 
 use powershift_control::{Command, Telemetry};
-use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::model::{IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V};
 use powershift_plant::{Plant, State};
 use std::io::Write;
 
 /// The trace's column names, in order.
-pub const COLUMNS: [&str; 23] = [
+pub const COLUMNS: [&str; 25] = [
     "t_s",
     "gear",
     "phase",
@@ -35,6 +37,8 @@ pub const COLUMNS: [&str; 23] = [
     "vehicle_speed_m_s",
     "vehicle_accel_m_s2",
     "reason",
+    "friction_energy_j",
+    "demand_tracked_nm",
 ];
 
 /// The signals at one controller sample.
@@ -76,6 +80,10 @@ pub struct TraceRow {
     pub vehicle_speed_m_s: f64,
     /// Vehicle acceleration \[m/s²\].
     pub vehicle_accel_m_s2: f64,
+    /// Clutch heat of both clutches since the start \[J\].
+    pub friction_energy_j: f64,
+    /// Drive torque the controller tracks after its limits \[N·m\].
+    pub demand_tracked_nm: f64,
 }
 
 impl TraceRow {
@@ -111,10 +119,12 @@ impl TraceRow {
             resistance_torque_nm: s.resistance_nm,
             vehicle_speed_m_s: x[IDX_OMEGA_V] * r,
             vehicle_accel_m_s2: s.accel_v * r,
+            friction_energy_j: x[IDX_E_FRICTION1] + x[IDX_E_FRICTION2],
+            demand_tracked_nm: tel.demand_tracked_nm,
         }
     }
 
-    fn fields(&self) -> [String; 23] {
+    fn fields(&self) -> [String; 25] {
         let f = fmt_f64;
         [
             f(self.t_s),
@@ -140,6 +150,8 @@ impl TraceRow {
             f(self.vehicle_speed_m_s),
             f(self.vehicle_accel_m_s2),
             self.reason.to_string(),
+            f(self.friction_energy_j),
+            f(self.demand_tracked_nm),
         ]
     }
 }

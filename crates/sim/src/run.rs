@@ -13,10 +13,12 @@
 //! `t = 0` the actuators start at rest at its command. The controller sees only those
 //! measurements, never the plant's state.
 
+use crate::events::EventLog;
 use crate::integrator::{self, IntegrationError, Stats};
-use crate::metrics::{EventLog, Metrics, RunSummary};
+use crate::metrics::{Metrics, RunSummary};
 use crate::recorder::{Recorder, TraceRow};
 use crate::scenario::{ControllerKind, Scenario};
+use crate::shift::ShiftTracker;
 use powershift_control::hold::HoldConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
@@ -135,8 +137,6 @@ pub fn simulate_with(
     let n = sample_count(sc);
     let mut stats = Stats::default();
     let mut metrics = Metrics::new(&plant, &x);
-    let mut events = EventLog::default();
-    let loaded_nm = crate::metrics::LOADED_CAPACITY_FRACTION * sc.machine.clutch_capacity_max_nm;
 
     let demand = |t: f64| Demand {
         drive_torque_nm: sc.demand.value(t),
@@ -145,7 +145,10 @@ pub fn simulate_with(
     settle(sc, &plant, &x, ctrl);
     let (mut cmd, mut tel) = ctrl.step(&measure(0.0, &x), &demand(0.0));
     plant.start(0.0, &mut x, &cmd)?;
-    events.reset(plant.modes());
+    let mut events = EventLog::new(&plant);
+    let mut tracker = sc
+        .shift
+        .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
     for k in 0..=n {
         let t = k as f64 * period;
         if k > 0 {
@@ -155,6 +158,9 @@ pub fn simulate_with(
         }
         let row = TraceRow::new(&plant, t, &x, &cmd, &tel, sc.demand.value(t));
         metrics.observe(&row);
+        if let Some(tr) = tracker.as_mut() {
+            tr.observe(&row, &events.events);
+        }
         recorder.record(&row)?;
         if k == n {
             break;
@@ -166,12 +172,17 @@ pub fn simulate_with(
             (k + 1) as f64 * period,
             sc.max_step_s,
             &mut stats,
-            &mut |t_ev, p: &Plant, xe| {
-                events.observe(t_ev, p.modes(), p.inputs(t_ev, xe).capacity_nm, loaded_nm)
-            },
+            &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
         )?;
     }
-    Ok(metrics.finish(&plant, &x, &stats, n, events.events))
+    let mut summary = metrics.finish(&plant, &x, &stats, n, events.events);
+    let reasons: Vec<String> = summary
+        .reasons
+        .iter()
+        .map(|r| r.reason.to_string())
+        .collect();
+    summary.shift = tracker.and_then(|tr| tr.finish(&reasons));
+    Ok(summary)
 }
 
 /// Length of the pre-roll that lets the controller's estimates converge before `t = 0` \[s\].

@@ -190,6 +190,7 @@ impl PaperConfig {
             t_phase_s: 0.0,
             substep_done: false,
             substep_target_zero: false,
+            phi: 1.0,
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
             started: false,
@@ -230,6 +231,8 @@ pub struct PaperController {
     substep_done: bool,
     /// Within a handover: the off-going clutch's target has reached zero.
     substep_target_zero: bool,
+    /// Within a clutch-led handover: the off-going fraction, from 1 to 0.
+    phi: f64,
     last_slip_rad_s: [f64; 2],
     last: Command,
     started: bool,

@@ -204,9 +204,12 @@ pub(super) fn step(
             slip_motor(&k, &ctl.act, &s, on, u, caps)
         }
         Phase::P2SecondFast if !ctl.substep_done => {
-            let (motor, c) = handover(ctl, &k, &s, off, tracked, s_on, c::CROSS_SHIFT_SLIP_RAD_S);
-            caps = c;
-            motor
+            // The downshift's cross-shift lowers the clutch torque, which the clutch
+            // actuators limit: the clutches lead along a ramp and the motor follows with the
+            // slip law (eq. torqueDesired), which includes their rate.
+            caps = ramped_handover(ctl, &k, &s, off, tracked);
+            let u = critically_damped(&k, s_on, c::CROSS_SHIFT_SLIP_RAD_S);
+            slip_motor(&k, &ctl.act, &s, on, u, caps)
         }
         Phase::P2SecondFast => {
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
@@ -249,6 +252,40 @@ fn torque_phase_slip(
     c::TORQUE_PHASE_SLIP_RAD_S.max(1.3 * bank)
 }
 
+/// Capacity commands of a clutch-led handover: the off-going target falls linearly from
+/// `c_off*` to zero over `HANDOVER_THETA_C theta_c` (`ctl.phi` from 1 to 0), and the oncoming
+/// clutch completes what the off-going one will really carry one sample later, so that
+/// `eta i_f (i_1 c_1 + i_2 c_2) = T_d*` holds even where the off-going actuator cannot follow
+/// its ramp.
+fn ramped_handover(
+    ctl: &mut PaperController,
+    k: &super::Constants,
+    s: &super::generator::Sample,
+    off: Gear,
+    tracked: f64,
+) -> [f64; 2] {
+    let on = off.other();
+    let span = c::HANDOVER_THETA_C * k.theta_c[off.index()];
+    ctl.phi = (ctl.phi - k.period_s / span).max(0.0);
+    if ctl.phi == 0.0 {
+        ctl.substep_target_zero = true;
+    }
+    let off_target = ctl.phi * tracked / (k.eta * k.ratio[off.index()]);
+    let off_cmd = ctl
+        .act
+        .deadbeat_capacity(off.index(), s.t_s, off_target)
+        .clamp(0.0, k.clamp_nm);
+    let off_next = ctl.act.predict_capacity(off.index(), s.t_s, off_cmd);
+    let need = ((tracked / k.eta - k.ratio[off.index()] * off_next) / k.ratio[on.index()]).max(0.0);
+    let mut caps = [0.0; 2];
+    caps[off.index()] = off_cmd;
+    caps[on.index()] = ctl
+        .act
+        .deadbeat_capacity(on.index(), s.t_s, need)
+        .clamp(0.0, k.clamp_nm);
+    caps
+}
+
 /// Capacity commands once the oncoming clutch carries the drive alone: the off-going one is
 /// open, and the oncoming one completes what the off-going one's decaying residual still
 /// transmits (in the direction of its slip), so that `T_d` stays on `T_d*`.
@@ -277,6 +314,7 @@ fn enter(ctl: &mut PaperController, p: Phase, t_s: f64) {
     ctl.t_phase_s = t_s;
     ctl.substep_done = false;
     ctl.substep_target_zero = false;
+    ctl.phi = 1.0;
 }
 
 /// Motor and capacity commands of a torque handover from the clutch of gear `off` to the

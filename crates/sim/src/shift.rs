@@ -1,0 +1,266 @@
+//! Shift-quality figures of a run with a shift request, gathered sample by sample.
+//!
+//! Definitions (all in `summary.json` under `"shift"`):
+//!
+//! * `shift_start_s`: the first sample at or after `[shift] at_s`: the command.
+//! * `lockup_s`: the first lock-up of the oncoming clutch after the command;
+//!   `shift_duration_s = lockup_s - shift_start_s`.
+//! * The window runs from the command to `lockup_s + 0.5 s` (or the end of the run, or of the
+//!   run if the shift never completes).
+//! * `tracking_rms_rel`, `tracking_max_rel`: RMS and maximum of `|T_d - T_d*|` over the window,
+//!   divided by the mean of `|T_d*|` over it. The maximum leaves out the lock-up instant: the
+//!   samples within [`LOCKUP_ASIDE_S`] after the lock-up, where the torque step (measured on
+//!   its own) is being corrected; `tracking_max_rel_with_lockup` keeps them.
+//! * `tracking_ise_n2m2s`: the paper's goal integral `∫ (T_d - T_d*)² dt` over the window
+//!   (trapezoidal rule on the samples).
+//! * `lockup_torque_step_nm`: `T_d` just after minus just before the lock-up, the same state
+//!   seen in both modes; `lockup_torque_step_predicted_nm`: eq. TorqueDrop with the slip rate
+//!   just before the lock-up ([`crate::events`]).
+//! * `friction_energy_j`: clutch heat over the window.
+//! * `peak_jerk_m_s3`: the largest `|da_f/dt|` over the window, `a_f` the vehicle acceleration
+//!   through a first-order low-pass of [`JERK_FILTER_HZ`] (exact discretisation), differentiated
+//!   between samples: the lock-up step would otherwise give an infinite jerk.
+//! * `lock_transitions`: stick/slip changes per clutch in the window; `slip_reversals`: slip
+//!   reversals of a torque-carrying clutch in the window.
+//!
+//! A shift that does not complete says so in `completed` and `incomplete_reason`; the figures
+//! that need a lock-up are then `null`.
+
+use crate::events::ModeEvent;
+use crate::metrics::LockTransitions;
+use crate::recorder::TraceRow;
+use crate::scenario::ShiftRequest;
+use serde::Serialize;
+
+/// The part of the window after lock-up left out of `tracking_max_rel` \[s\].
+pub const LOCKUP_ASIDE_S: f64 = 0.02;
+/// Length of the window after lock-up \[s\].
+pub const AFTER_LOCKUP_S: f64 = 0.5;
+/// Corner frequency of the jerk filter \[Hz\].
+pub const JERK_FILTER_HZ: f64 = 10.0;
+
+/// Shift-quality figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShiftMetrics {
+    /// Gear at the command.
+    pub from_gear: u8,
+    /// Gear asked for.
+    pub to_gear: u8,
+    /// `upshift` or `downshift`.
+    pub direction: &'static str,
+    /// Whether the oncoming clutch locked up.
+    pub completed: bool,
+    /// Why not, if not.
+    pub incomplete_reason: Option<String>,
+    /// Command time \[s\].
+    pub shift_start_s: f64,
+    /// Lock-up of the oncoming clutch \[s\].
+    pub lockup_s: Option<f64>,
+    /// Command to lock-up \[s\].
+    pub shift_duration_s: Option<f64>,
+    /// End of the tracking window \[s\].
+    pub window_end_s: f64,
+    /// RMS tracking error over mean |T_d*| \[-\].
+    pub tracking_rms_rel: f64,
+    /// Maximum tracking error over mean |T_d*|, the lock-up instant aside \[-\].
+    pub tracking_max_rel: f64,
+    /// Maximum tracking error over mean |T_d*|, lock-up included \[-\].
+    pub tracking_max_rel_with_lockup: f64,
+    /// `∫ (T_d - T_d*)² dt` \[N²·m²·s\].
+    pub tracking_ise_n2m2s: f64,
+    /// Drive-torque step at lock-up \[N·m\].
+    pub lockup_torque_step_nm: Option<f64>,
+    /// The step eq. TorqueDrop predicts \[N·m\].
+    pub lockup_torque_step_predicted_nm: Option<f64>,
+    /// Slip rate just before lock-up \[rad/s²\].
+    pub lockup_slip_rate_rad_s2: Option<f64>,
+    /// Clutch heat over the window \[J\].
+    pub friction_energy_j: f64,
+    /// Peak filtered jerk over the window \[m/s³\].
+    pub peak_jerk_m_s3: f64,
+    /// Stick/slip changes per clutch in the window.
+    pub lock_transitions: LockTransitions,
+    /// Slip reversals of a torque-carrying clutch in the window.
+    pub slip_reversals: u32,
+}
+
+/// Gathers [`ShiftMetrics`] from the rows and events of a run.
+#[derive(Debug, Clone)]
+pub struct ShiftTracker {
+    req: ShiftRequest,
+    from_gear: u8,
+    start: Option<f64>,
+    lockup: Option<(f64, Option<crate::events::Lockup>)>,
+    events_seen: usize,
+    transitions: [u32; 2],
+    reversals: u32,
+    last: Option<TraceRow>,
+    sum_sq: f64,
+    sum_abs_demand: f64,
+    n: usize,
+    max_err: f64,
+    max_err_all: f64,
+    ise: f64,
+    heat0: f64,
+    heat: f64,
+    accel_f: f64,
+    peak_jerk: f64,
+    window_end: f64,
+    closed: bool,
+}
+
+impl ShiftTracker {
+    /// A tracker for `req`, starting in `from_gear`.
+    pub fn new(req: ShiftRequest, from_gear: u8) -> Self {
+        Self {
+            req,
+            from_gear,
+            start: None,
+            lockup: None,
+            events_seen: 0,
+            transitions: [0; 2],
+            reversals: 0,
+            last: None,
+            sum_sq: 0.0,
+            sum_abs_demand: 0.0,
+            n: 0,
+            max_err: 0.0,
+            max_err_all: 0.0,
+            ise: 0.0,
+            heat0: 0.0,
+            heat: 0.0,
+            accel_f: 0.0,
+            peak_jerk: 0.0,
+            window_end: f64::NAN,
+            closed: false,
+        }
+    }
+
+    /// Takes one sample; `events` is the event log so far.
+    pub fn observe(&mut self, row: &TraceRow, events: &[ModeEvent]) {
+        if self.closed {
+            return;
+        }
+        if self.start.is_none() {
+            if row.t_s + 1e-12 < self.req.at_s {
+                return;
+            }
+            self.start = Some(row.t_s);
+            self.heat0 = row.friction_energy_j;
+            self.accel_f = row.vehicle_accel_m_s2;
+            self.events_seen = events.iter().take_while(|e| e.t_s < row.t_s).count();
+        }
+        // Events since the last sample.
+        let on = format!("clutch{}", self.req.to_gear.number());
+        for e in &events[self.events_seen..] {
+            let k = if e.contact == "clutch1" { 0 } else { 1 };
+            match e.change {
+                "lock-up" | "break-away" => self.transitions[k] += 1,
+                "slip-reversal" => self.reversals += 1,
+                _ => {}
+            }
+            if e.change == "lock-up" && e.contact == on && self.lockup.is_none() {
+                self.lockup = Some((e.t_s, e.lockup));
+            }
+        }
+        self.events_seen = events.len();
+        if let Some((t_lock, _)) = self.lockup
+            && row.t_s > t_lock + AFTER_LOCKUP_S + 1e-12
+        {
+            self.closed = true;
+            return;
+        }
+        let err = (row.drive_torque_nm - row.drive_torque_demand_nm).abs();
+        self.sum_sq += err * err;
+        self.sum_abs_demand += row.drive_torque_demand_nm.abs();
+        self.n += 1;
+        self.max_err_all = self.max_err_all.max(err);
+        let aside = self
+            .lockup
+            .is_some_and(|(t, _)| row.t_s >= t && row.t_s < t + LOCKUP_ASIDE_S);
+        if !aside {
+            self.max_err = self.max_err.max(err);
+        }
+        if let Some(prev) = &self.last {
+            let dt = row.t_s - prev.t_s;
+            let e0 = prev.drive_torque_nm - prev.drive_torque_demand_nm;
+            let e1 = row.drive_torque_nm - row.drive_torque_demand_nm;
+            self.ise += 0.5 * dt * (e0 * e0 + e1 * e1);
+            let tau = 1.0 / (std::f64::consts::TAU * JERK_FILTER_HZ);
+            let a_prev = self.accel_f;
+            self.accel_f += (1.0 - (-dt / tau).exp()) * (row.vehicle_accel_m_s2 - self.accel_f);
+            self.peak_jerk = self.peak_jerk.max(((self.accel_f - a_prev) / dt).abs());
+        }
+        self.heat = row.friction_energy_j - self.heat0;
+        self.window_end = row.t_s;
+        self.last = Some(*row);
+    }
+
+    /// The figures, once the run is over; `None` if the run ended before the command.
+    pub fn finish(&self, reasons: &[String]) -> Option<ShiftMetrics> {
+        let start = self.start?;
+        let mean = if self.n > 0 {
+            self.sum_abs_demand / self.n as f64
+        } else {
+            0.0
+        };
+        let rel = |v: f64| if mean > 0.0 { v / mean } else { 0.0 };
+        let to = self.req.to_gear.number();
+        let (lockup_s, step, predicted, rate) = match self.lockup {
+            Some((t, l)) => (
+                Some(t),
+                l.map(|l| l.step_nm),
+                l.map(|l| l.step_predicted_nm),
+                l.map(|l| l.slip_rate_before_rad_s2),
+            ),
+            None => (None, None, None, None),
+        };
+        let incomplete_reason = if self.from_gear == to {
+            Some(format!("already in gear {to}: no shift needed"))
+        } else if lockup_s.is_none() {
+            let mut why = format!(
+                "clutch {to} did not lock up before the end of the run at {} s",
+                self.window_end
+            );
+            if !reasons.is_empty() {
+                why.push_str(&format!(" (controller: {})", reasons.join(", ")));
+            }
+            Some(why)
+        } else {
+            None
+        };
+        Some(ShiftMetrics {
+            from_gear: self.from_gear,
+            to_gear: to,
+            direction: if to > self.from_gear {
+                "upshift"
+            } else {
+                "downshift"
+            },
+            completed: lockup_s.is_some(),
+            incomplete_reason,
+            shift_start_s: start,
+            lockup_s,
+            shift_duration_s: lockup_s.map(|t| t - start),
+            window_end_s: self.window_end,
+            tracking_rms_rel: rel(if self.n > 0 {
+                (self.sum_sq / self.n as f64).sqrt()
+            } else {
+                0.0
+            }),
+            tracking_max_rel: rel(self.max_err),
+            tracking_max_rel_with_lockup: rel(self.max_err_all),
+            tracking_ise_n2m2s: self.ise,
+            lockup_torque_step_nm: step,
+            lockup_torque_step_predicted_nm: predicted,
+            lockup_slip_rate_rad_s2: rate,
+            friction_energy_j: self.heat,
+            peak_jerk_m_s3: self.peak_jerk,
+            lock_transitions: LockTransitions {
+                clutch1: self.transitions[0],
+                clutch2: self.transitions[1],
+            },
+            slip_reversals: self.reversals,
+        })
+    }
+}
