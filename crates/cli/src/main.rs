@@ -35,6 +35,18 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Run scenarios side by side and print their shift metrics (no files are written).
+    Compare {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Run each scenario with each of these controller kinds, e.g. --kinds paper,open-loop.
+        #[arg(long, value_delimiter = ',')]
+        kinds: Vec<String>,
+        /// Override a scenario key in every scenario (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Check a scenario and print every value it resolves to, as JSON.
     Check {
         /// Scenario file (TOML).
@@ -83,6 +95,11 @@ fn dispatch(cli: Cli) -> Result<()> {
             print_summary(&scenario, &sc, &files);
             Ok(())
         }
+        Command::Compare {
+            scenarios,
+            kinds,
+            sets,
+        } => compare(&scenarios, &kinds, &sets),
         Command::Check { scenario, sets } => {
             let sc = load(&scenario, &sets)?;
             println!("{}", serde_json::to_string_pretty(&sc.to_json())?);
@@ -171,6 +188,35 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         r.energy.throughput_j / 1e3,
         r.energy.motor_work_j / 1e3
     );
+    if let Some(m) = &r.shift {
+        match m.lockup_s {
+            Some(t) => println!(
+                "  {} {} -> {}: lock-up at {:.3} s, {:.3} s after the request; tracking RMS {:.2} %, max {:.2} %; lock-up step {:.0} N m (eq. TorqueDrop: {:.0})",
+                m.direction,
+                m.from_gear,
+                m.to_gear,
+                t,
+                m.shift_duration_s.unwrap_or(f64::NAN),
+                100.0 * m.tracking_rms_rel,
+                100.0 * m.tracking_max_rel,
+                m.lockup_torque_step_nm.unwrap_or(f64::NAN),
+                m.lockup_torque_step_predicted_nm.unwrap_or(f64::NAN)
+            ),
+            None => println!(
+                "  {} {} -> {}: NOT COMPLETED: {}",
+                m.direction,
+                m.from_gear,
+                m.to_gear,
+                m.incomplete_reason.as_deref().unwrap_or("")
+            ),
+        }
+    }
+    for reason in &r.reasons {
+        println!(
+            "  controller said {:?} from {} s on ({} samples)",
+            reason.reason, reason.first_t_s, reason.samples
+        );
+    }
     println!("  wrote {} ({} rows)", files.trace.display(), r.samples);
     println!("        {}", files.summary.display());
 }
@@ -193,4 +239,108 @@ fn folder_name(name: &str) -> String {
     } else {
         clean
     }
+}
+
+fn compare(paths: &[PathBuf], kinds: &[String], sets: &[String]) -> Result<()> {
+    use powershift_sim::scenario::ControllerKind;
+    let mut runs = Vec::new();
+    for p in paths {
+        let sc = load(p, sets)?;
+        if kinds.is_empty() {
+            runs.push(sc);
+            continue;
+        }
+        for k in kinds {
+            let kind = ControllerKind::ALL
+                .into_iter()
+                .find(|c| c.name() == k)
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "--kinds: unknown controller {k:?}; the kinds are: {}",
+                        ControllerKind::ALL.map(|c| c.name()).join(", ")
+                    )
+                })?;
+            let mut sc = sc.clone();
+            sc.controller.kind = kind;
+            runs.push(sc);
+        }
+    }
+    let mut cols: Vec<(String, Option<powershift_sim::shift::ShiftMetrics>, f64)> = Vec::new();
+    for sc in &runs {
+        let r = powershift_sim::simulate(sc, &mut powershift_sim::recorder::NullRecorder)
+            .with_context(|| format!("running {}", sc.name))?;
+        cols.push((
+            format!("{} [{}]", sc.name, sc.controller.kind.name()),
+            r.shift,
+            r.friction_energy_j,
+        ));
+    }
+    let opt = |v: Option<f64>, scale: f64, prec: usize| match v {
+        Some(x) => format!("{:.*}", prec, x * scale),
+        None => "-".to_string(),
+    };
+    type Row = (
+        &'static str,
+        fn(&powershift_sim::shift::ShiftMetrics) -> Option<f64>,
+        f64,
+        usize,
+    );
+    let rows: [Row; 11] = [
+        (
+            "completed (1 = yes)",
+            |m| Some(m.completed as u8 as f64),
+            1.0,
+            0,
+        ),
+        ("shift_duration_s", |m| m.shift_duration_s, 1.0, 3),
+        (
+            "tracking_rms_rel [%]",
+            |m| Some(m.tracking_rms_rel),
+            100.0,
+            3,
+        ),
+        (
+            "tracking_max_rel [%]",
+            |m| Some(m.tracking_max_rel),
+            100.0,
+            2,
+        ),
+        ("tracking_ise_n2m2s", |m| Some(m.tracking_ise_n2m2s), 1.0, 0),
+        ("lockup_torque_step_nm", |m| m.lockup_torque_step_nm, 1.0, 1),
+        (
+            "lockup_step_predicted_nm",
+            |m| m.lockup_torque_step_predicted_nm,
+            1.0,
+            1,
+        ),
+        (
+            "friction_energy_j (window)",
+            |m| Some(m.friction_energy_j),
+            1.0,
+            0,
+        ),
+        ("peak_jerk_m_s3", |m| Some(m.peak_jerk_m_s3), 1.0, 2),
+        (
+            "lock_transitions c1+c2",
+            |m| Some((m.lock_transitions.clutch1 + m.lock_transitions.clutch2) as f64),
+            1.0,
+            0,
+        ),
+        ("slip_reversals", |m| Some(m.slip_reversals as f64), 1.0, 0),
+    ];
+    let width = cols.iter().map(|c| c.0.len()).max().unwrap_or(10).max(12);
+    print!("{:<28}", "metric");
+    for c in &cols {
+        print!(" {:>width$}", c.0);
+    }
+    println!();
+    for (name, f, scale, prec) in rows {
+        print!("{name:<28}");
+        for c in &cols {
+            let v = c.1.as_ref().and_then(f);
+            print!(" {:>width$}", opt(v, scale, prec));
+        }
+        println!();
+    }
+    Ok(())
 }

@@ -21,9 +21,9 @@ use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telem
 use powershift_plant::{MachineParams, ParamError, Range};
 
 /// Default overlap time \[s\] (tuned).
-pub const DEFAULT_OVERLAP_S: f64 = 0.3;
+pub const DEFAULT_OVERLAP_S: f64 = 0.4;
 /// Default overpressure factor \[-\] (tuned).
-pub const DEFAULT_OVERPRESSURE: f64 = 1.3;
+pub const DEFAULT_OVERPRESSURE: f64 = 1.0;
 /// Time spent in `lockup-clamp` before `drive` \[s\].
 pub const CLAMP_S: f64 = 0.1;
 /// Allowed overlap time \[s\].

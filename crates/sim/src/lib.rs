@@ -13,6 +13,7 @@
 //! * [`shift`]: shift-quality figures (duration, tracking, lock-up step, heat, jerk);
 //! * [`output`]: writing `trace.csv` and `summary.json` all or nothing.
 
+pub mod baseline;
 pub mod events;
 pub mod integrator;
 pub mod metrics;

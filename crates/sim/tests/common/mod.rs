@@ -1,9 +1,7 @@
 //! Helpers shared by the physics tests: scenarios from TOML snippets and scripted controllers.
 #![allow(dead_code)]
 
-use powershift_control::{
-    Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
-};
+use powershift_control::{Command, Controller, Demand, Gear, Measurement, Telemetry};
 use powershift_sim::Scenario;
 use powershift_sim::metrics::RunSummary;
 use powershift_sim::recorder::{MemoryRecorder, TraceRow};

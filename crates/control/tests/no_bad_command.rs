@@ -1,0 +1,102 @@
+//! Whatever it is fed, a controller's commands are finite and within the actuators' limits,
+//! and implausible inputs are answered with a safe output and a reason.
+use powershift_control::openloop::OpenLoopConfig;
+use powershift_control::paper::PaperConfig;
+use powershift_control::{Command, Controller, Demand, Gear, Measurement, Phase, Reason};
+use powershift_plant::MachineParams;
+use proptest::prelude::*;
+
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => -500.0..500.0f64,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => -1e300..1e300f64,
+        1 => Just(0.0),
+    ]
+}
+
+fn check(cmd: &Command, p: &MachineParams) {
+    assert!(cmd.motor_torque_nm.is_finite());
+    assert!(cmd.motor_torque_nm.abs() <= p.motor_torque_max_nm);
+    for c in cmd.capacity_nm {
+        assert!(c.is_finite() && (0.0..=p.clutch_capacity_max_nm).contains(&c));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+
+    #[test]
+    fn paper_controller_commands_stay_finite_and_bounded(
+        steps in proptest::collection::vec((any_f64(), any_f64(), any_f64(), 0u8..3), 1..400)
+    ) {
+        let p = MachineParams::wheel_loader_10t();
+        let mut c = PaperConfig::new(p, Gear::First, 1e-3).build().unwrap();
+        for (k, (wm, wv, td, g)) in steps.iter().enumerate() {
+            let m = Measurement { t_s: k as f64 * 1e-3, omega_m_rad_s: *wm, omega_v_rad_s: *wv };
+            let d = Demand { drive_torque_nm: *td * 40.0, target_gear: Gear::from_number(*g as i64) };
+            let (cmd, tel) = c.step(&m, &d);
+            check(&cmd, &p);
+            if !(wm.is_finite() && wv.is_finite()) {
+                prop_assert_eq!(tel.phase, Phase::Safe);
+                prop_assert_eq!(tel.reason, Reason::MeasurementNotFinite);
+            }
+            if wm.abs() > 1e6 && wm.is_finite() && wv.is_finite() {
+                prop_assert_eq!(tel.reason, Reason::MeasurementImplausible);
+            }
+        }
+    }
+
+    #[test]
+    fn open_loop_commands_stay_finite_and_bounded(
+        steps in proptest::collection::vec((any_f64(), any_f64(), any_f64(), 0u8..3), 1..400)
+    ) {
+        let p = MachineParams::wheel_loader_10t();
+        let mut c = OpenLoopConfig::new(p, Gear::Second, 1e-3).build().unwrap();
+        for (k, (wm, wv, td, g)) in steps.iter().enumerate() {
+            let m = Measurement { t_s: k as f64 * 1e-3, omega_m_rad_s: *wm, omega_v_rad_s: *wv };
+            let d = Demand { drive_torque_nm: *td * 40.0, target_gear: Gear::from_number(*g as i64) };
+            let (cmd, _) = c.step(&m, &d);
+            check(&cmd, &p);
+        }
+    }
+}
+
+#[test]
+fn a_nan_speed_mid_shift_holds_the_last_command() {
+    let p = MachineParams::wheel_loader_10t();
+    let mut c = PaperConfig::new(p, Gear::First, 1e-3).build().unwrap();
+    let d = Demand {
+        drive_torque_nm: 10_000.0,
+        target_gear: Some(Gear::Second),
+    };
+    let mut last = Command::default();
+    for k in 0..50 {
+        let t = k as f64 * 1e-3;
+        let wv = 3.25 + 0.9 * t;
+        let (cmd, _) = c.step(
+            &Measurement {
+                t_s: t,
+                omega_m_rad_s: 57.7 * wv,
+                omega_v_rad_s: wv,
+            },
+            &d,
+        );
+        last = cmd;
+    }
+    let (cmd, tel) = c.step(
+        &Measurement {
+            t_s: 0.05,
+            omega_m_rad_s: f64::NAN,
+            omega_v_rad_s: 3.3,
+        },
+        &d,
+    );
+    assert_eq!(cmd, last);
+    assert_eq!(
+        (tel.phase, tel.reason),
+        (Phase::Safe, Reason::MeasurementNotFinite)
+    );
+}
