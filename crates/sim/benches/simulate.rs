@@ -22,6 +22,10 @@ fn bench(c: &mut Criterion) {
     c.bench_function("hold-uphill 3 s at 1 kHz", |b| {
         b.iter(|| powershift_sim::simulate(black_box(&hold), &mut NullRecorder).unwrap())
     });
+    let up = load("upshift.toml");
+    c.bench_function("upshift (paper controller) 3 s at 1 kHz", |b| {
+        b.iter(|| powershift_sim::simulate(black_box(&up), &mut NullRecorder).unwrap())
+    });
     let mut start = load("standstill-start.toml");
     start.duration_s = 3.0;
     c.bench_function("standstill-start 3 s at 1 kHz", |b| {
