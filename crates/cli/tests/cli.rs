@@ -162,3 +162,95 @@ fn check_prints_the_resolved_scenario() {
     assert_eq!(v["road"]["grade_percent"], 7.0);
     assert_eq!(v["machine"]["clutch_capacity_max_nm"], 1500.0);
 }
+
+#[test]
+fn the_readme_main_command_runs_the_upshift_and_reports_the_shift() {
+    let tmp = tempfile::tempdir().unwrap();
+    let stdout = run_into("scenarios/upshift.toml", tmp.path());
+    assert!(stdout.contains("upshift 1 -> 2: lock-up at"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("summary.json")).unwrap())
+            .unwrap();
+    let shift = &summary["shift"];
+    assert_eq!(shift["completed"], true);
+    for key in [
+        "shift_start_s",
+        "lockup_s",
+        "shift_duration_s",
+        "tracking_rms_rel",
+        "tracking_max_rel",
+        "tracking_ise_n2m2s",
+        "lockup_torque_step_nm",
+        "lockup_torque_step_predicted_nm",
+        "friction_energy_j",
+        "peak_jerk_m_s3",
+    ] {
+        assert!(shift[key].is_number(), "{key}: {}", shift[key]);
+    }
+    assert_eq!(summary["scenario"]["controller"]["kind"], "paper");
+    assert_eq!(summary["scenario"]["controller"]["gamma_22"], -10.0);
+}
+
+#[test]
+fn compare_prints_the_metrics_of_every_run_side_by_side() {
+    let out = powershift()
+        .args([
+            "compare",
+            "scenarios/upshift.toml",
+            "scenarios/downshift.toml",
+            "--kinds",
+            "paper,open-loop",
+        ])
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let header = stdout.lines().next().unwrap();
+    for col in [
+        "upshift [paper]",
+        "upshift [open-loop]",
+        "downshift [paper]",
+        "downshift [open-loop]",
+    ] {
+        assert!(header.contains(col), "{header}");
+    }
+    assert!(
+        stdout.lines().any(|l| l.starts_with("tracking_ise_n2m2s")),
+        "{stdout}"
+    );
+    powershift()
+        .args(["compare", "scenarios/upshift.toml", "--kinds", "magic"])
+        .assert()
+        .failure();
+}
+
+#[test]
+fn a_shift_that_does_not_complete_is_said_plainly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = powershift()
+        .args([
+            "run",
+            "scenarios/downshift.toml",
+            "--set",
+            "start.speed_m_s=7",
+            "--set",
+            "road.grade_percent=0",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(stdout.contains("NOT COMPLETED"), "{stdout}");
+    assert!(stdout.contains("refused-downshift-overspeed"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["shift"]["completed"], false);
+    assert!(summary["shift"]["lockup_s"].is_null());
+    assert!(
+        summary["shift"]["incomplete_reason"]
+            .as_str()
+            .unwrap()
+            .contains("did not lock up")
+    );
+}
