@@ -10,11 +10,15 @@
 //!   clutch carries `T_ck = T_m - T_cj - J_m R_k dw_v`; with `T_cj = 0` this is the paper's
 //!   eq. cp4_tc1_engage;
 //! * vehicle held at standstill: `dw_v = 0` and the rolling contact carries the reaction;
+//! * the final drive's efficiency follows the direction of the power flow (the mode's
+//!   `flow`): `eta` when the gearbox drives the wheels, `1/eta` when the wheels drive the
+//!   gearbox (coasting, rolling back under a forward torque), so that the final drive always
+//!   dissipates; the paper's constant factor is the forward case;
 //! * both clutches stuck (tie-up, standstill only): nothing moves; the split of the motor
 //!   torque between the clutches is statically indeterminate, and is resolved by taking the
 //!   rolling reaction as zero: `T_c1 + T_c2 = T_m`, `eta i_f (i_1 T_c1 + i_2 T_c2) = T_grade`.
 
-use crate::modes::{ClutchMode, Modes, VehicleMode};
+use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 use crate::params::{Gear, MachineParams};
 use crate::road::Resistance;
 
@@ -33,8 +37,11 @@ pub struct Driveline {
     pub j_v: f64,
     /// Total ratios `R_k = i_k i_f`.
     pub ratio: [f64; 2],
-    /// Clutch-to-wheel torque gains `K_k = eta i_f i_k`.
+    /// Clutch-to-wheel torque gains with power flowing to the wheels, `K_k = eta i_f i_k`.
     pub gain: [f64; 2],
+    /// Clutch-to-wheel torque gains with power flowing back from the wheels,
+    /// `K_k = i_f i_k / eta`.
+    pub gain_back: [f64; 2],
     /// Final drive ratio.
     pub i_final: f64,
     /// Final drive efficiency.
@@ -52,6 +59,7 @@ impl Driveline {
             j_v: p.j_v_kg_m2(),
             ratio: r,
             gain: [p.eta * r[0], p.eta * r[1]],
+            gain_back: [r[0] / p.eta, r[1] / p.eta],
             i_final: p.i_final,
             eta: p.eta,
             peak: p.static_kinetic_ratio,
@@ -88,12 +96,16 @@ pub struct Solution {
 /// Solves the dynamics of mode `m` at wheel speed `omega_v` under `inp`.
 pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inputs) -> Solution {
     let t_m = inp.motor_torque_nm;
+    let gain = match m.flow {
+        Dir::Pos => d.gain,
+        Dir::Neg => d.gain_back,
+    };
     let slip_torque = |k: usize| match m.clutch[k] {
         ClutchMode::Slipping(dir) => inp.capacity_nm[k] * dir.sign(),
         ClutchMode::Stuck => 0.0,
     };
     if m.tie_up() {
-        let t1 = (res.grade_nm - d.gain[1] * t_m) / (d.gain[0] - d.gain[1]);
+        let t1 = (res.grade_nm - gain[1] * t_m) / (gain[0] - gain[1]);
         let t2 = t_m - t1;
         return Solution {
             accel_m: 0.0,
@@ -101,7 +113,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
             clutch_torque_nm: [t1, t2],
             hold_nm: 0.0,
             resistance_nm: res.grade_nm,
-            drive_torque_nm: d.gain[0] * t1 + d.gain[1] * t2,
+            drive_torque_nm: gain[0] * t1 + gain[1] * t2,
         };
     }
     let stuck = if m.clutch[0].is_stuck() {
@@ -117,7 +129,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
             match stuck {
                 None => {
                     let tc = [slip_torque(0), slip_torque(1)];
-                    let td = d.gain[0] * tc[0] + d.gain[1] * tc[1];
+                    let td = gain[0] * tc[0] + gain[1] * tc[1];
                     Solution {
                         accel_m: (t_m - tc[0] - tc[1]) / d.j_m,
                         accel_v: (td - ext) / d.j_v,
@@ -130,8 +142,8 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                 Some(k) => {
                     let j = 1 - k;
                     let tcj = slip_torque(j);
-                    let a_v = (d.gain[k] * t_m + (d.gain[j] - d.gain[k]) * tcj - ext)
-                        / (d.j_v + d.gain[k] * d.j_m * d.ratio[k]);
+                    let a_v = (gain[k] * t_m + (gain[j] - gain[k]) * tcj - ext)
+                        / (d.j_v + gain[k] * d.j_m * d.ratio[k]);
                     let a_m = d.ratio[k] * a_v;
                     let tck = t_m - tcj - d.j_m * a_m;
                     let mut tc = [0.0; 2];
@@ -143,7 +155,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                         clutch_torque_nm: tc,
                         hold_nm: 0.0,
                         resistance_nm: ext,
-                        drive_torque_nm: d.gain[0] * tc[0] + d.gain[1] * tc[1],
+                        drive_torque_nm: gain[0] * tc[0] + gain[1] * tc[1],
                     }
                 }
             }
@@ -157,7 +169,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                     0.0
                 }
             };
-            let td = d.gain[0] * tc[0] + d.gain[1] * tc[1];
+            let td = gain[0] * tc[0] + gain[1] * tc[1];
             Solution {
                 accel_m: a_m,
                 accel_v: 0.0,
@@ -179,7 +191,6 @@ pub fn with_tolerance(bound_nm: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::modes::Dir;
     use crate::road::Road;
 
     fn setup(grade: f64) -> (MachineParams, Driveline, Resistance) {
@@ -200,6 +211,7 @@ mod tests {
         let m = Modes {
             clutch: [ClutchMode::Stuck, ClutchMode::Slipping(Dir::Neg)],
             vehicle: VehicleMode::Rolling(Dir::Pos),
+            flow: Dir::Pos,
         };
         let omega_v = 2.0 / p.wheel_radius_m;
         let t_m = 300.0;
@@ -228,6 +240,7 @@ mod tests {
         let m = Modes {
             clutch: [ClutchMode::Slipping(Dir::Pos), ClutchMode::Stuck],
             vehicle: VehicleMode::Rolling(Dir::Pos),
+            flow: Dir::Pos,
         };
         let inp = Inputs {
             motor_torque_nm: 500.0,

@@ -8,7 +8,8 @@
 //! * [`HybridSystem::derivatives`]: `dx/dt` in the present mode;
 //! * [`HybridSystem::event_indicators`]: one function per contact that stays `>= 0` while the
 //!   mode is consistent and turns negative when it is not (a slip crossing zero, a stuck
-//!   clutch asked for more than its capacity, the vehicle stopping or breaking loose);
+//!   clutch asked for more than its capacity, the vehicle stopping or breaking loose, the
+//!   power through the final drive changing direction);
 //! * [`HybridSystem::event_update`]: the new consistent mode at an event.
 //!
 //! Lock-up follows the Filippov rule of the notes: at `s = 0` a clutch sticks if the torque
@@ -24,8 +25,8 @@ use crate::road::{Resistance, Road};
 
 /// Number of continuous states.
 pub const N_STATES: usize = 8;
-/// Number of event indicators: clutch 1, clutch 2, vehicle.
-pub const N_EVENTS: usize = 3;
+/// Number of event indicators: clutch 1, clutch 2, vehicle, final-drive power flow.
+pub const N_EVENTS: usize = 4;
 
 /// Continuous state vector; see the `IDX_*` constants.
 pub type State = [f64; N_STATES];
@@ -40,7 +41,8 @@ pub const IDX_E_MOTOR: usize = 2;
 pub const IDX_E_FRICTION1: usize = 3;
 /// Friction heat of clutch 2 \[J\].
 pub const IDX_E_FRICTION2: usize = 4;
-/// Final drive loss `∫ (1 - eta) i_f (i_1 T_c1 + i_2 T_c2) w_v dt` \[J\].
+/// Final drive loss `∫ (i_f (i_1 T_c1 + i_2 T_c2) - T_d) w_v dt` \[J\], `>= 0`: `(1 - eta)` of
+/// the power in when it flows to the wheels, `(1/eta - 1)` of the power out when it flows back.
 pub const IDX_E_FINAL_DRIVE: usize = 5;
 /// Resistance work `∫ T_v w_v dt` \[J\].
 pub const IDX_E_RESISTANCE: usize = 6;
@@ -123,6 +125,7 @@ impl Plant {
             modes: Modes {
                 clutch: [ClutchMode::Slipping(Dir::Pos); 2],
                 vehicle: VehicleMode::Rolling(Dir::Pos),
+                flow: Dir::Pos,
             },
             lock_transitions: [0; 2],
             events: 0,
@@ -321,7 +324,8 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         };
         dx[IDX_E_FRICTION1] = heat(0);
         dx[IDX_E_FRICTION2] = heat(1);
-        dx[IDX_E_FINAL_DRIVE] = (1.0 - d.eta) * gearbox_nm * w_v;
+        // Power into the final drive minus power out of it: >= 0 in either flow direction.
+        dx[IDX_E_FINAL_DRIVE] = (gearbox_nm - s.drive_torque_nm) * w_v;
         dx[IDX_E_RESISTANCE] = p_res;
         dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res);
     }
@@ -353,6 +357,10 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
                 dynamics::with_tolerance(self.resistance.rolling_nm) - libm::fabs(s.hold_nm)
             }
         };
+        // The power into the final drive keeps the sign of the flow direction.
+        let gearbox_nm = self.driveline.ratio[0] * s.clutch_torque_nm[0]
+            + self.driveline.ratio[1] * s.clutch_torque_nm[1];
+        g[3] = self.modes.flow.sign() * gearbox_nm * x[IDX_OMEGA_V];
     }
 
     fn event_update(&mut self, t_s: f64, x: &mut State) {

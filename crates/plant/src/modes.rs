@@ -15,6 +15,15 @@ pub enum Dir {
 }
 
 impl Dir {
+    /// The opposite direction.
+    #[inline]
+    pub const fn opposite(self) -> Dir {
+        match self {
+            Dir::Pos => Dir::Neg,
+            Dir::Neg => Dir::Pos,
+        }
+    }
+
     /// `+1.0` or `-1.0`.
     #[inline]
     pub const fn sign(self) -> f64 {
@@ -65,6 +74,9 @@ pub struct Modes {
     pub clutch: [ClutchMode; 2],
     /// The vehicle.
     pub vehicle: VehicleMode,
+    /// Direction of the power flow through the final drive: `Pos` from the gearbox to the
+    /// wheels (efficiency `eta`), `Neg` back from the wheels (`1/eta`).
+    pub flow: Dir,
 }
 
 impl Modes {

@@ -6,7 +6,9 @@
 //!
 //! * a stuck clutch carries at most its static capacity, `|T_ck| <= peak · c_k`;
 //! * a held vehicle needs a rolling reaction of at most the full rolling resistance;
-//! * a contact that starts to slip from zero must accelerate in its slip direction.
+//! * a contact that starts to slip from zero must accelerate in its slip direction;
+//! * the final drive's efficiency (`eta` forward, `1/eta` backward) matches the direction
+//!   in which power really flows through it.
 //!
 //! The first consistent combination with the most sticking contacts wins. At `s = 0` with
 //! `peak = 1` this is exactly the Filippov rule of the notes: `|T_stuck| <= c` holds if and only
@@ -106,14 +108,21 @@ pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     let (c2, n2) = clutch_opts(1);
     let (vv, nv) = vehicle_opts;
 
+    // The flow direction keeps its present value when that is consistent.
+    let flows = [old.flow, old.flow.opposite()];
     let mut best: Option<(usize, f64, Modes)> = None;
     for stuck_wanted in (0..=3usize).rev() {
         for a in c1.iter().take(n1) {
             for b in c2.iter().take(n2) {
-                for v in vv.iter().take(nv) {
+                for (v, flow) in vv
+                    .iter()
+                    .take(nv)
+                    .flat_map(|v| flows.iter().map(move |f| (v, f)))
+                {
                     let m = Modes {
                         clutch: [*a, *b],
                         vehicle: *v,
+                        flow: *flow,
                     };
                     let n_stuck = a.is_stuck() as usize
                         + b.is_stuck() as usize
@@ -177,5 +186,16 @@ fn violation(
         }
         VehicleMode::Rolling(_) => {}
     }
+    // The final drive's efficiency must match the direction the power really flows: the sign
+    // of the gearbox torque times the wheel speed (at standstill, times the direction the
+    // torque pushes, so that a held machine pushed forward counts as forward flow).
+    let gearbox_nm = d.ratio[0] * s.clutch_torque_nm[0] + d.ratio[1] * s.clutch_torque_nm[1];
+    let w = x[IDX_OMEGA_V];
+    let along = if w == 0.0 {
+        gearbox_nm
+    } else {
+        gearbox_nm * w.signum()
+    };
+    viol += (-m.flow.sign() * along).max(0.0) * d.eta;
     viol
 }
