@@ -261,6 +261,7 @@ mod tests {
         let m = Modes {
             clutch: [ClutchMode::Stuck; 2],
             vehicle: VehicleMode::Held,
+            flow: Dir::Pos,
         };
         let inp = Inputs {
             motor_torque_nm: 200.0,
