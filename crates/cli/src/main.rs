@@ -21,7 +21,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write DIR/trace.csv and DIR/summary.json.
+    /// Run a scenario and write DIR/trace.csv, DIR/summary.json, DIR/plot.svg and DIR/plot.png.
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -34,6 +34,9 @@ enum Command {
         /// Override a scenario key, e.g. --set road.grade_percent=15 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Do not draw DIR/plot.svg and DIR/plot.png.
+        #[arg(long)]
+        no_plot: bool,
     },
     /// Run scenarios side by side and print their shift metrics (no files are written).
     Compare {
@@ -88,11 +91,26 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             force,
             sets,
+            no_plot,
         } => {
             let sc = load(&scenario, &sets)?;
             let dir = out.unwrap_or_else(|| Path::new("out").join(folder_name(&sc.name)));
+            if !force && !no_plot {
+                for f in [powershift_report::SVG_FILE, powershift_report::PNG_FILE] {
+                    anyhow::ensure!(
+                        !dir.join(f).exists(),
+                        "{} exists; pass --force to overwrite it, or choose another --out folder",
+                        dir.join(f).display()
+                    );
+                }
+            }
             let files = run_to_dir(&sc, &dir, force)?;
             print_summary(&scenario, &sc, &files);
+            if !no_plot {
+                let (svg, png) = powershift_report::write_figures(&dir)?;
+                println!("        {}", svg.display());
+                println!("        {}", png.display());
+            }
             Ok(())
         }
         Command::Compare {

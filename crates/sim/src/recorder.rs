@@ -124,7 +124,8 @@ impl TraceRow {
         }
     }
 
-    fn fields(&self) -> [String; 25] {
+    /// The row's CSV fields, in the order of [`COLUMNS`].
+    pub fn fields(&self) -> [String; 25] {
         let f = fmt_f64;
         [
             f(self.t_s),
