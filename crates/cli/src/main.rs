@@ -49,6 +49,18 @@ enum Command {
         /// Override a scenario key in every scenario (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also write the runs (into FILE's folder, under FILE_STEM-runs/) and an HTML report.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+    },
+    /// Write one self-contained HTML report comparing run folders written by `run`.
+    Report {
+        /// Run folders (each with trace.csv and summary.json).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// The HTML file to write.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Check a scenario and print every value it resolves to, as JSON.
     Check {
@@ -117,7 +129,13 @@ fn dispatch(cli: Cli) -> Result<()> {
             scenarios,
             kinds,
             sets,
-        } => compare(&scenarios, &kinds, &sets),
+            report,
+        } => compare(&scenarios, &kinds, &sets, report.as_deref()),
+        Command::Report { runs, out } => {
+            powershift_report::report::write(&runs, &out)?;
+            println!("wrote {} ({} runs)", out.display(), runs.len());
+            Ok(())
+        }
         Command::Check { scenario, sets } => {
             let sc = load(&scenario, &sets)?;
             println!("{}", serde_json::to_string_pretty(&sc.to_json())?);
@@ -259,7 +277,12 @@ fn folder_name(name: &str) -> String {
     }
 }
 
-fn compare(paths: &[PathBuf], kinds: &[String], sets: &[String]) -> Result<()> {
+fn compare(
+    paths: &[PathBuf],
+    kinds: &[String],
+    sets: &[String],
+    report: Option<&Path>,
+) -> Result<()> {
     use powershift_sim::scenario::ControllerKind;
     let mut runs = Vec::new();
     for p in paths {
@@ -284,14 +307,32 @@ fn compare(paths: &[PathBuf], kinds: &[String], sets: &[String]) -> Result<()> {
         }
     }
     let mut cols: Vec<(String, Option<powershift_sim::shift::ShiftMetrics>, f64)> = Vec::new();
-    for sc in &runs {
-        let r = powershift_sim::simulate(sc, &mut powershift_sim::recorder::NullRecorder)
-            .with_context(|| format!("running {}", sc.name))?;
-        cols.push((
-            format!("{} [{}]", sc.name, sc.controller.kind.name()),
-            r.shift,
-            r.friction_energy_j,
-        ));
+    let mut dirs = Vec::new();
+    for (i, sc) in runs.iter().enumerate() {
+        let label = format!("{} [{}]", sc.name, sc.controller.kind.name());
+        let r = match report {
+            Some(file) => {
+                let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned());
+                let base = file
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .join(format!("{}-runs", stem.unwrap_or_else(|| "report".into())));
+                let name = format!(
+                    "{i:02}-{}-{}",
+                    folder_name(&sc.name),
+                    sc.controller.kind.name()
+                );
+                let dir = base.join(name);
+                let files =
+                    run_to_dir(sc, &dir, true).with_context(|| format!("running {label}"))?;
+                powershift_report::write_figures(&dir)?;
+                dirs.push(dir);
+                files.result
+            }
+            None => powershift_sim::simulate(sc, &mut powershift_sim::recorder::NullRecorder)
+                .with_context(|| format!("running {label}"))?,
+        };
+        cols.push((label, r.shift, r.friction_energy_j));
     }
     let opt = |v: Option<f64>, scale: f64, prec: usize| match v {
         Some(x) => format!("{:.*}", prec, x * scale),
@@ -359,6 +400,17 @@ fn compare(paths: &[PathBuf], kinds: &[String], sets: &[String]) -> Result<()> {
             print!(" {:>width$}", opt(v, scale, prec));
         }
         println!();
+    }
+    if let Some(file) = report {
+        powershift_report::report::write(&dirs, file)?;
+        println!(
+            "wrote {} and the runs under {}",
+            file.display(),
+            dirs.first()
+                .and_then(|d| d.parent())
+                .unwrap_or(Path::new(""))
+                .display()
+        );
     }
     Ok(())
 }

@@ -6,6 +6,7 @@
 
 pub mod figure;
 pub mod font;
+pub mod report;
 pub mod table;
 
 pub use figure::{FigureInfo, to_png, to_svg};

@@ -1,0 +1,394 @@
+//! The HTML report: one self-contained file (no network, no script) that compares runs.
+//!
+//! It holds, in order: a table of each run's shift and energy metrics with the best value of
+//! each column marked; an overlay figure of the drive torque against its demand for all runs;
+//! each run's figure (its `plot.svg`, inline); and the resolved parameters of every run, with
+//! the rows where runs differ highlighted. Every figure names the trace it was drawn from, so
+//! that a reader can re-plot it.
+
+use crate::figure::{FigureInfo, to_svg};
+use crate::table::TraceTable;
+use crate::{ReportError, read_summary};
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One run folder as the report sees it.
+#[derive(Debug, Clone)]
+pub struct RunData {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its label in the report: `name [controller]`.
+    pub label: String,
+    /// Its `summary.json`.
+    pub summary: serde_json::Value,
+    /// Its trace.
+    pub trace: TraceTable,
+}
+
+impl RunData {
+    /// Reads a run folder written by `powershift run`.
+    pub fn read(dir: &Path) -> Result<Self, ReportError> {
+        let summary = read_summary(dir)?;
+        let trace = TraceTable::from_csv(&dir.join(powershift_sim::output::TRACE_FILE))?;
+        let sc = &summary["scenario"];
+        let label = format!(
+            "{} [{}]",
+            sc["name"].as_str().unwrap_or("run"),
+            sc["controller"]["kind"].as_str().unwrap_or("?")
+        );
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            label,
+            summary,
+            trace,
+        })
+    }
+}
+
+/// A metric column: heading, how to read it, whether lower is better.
+struct Metric {
+    heading: &'static str,
+    read: fn(&serde_json::Value) -> Option<f64>,
+    digits: usize,
+}
+
+fn f(v: &serde_json::Value) -> Option<f64> {
+    v.as_f64()
+}
+
+const METRICS: [Metric; 12] = [
+    Metric {
+        heading: "shift duration [s]",
+        read: |s| f(&s["shift"]["shift_duration_s"]),
+        digits: 3,
+    },
+    Metric {
+        heading: "tracking RMS [%]",
+        read: |s| f(&s["shift"]["tracking_rms_rel"]).map(|v| 100.0 * v),
+        digits: 3,
+    },
+    Metric {
+        heading: "tracking max [%]",
+        read: |s| f(&s["shift"]["tracking_max_rel"]).map(|v| 100.0 * v),
+        digits: 2,
+    },
+    Metric {
+        heading: "ISE [N² m² s]",
+        read: |s| f(&s["shift"]["tracking_ise_n2m2s"]),
+        digits: 0,
+    },
+    Metric {
+        heading: "|lock-up step| [N m]",
+        read: |s| f(&s["shift"]["lockup_torque_step_nm"]).map(f64::abs),
+        digits: 1,
+    },
+    Metric {
+        heading: "|eq. TorqueDrop| [N m]",
+        read: |s| f(&s["shift"]["lockup_torque_step_predicted_nm"]).map(f64::abs),
+        digits: 1,
+    },
+    Metric {
+        heading: "clutch heat, shift [J]",
+        read: |s| f(&s["shift"]["friction_energy_j"]),
+        digits: 0,
+    },
+    Metric {
+        heading: "peak jerk [m/s³]",
+        read: |s| f(&s["shift"]["peak_jerk_m_s3"]),
+        digits: 2,
+    },
+    Metric {
+        heading: "lock transitions",
+        read: |s| {
+            let lt = &s["shift"]["lock_transitions"];
+            Some(f(&lt["clutch1"])? + f(&lt["clutch2"])?)
+        },
+        digits: 0,
+    },
+    Metric {
+        heading: "slip reversals",
+        read: |s| f(&s["shift"]["slip_reversals"]),
+        digits: 0,
+    },
+    Metric {
+        heading: "clutch heat, run [J]",
+        read: |s| f(&s["friction_energy_j"]),
+        digits: 0,
+    },
+    Metric {
+        heading: "energy balance error",
+        read: |s| f(&s["energy_balance_rel_error"]),
+        digits: 2,
+    },
+];
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Every scalar of a JSON value under dotted keys, in document order.
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.to_string())),
+    }
+}
+
+/// The overlay figure: drive torque and its demand of every run, as SVG.
+pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error>> {
+    crate::font::register();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1400, 520)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (chart_area, legend) = root.split_horizontally(1080);
+        let mut t1 = 1e-9f64;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in runs {
+            let t = r.trace.col("t_s").unwrap_or(&[]);
+            t1 = t1.max(t.last().copied().unwrap_or(0.0));
+            for c in ["drive_torque_nm", "drive_torque_demand_nm"] {
+                for v in r
+                    .trace
+                    .col(c)
+                    .unwrap_or(&[])
+                    .iter()
+                    .filter(|v| v.is_finite())
+                {
+                    lo = lo.min(*v / 1e3);
+                    hi = hi.max(*v / 1e3);
+                }
+            }
+        }
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut c = ChartBuilder::on(&chart_area)
+            .margin(10)
+            .caption(
+                "drive torque at the wheels against its demand, all runs",
+                ("sans-serif", 18),
+            )
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
+        c.configure_mesh()
+            .x_desc("time [s]")
+            .y_desc("drive torque [kN m]")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        for (i, r) in runs.iter().enumerate() {
+            const C: [RGBColor; 6] = [
+                RGBColor(31, 119, 180),
+                RGBColor(214, 39, 40),
+                RGBColor(44, 160, 44),
+                RGBColor(148, 103, 189),
+                RGBColor(255, 127, 14),
+                RGBColor(0, 0, 0),
+            ];
+            let color = C[i % C.len()];
+            let t = r.trace.col("t_s").unwrap_or(&[]);
+            for (col, w) in [("drive_torque_demand_nm", 1), ("drive_torque_nm", 2)] {
+                let v = r.trace.col(col).unwrap_or(&[]);
+                let pts = t
+                    .iter()
+                    .copied()
+                    .zip(v.iter().map(|x| x / 1e3))
+                    .filter(|p| p.1.is_finite());
+                c.draw_series(LineSeries::new(pts, color.stroke_width(w)))?;
+            }
+            let y = 40 + 48 * i as i32;
+            legend.draw(&PathElement::new(
+                vec![(10, y), (40, y)],
+                color.stroke_width(3),
+            ))?;
+            legend.draw(&Text::new(
+                format!("{}: T_d", r.label),
+                (48, y - 9),
+                ("sans-serif", 15),
+            ))?;
+            legend.draw(&PathElement::new(
+                vec![(10, y + 20), (40, y + 20)],
+                color.stroke_width(1),
+            ))?;
+            legend.draw(&Text::new(
+                "  demand T_d*",
+                (48, y + 11),
+                ("sans-serif", 15),
+            ))?;
+        }
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// The report of `runs` as HTML text.
+pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
+    let draw_err = |e: Box<dyn std::error::Error>| ReportError::Draw {
+        path: PathBuf::from("report"),
+        message: e.to_string(),
+    };
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>powershift report</title>\n<style>\n\
+         body{{font-family:'DejaVu Sans',sans-serif;margin:24px;color:#222}} table{{border-collapse:collapse;margin:12px 0}}\n\
+         td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}} th{{background:#f0f0f0}} td.name{{text-align:left}}\n\
+         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig svg{{max-width:100%;height:auto}}\n\
+         code{{background:#f4f4f4;padding:0 3px}}\n</style></head><body>\n<h1>powershift report</h1>\n\
+         <p>{} runs, made by powershift {}. Best value of each column in bold on green (lowest; for the lock-up step, \
+         the smallest magnitude).</p>\n",
+        runs.len(),
+        env!("CARGO_PKG_VERSION")
+    );
+    // Metrics table.
+    h.push_str("<h2>Metrics</h2>\n<table id=\"metrics\"><thead><tr><th>run</th><th>completed</th>");
+    for m in &METRICS {
+        let _ = write!(h, "<th>{}</th>", esc(m.heading));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    let values: Vec<Vec<Option<f64>>> = runs
+        .iter()
+        .map(|r| METRICS.iter().map(|m| (m.read)(&r.summary)).collect())
+        .collect();
+    let best: Vec<Option<f64>> = (0..METRICS.len())
+        .map(|j| {
+            values
+                .iter()
+                .filter_map(|row| row[j])
+                .filter(|v| v.is_finite())
+                .reduce(f64::min)
+        })
+        .collect();
+    for (r, row) in runs.iter().zip(&values) {
+        let completed = match r.summary["shift"]["completed"].as_bool() {
+            Some(true) => "yes",
+            Some(false) => "NO",
+            None => "no shift",
+        };
+        let _ = write!(
+            h,
+            "<tr class=\"run\"><td class=\"name\">{}</td><td>{completed}</td>",
+            esc(&r.label)
+        );
+        for (j, v) in row.iter().enumerate() {
+            match v {
+                Some(x) => {
+                    let cls = if best[j] == Some(*x) && runs.len() > 1 {
+                        " class=\"best\""
+                    } else {
+                        ""
+                    };
+                    let text = if METRICS[j].heading.starts_with("energy") {
+                        format!("{x:.2e}")
+                    } else {
+                        format!("{:.*}", METRICS[j].digits, x)
+                    };
+                    let _ = write!(h, "<td{cls}>{text}</td>");
+                }
+                None => h.push_str("<td>-</td>"),
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+    // Overlay.
+    h.push_str("<h2>Drive torque against demand</h2>\n<div class=\"fig\">");
+    h.push_str(&overlay_svg(runs).map_err(draw_err)?);
+    h.push_str("</div>\n<p>Data: the <code>t_s</code>, <code>drive_torque_nm</code> and <code>drive_torque_demand_nm</code> columns of ");
+    let traces: Vec<String> = runs
+        .iter()
+        .map(|r| {
+            format!(
+                "<code>{}</code>",
+                esc(&r.dir.join("trace.csv").display().to_string())
+            )
+        })
+        .collect();
+    h.push_str(&traces.join(", "));
+    h.push_str(".</p>\n");
+    // Each run's figure.
+    for r in runs {
+        let _ = write!(h, "<h2>{}</h2>\n<div class=\"fig\">", esc(&r.label));
+        let info = FigureInfo::from_summary(&r.summary);
+        h.push_str(&to_svg(&r.trace, &info).map_err(draw_err)?);
+        let _ = writeln!(
+            h,
+            "</div>\n<p>Data: <code>{}</code> (columns named in the legend); figure files <code>plot.svg</code>, <code>plot.png</code> in that folder.</p>",
+            esc(&r.dir.join("trace.csv").display().to_string())
+        );
+    }
+    // Parameters.
+    h.push_str("<h2>Resolved parameters</h2>\n<p>Rows where the runs differ are highlighted.</p>\n<table id=\"params\"><thead><tr><th>key</th>");
+    for r in runs {
+        let _ = write!(h, "<th>{}</th>", esc(&r.label));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    let flat: Vec<Vec<(String, String)>> = runs
+        .iter()
+        .map(|r| {
+            let mut v = Vec::new();
+            flatten("", &r.summary["scenario"], &mut v);
+            v
+        })
+        .collect();
+    let mut keys: Vec<String> = Vec::new();
+    for f in &flat {
+        for (k, _) in f {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
+    for k in &keys {
+        let vals: Vec<String> = flat
+            .iter()
+            .map(|f| {
+                f.iter()
+                    .find(|(kk, _)| kk == k)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_else(|| "-".into())
+            })
+            .collect();
+        let differ = vals.iter().any(|v| v != &vals[0]);
+        let _ = write!(
+            h,
+            "<tr{}><td class=\"name\">{}</td>",
+            if differ { " class=\"diff\"" } else { "" },
+            esc(k)
+        );
+        for v in vals {
+            let _ = write!(h, "<td>{}</td>", esc(v.trim_matches('"')));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n</body></html>\n");
+    Ok(h)
+}
+
+/// Writes the report of the run folders `dirs` to `out` (through a temporary file).
+pub fn write(dirs: &[PathBuf], out: &Path) -> Result<(), ReportError> {
+    let runs = dirs
+        .iter()
+        .map(|d| RunData::read(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let html = render(&runs)?;
+    let tmp = out.with_extension("html.tmp");
+    std::fs::write(&tmp, html).map_err(|e| crate::io_err(&tmp, e))?;
+    std::fs::rename(&tmp, out).map_err(|e| crate::io_err(out, e))?;
+    Ok(())
+}

@@ -1,0 +1,50 @@
+//! The figures shown in the README and docs are what the shipped command makes today: each is
+//! regenerated from its scenario and compared with the committed PNG, pixel for pixel. The
+//! documented tolerance is 0.1 % of the pixels, for rasterisation differences across
+//! platforms; on the reference machine the match is exact.
+//!
+//! To refresh them after a change that is meant to change them:
+//! `cargo run --release -- run scenarios/upshift.toml --out out/upshift --force` then copy
+//! `out/upshift/plot.png` to `docs/figures/upshift.png` (likewise for the downshift).
+use std::path::Path;
+
+fn pixels(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn check(scenario: &str, committed: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sc = powershift_sim::Scenario::load(&root.join(scenario), &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    powershift_sim::output::run_to_dir(&sc, dir.path(), false).unwrap();
+    let (_, png) = powershift_report::write_figures(dir.path()).unwrap();
+    let (w0, h0, a) = pixels(&root.join(committed));
+    let (w1, h1, b) = pixels(&png);
+    assert_eq!((w0, h0), (w1, h1), "{committed}: size");
+    let bpp = a.len() / (w0 as usize * h0 as usize);
+    let differing = a
+        .chunks(bpp)
+        .zip(b.chunks(bpp))
+        .filter(|(x, y)| x != y)
+        .count();
+    let allowed = (w0 as usize * h0 as usize) / 1000;
+    assert!(
+        differing <= allowed,
+        "{committed} is stale: {differing} pixels differ (tolerance {allowed}); regenerate it (see this file's header)"
+    );
+}
+
+#[test]
+fn the_committed_upshift_figure_is_current() {
+    check("scenarios/upshift.toml", "docs/figures/upshift.png");
+}
+
+#[test]
+fn the_committed_downshift_figure_is_current() {
+    check("scenarios/downshift.toml", "docs/figures/downshift.png");
+}
