@@ -254,3 +254,44 @@ fn a_shift_that_does_not_complete_is_said_plainly() {
             .contains("did not lock up")
     );
 }
+
+#[test]
+fn run_draws_the_figures_unless_told_not_to_and_report_reads_the_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    powershift()
+        .args(["run", "scenarios/upshift.toml", "--out"])
+        .arg(&a)
+        .assert()
+        .success();
+    assert!(a.join("plot.svg").exists() && a.join("plot.png").exists());
+    powershift()
+        .args(["run", "scenarios/downshift.toml", "--no-plot", "--out"])
+        .arg(&b)
+        .assert()
+        .success();
+    assert!(!b.join("plot.svg").exists() && !b.join("plot.png").exists());
+    let html = tmp.path().join("report.html");
+    powershift()
+        .arg("report")
+        .arg(&a)
+        .arg(&b)
+        .arg("--out")
+        .arg(&html)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&html).unwrap();
+    assert_eq!(text.matches("<tr class=\"run\">").count(), 2);
+    // A missing run folder is an error naming it, and nothing is written.
+    let bad = tmp.path().join("bad.html");
+    let out = powershift()
+        .arg("report")
+        .arg(tmp.path().join("nope"))
+        .arg("--out")
+        .arg(&bad)
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&out.get_output().stderr).contains("nope"));
+    assert!(!bad.exists());
+}
