@@ -72,8 +72,12 @@ fn two_runs_are_byte_identical() {
             let y = std::fs::read(b.path().join(f)).unwrap();
             assert!(x == y, "{s}: {f} differs between runs");
         }
-        std::fs::remove_file(a.path().join("trace.csv")).unwrap();
-        std::fs::remove_file(a.path().join("summary.json")).unwrap();
+        for f in ["trace.csv", "summary.json", "plot.svg", "plot.png"] {
+            let x = std::fs::read(a.path().join(f)).unwrap();
+            let y = std::fs::read(b.path().join(f)).unwrap();
+            assert!(x == y, "{s}: {f} differs between runs");
+            std::fs::remove_file(a.path().join(f)).unwrap();
+        }
     }
 }
 
