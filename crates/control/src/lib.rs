@@ -127,6 +127,19 @@ named_enum! {
         ShiftInProgress => "shift-in-progress",
         /// The tracked drive torque is bounded by the motor's torque or power limit.
         DemandBoundedByMotor => "demand-bounded-by-motor-limit",
+        /// The motor is near its speed limit: the governor cuts the torque that would speed it up.
+        MotorSpeedGoverned => "motor-speed-governor",
+        /// A downshift was aborted and the high gear kept: the low gear's speed rose too close
+        /// to the motor's speed limit during it.
+        DownshiftAbortedOverspeed => "aborted-downshift-overspeed",
+        /// The downshift was refused: the motor cannot hold the off-going clutch and
+        /// synchronise at the low gear's speed.
+        DownshiftNeedsMotorPower => "refused-downshift-motor-power",
+        /// During a shift the demand fell below zero; a power shift carries positive torque,
+        /// so zero is tracked until the shift ends.
+        ShiftDemandHeldAtZero => "demand-negative-held-at-zero",
+        /// The shift did not lock up in time and the watchdog ended it.
+        ShiftWatchdog => "shift-watchdog",
     }
 }
 

@@ -9,9 +9,11 @@
 use powershift_plant::{ClutchMode, Modes, Plant, State, VehicleMode};
 use serde::Serialize;
 
-/// Fraction of the clamp capacity above which a clutch counts as carrying torque (7.5 N m for
-/// the paper's machine): below it a slip reversal moves the drive torque by well under 1 %.
-pub const LOADED_CAPACITY_FRACTION: f64 = 0.005;
+/// Capacity above which a clutch counts as carrying torque \[N·m\]. A reversal of a clutch
+/// below it moves the drive torque by at most `2 eta R_k` times this: 104 N m in gear 1 of the
+/// paper's machine, about 1 % of the shipped shifts' demands. The decaying residual of an
+/// emptied clutch (its actuator never reaches exactly zero) stays below it.
+pub const LOADED_CAPACITY_NM: f64 = 1.0;
 
 /// A change of one contact's mode at an event.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -64,7 +66,7 @@ impl EventLog {
     pub fn new(plant: &Plant) -> Self {
         Self {
             last: Some(plant.modes()),
-            loaded_nm: LOADED_CAPACITY_FRACTION * plant.params().clutch_capacity_max_nm,
+            loaded_nm: LOADED_CAPACITY_NM,
             events: Vec::new(),
         }
     }

@@ -50,6 +50,9 @@ impl From<PlantError> for SimError {
 }
 
 /// Any controller a scenario can name.
+// One is built per run and stepped in place: the size difference between variants costs
+// nothing, and boxing would put a pointer chase in the sample loop.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum AnyController {
     /// The paper's controller.
@@ -142,9 +145,12 @@ pub fn simulate_with(
         drive_torque_nm: sc.demand.value(t),
         target_gear: sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear),
     };
-    settle(sc, &plant, &x, ctrl);
+    // The actuators start at rest at the command held before t = 0 (the last of the
+    // pre-roll), and the controller's first command acts from t = 0 on, like every later one.
+    let held = settle(sc, &plant, &x, ctrl);
     let (mut cmd, mut tel) = ctrl.step(&measure(0.0, &x), &demand(0.0));
-    plant.start(0.0, &mut x, &cmd)?;
+    plant.start(0.0, &mut x, &held.unwrap_or(cmd))?;
+    plant.apply_command(0.0, &cmd)?;
     let mut events = EventLog::new(&plant);
     let mut tracker = sc
         .shift
@@ -189,8 +195,13 @@ pub fn simulate_with(
 pub const SETTLE_S: f64 = 0.2;
 
 /// Steps `ctrl` on the measurements of steady motion at the start conditions, for
-/// [`SETTLE_S`] up to (not including) `t = 0`.
-fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) {
+/// [`SETTLE_S`] up to (not including) `t = 0`, and returns its last command.
+///
+/// The speeds fed are those the machine's sensors would have read had it been delivering the
+/// demand exactly: the wheel acceleration `a* = (T_d*(0) - T_v)/J_v`. This is the initial
+/// condition of the experiment (a machine that has been driving steadily), computed by the
+/// simulator; the controller receives only speeds, as always.
+fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) -> Option<Command> {
     let period = sc.controller.period_s;
     let n = (SETTLE_S / period).round() as usize;
     let omega_v0 = x[IDX_OMEGA_V];
@@ -206,10 +217,11 @@ fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) {
         drive_torque_nm: sc.demand.value(0.0),
         target_gear: None,
     };
+    let mut last = None;
     for j in 0..n {
         let t = -((n - j) as f64) * period;
         let omega_v = omega_v0 + accel * t;
-        ctrl.step(
+        let (cmd, _) = ctrl.step(
             &Measurement {
                 t_s: t,
                 omega_m_rad_s: ratio * omega_v,
@@ -217,7 +229,9 @@ fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) {
             },
             &d,
         );
+        last = Some(cmd);
     }
+    last
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.

@@ -21,7 +21,8 @@
 //!   through a first-order low-pass of [`JERK_FILTER_HZ`] (exact discretisation), differentiated
 //!   between samples: the lock-up step would otherwise give an infinite jerk.
 //! * `lock_transitions`: stick/slip changes per clutch in the window; `slip_reversals`: slip
-//!   reversals of a torque-carrying clutch in the window.
+//!   reversals of a torque-carrying clutch (capacity above
+//!   [`crate::events::LOADED_CAPACITY_NM`]) in the window.
 //!
 //! A shift that does not complete says so in `completed` and `incomplete_reason`; the figures
 //! that need a lock-up are then `null`.
@@ -80,7 +81,8 @@ pub struct ShiftMetrics {
     pub peak_jerk_m_s3: f64,
     /// Stick/slip changes per clutch in the window.
     pub lock_transitions: LockTransitions,
-    /// Slip reversals of a torque-carrying clutch in the window.
+    /// Slip reversals of a torque-carrying clutch (capacity above
+    /// [`crate::events::LOADED_CAPACITY_NM`]) in the window.
     pub slip_reversals: u32,
 }
 

@@ -37,8 +37,14 @@ impl powershift_control::Controller for NoPreRoll {
         d: &powershift_control::Demand,
     ) -> (powershift_control::Command, powershift_control::Telemetry) {
         if m.t_s < 0.0 {
+            // What the run held at t = 0 when reported: the hold law with a zero acceleration
+            // estimate, clutch 1 clamped.
+            let cmd = powershift_control::Command {
+                motor_torque_nm: d.drive_torque_nm / (0.9 * 3.74 * 15.429),
+                capacity_nm: [90.0, 0.0],
+            };
             return (
-                Default::default(),
+                cmd,
                 powershift_control::Telemetry::drive(powershift_control::Gear::First),
             );
         }

@@ -27,23 +27,29 @@ pub const FORCED_SLIP_RAD_S: f64 = 0.15;
 /// actuators follow the linear ramps closely.
 pub const HANDOVER_THETA_C: f64 = 3.0;
 
+/// The upshift's motor-led handover ends within this many clutch time constants at the
+/// latest: the off-going target falls at least along a ramp that reaches zero then.
+pub const HANDOVER_DEADLINE_THETA_C: f64 = 6.0;
+
 /// A release is done when the capacity is within this fraction of its target.
 pub const RELEASE_TOLERANCE: f64 = 0.02;
 
-/// A handover is done when the off-going capacity is below this fraction of its tracking
-/// value.
-pub const EMPTY_FRACTION: f64 = 0.01;
+/// A handover is done when the off-going capacity is below this \[N·m\]: a reversal of its slip
+/// afterwards moves the drive torque by at most `2 eta R_1` times this, 52 N m in gear 1 of the
+/// paper's machine.
+pub const EMPTY_NM: f64 = 0.5;
 
 /// The clamp phase ends when the oncoming capacity reaches this fraction of the clamp value.
 pub const CLAMP_DONE_FRACTION: f64 = 0.9;
 
-/// Lowest motor torque commanded during a shift \[N·m\]: zero, the paper keeps the power flow
-/// positive.
+/// Motor torque commanded in the fast phases \[N·m\]: zero, the paper keeps the power flow
+/// positive. The slip laws of the other phases may brake with the motor when they need to.
 pub const SHIFT_MOTOR_TORQUE_MIN_NM: f64 = 0.0;
 
-/// Fraction of the motor torque available that a held clutch capacity may take during a
-/// shift; the rest is the motor's margin for slip control.
-pub const MOTOR_MARGIN: f64 = 0.95;
+/// Fraction of the motor torque available that a held clutch capacity, together with the
+/// motor's own acceleration, may take during a shift; the rest is the motor's margin for slip
+/// control.
+pub const MOTOR_MARGIN: f64 = 0.97;
 
 /// A downshift is refused if the low gear would put the motor above this fraction of its
 /// speed limit.
@@ -60,3 +66,43 @@ pub const HANDOVER_GUARD_FRACTION: f64 = 0.1;
 /// Lead of the drive law over the motor lag: `T_m' = T* + G (T* - T̂_m)`, which shortens the
 /// motor's settling from `theta_m` to `theta_m / (1 + G)`.
 pub const DRIVE_LEAD_GAIN: f64 = 3.0;
+
+/// The speed governor fades the motor torque that would speed the motor up over this last
+/// fraction of the speed limit, to zero at the limit.
+pub const GOVERNOR_BAND: f64 = 0.05;
+
+/// Time constant of the measured slip-rate estimate \[s\] (the measured slips differentiated
+/// and low-passed).
+pub const SLIP_RATE_FILTER_TAU_S: f64 = 0.01;
+
+/// A fast or smooth phase whose slip has stopped approaching its target for this many motor
+/// time constants moves on (a stall: an error in the controller's clutch model, a demand
+/// that fell): fast to smooth, smooth to forced.
+pub const STALL_THETA_M: f64 = 2.0;
+
+/// The forced phase closes a loop on the measured slip rate (proportional-integral), with a
+/// critically damped error response this many times faster than `1/(2 theta_m)`.
+pub const FORCED_BANDWIDTH_FACTOR: f64 = 4.0;
+
+/// Lock-up is taken as seen when the slip is below the detector's threshold and changed by
+/// less than this fraction of `|Γ2,2| T` over the last sample.
+pub const LOCK_RATE_FRACTION: f64 = 0.3;
+
+/// Absolute allowance on the release test \[N·m\]: it keeps a release that converges
+/// exponentially from waiting for its last fraction of a newton metre.
+pub const RELEASE_ALLOWANCE_NM: f64 = 1.0;
+
+/// While a downshift's off-going clutch holds its capacity, the tracked demand is bounded so
+/// that the motor keeps at least this rate of slip reduction on the oncoming clutch
+/// \[rad/s²\].
+pub const DOWNSHIFT_MIN_SYNC_RATE_RAD_S2: f64 = 20.0;
+
+/// Once bounded, a shift goes on at the bounded torque until lock-up; then the tracked drive
+/// torque returns to the demand at this fraction of the demand per second (a ramp over 0.2 s
+/// instead of a step).
+pub const BOUND_RECOVERY_PER_S: f64 = 5.0;
+
+/// A shift that has not locked up this long after its request is ended by the watchdog:
+/// before the handover it goes back to the off-going gear; after it, the oncoming clutch is
+/// clamped \[s\].
+pub const SHIFT_WATCHDOG_S: f64 = 3.0;

@@ -8,36 +8,59 @@ use crate::actuators::ActuatorModel;
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Sample {
     pub t_s: f64,
+    pub omega_m: f64,
+    pub omega_v: f64,
     pub slip: [f64; 2],
+    /// Measured slip rates: the measured slips differentiated and low-passed.
+    pub slip_rate_meas: [f64; 2],
     pub accel_v: f64,
     /// Modelled motor torque after the power limit at the measured speed.
     pub motor_nm: f64,
     /// Modelled clutch capacities.
     pub capacity: [f64; 2],
-    /// Motor torque available at the measured speed.
+    /// Largest motor torque available at the measured speed: torque and power limits, and
+    /// the speed governor (it fades to zero over the last `GOVERNOR_BAND` of the speed limit).
     pub motor_max_nm: f64,
+    /// Most negative motor torque available (torque and power limits).
+    pub motor_min_nm: f64,
+    /// Whether the speed governor is cutting the available torque.
+    pub governed: bool,
 }
 
 impl Sample {
     pub fn new(
         k: &Constants,
         act: &ActuatorModel,
-        t_s: f64,
-        omega_m: f64,
-        omega_v: f64,
+        m: &crate::Measurement,
         accel_v: f64,
+        slip_rate_meas: [f64; 2],
     ) -> Self {
-        let motor_max_nm = k.limits.torque_max_at(omega_m);
+        let (omega_m, omega_v) = (m.omega_m_rad_s, m.omega_v_rad_s);
+        let limit = k.limits.torque_max_at(omega_m);
+        let w_max = k.limits.speed_max_rad_s;
+        let band = constants::GOVERNOR_BAND * w_max;
+        let fade = ((w_max - libm::fabs(omega_m)) / band).clamp(0.0, 1.0);
+        // The governor cuts the torque that would speed the motor up further.
+        let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
+            (limit * fade, -limit)
+        } else {
+            (limit, -limit * fade)
+        };
         Self {
-            t_s,
+            t_s: m.t_s,
+            omega_m,
+            omega_v,
             slip: [
                 omega_m - k.ratio[0] * omega_v,
                 omega_m - k.ratio[1] * omega_v,
             ],
+            slip_rate_meas,
             accel_v,
-            motor_nm: act.motor_nm(t_s).clamp(-motor_max_nm, motor_max_nm),
-            capacity: [act.capacity_nm(0, t_s), act.capacity_nm(1, t_s)],
+            motor_nm: act.motor_nm(m.t_s).clamp(-limit, limit),
+            capacity: [act.capacity_nm(0, m.t_s), act.capacity_nm(1, m.t_s)],
             motor_max_nm,
+            motor_min_nm,
+            governed: fade < 1.0,
         }
     }
 
@@ -60,7 +83,7 @@ pub(super) fn tracking_capacity(k: &Constants, g: Gear, drive_nm: f64) -> f64 {
 /// Drive law in gear `g`: `T_d*/(eta R_g) + J_m R_g â_v`, bounded by the motor.
 pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
     let r = k.ratio[g.index()];
-    (drive_nm / (k.eta * r) + k.j_m * r * s.accel_v).clamp(-s.motor_max_nm, s.motor_max_nm)
+    (drive_nm / (k.eta * r) + k.j_m * r * s.accel_v).clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
 /// The drive law with the motor lag compensated: the command leads the target by
@@ -91,9 +114,10 @@ pub(super) fn critically_damped_at(
 }
 
 /// Motor command realising `s'' + s'/theta_m = u` for the slip of the clutch of gear `g`
-/// (eq. ddws inverted): `T_m' = T_c + J_m R â_v + theta_m (J_m u + T_c')`, bounded to the
-/// shift range `[SHIFT_MOTOR_TORQUE_MIN_NM, available]`. `cap_cmd` are the capacity
-/// commands of this sample, from which `T_c'` follows through the actuator model.
+/// (eq. ddws inverted): `T_m' = T_c + J_m R â_v + theta_m (J_m u + T_c')`, bounded by the
+/// motor's limits (it may brake: the slip laws need that when the demand falls during a
+/// shift). `cap_cmd` are the capacity commands of this sample, from which `T_c'` follows
+/// through the actuator model.
 pub(super) fn slip_motor(
     k: &Constants,
     act: &ActuatorModel,
@@ -108,7 +132,7 @@ pub(super) fn slip_motor(
         tc_rate += sgn(s.slip[c]) * act.capacity_rate(c, s.t_s, *cmd);
     }
     let t = s.clutch_torque() + k.j_m * r * s.accel_v + k.theta_m * (k.j_m * u + tc_rate);
-    bound_shift_motor(s, t)
+    t.clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
 /// Bounds a motor command to the shift range.

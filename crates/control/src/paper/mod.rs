@@ -191,6 +191,15 @@ impl PaperConfig {
             substep_done: false,
             substep_target_zero: false,
             phi: 1.0,
+            slip_rates: [
+                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
+                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
+            ],
+            t_shift_s: 0.0,
+            handed_over: false,
+            forced_integral: 0.0,
+            last_tracked_nm: 0.0,
+            recovering: false,
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
             started: false,
@@ -233,6 +242,18 @@ pub struct PaperController {
     substep_target_zero: bool,
     /// Within a clutch-led handover: the off-going fraction, from 1 to 0.
     phi: f64,
+    /// Measured slip rates of clutch 1 and 2.
+    slip_rates: [RateEstimator; 2],
+    /// Time of the present shift's request.
+    t_shift_s: f64,
+    /// The present shift's torque handover is done.
+    handed_over: bool,
+    /// Integral of the forced phase's slip-rate loop.
+    forced_integral: f64,
+    /// Drive torque tracked at the last sample.
+    last_tracked_nm: f64,
+    /// A bound has held the tracked torque below the demand, and it has not caught up yet.
+    recovering: bool,
     last_slip_rad_s: [f64; 2],
     last: Command,
     started: bool,
@@ -267,7 +288,11 @@ impl Controller for PaperController {
             tel.reason = Reason::DemandNotFinite;
             return (self.last, tel);
         }
-        let cmd = selector::step(self, m, d, a_v, &mut tel);
+        let slip_rates = [
+            self.slip_rates[0].update(m.t_s, m.omega_m_rad_s - self.k.ratio[0] * m.omega_v_rad_s),
+            self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
+        ];
+        let cmd = selector::step(self, m, d, a_v, slip_rates, &mut tel);
         let cmd = Command {
             motor_torque_nm: finite_or(cmd.motor_torque_nm, self.last.motor_torque_nm)
                 .clamp(-self.k.limits.torque_max_nm, self.k.limits.torque_max_nm),

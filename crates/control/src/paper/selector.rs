@@ -16,76 +16,100 @@ pub(super) fn step(
     m: &Measurement,
     d: &Demand,
     accel_v: f64,
+    slip_rates: [f64; 2],
     tel: &mut Telemetry,
 ) -> Command {
     let k = ctl.k;
-    let s = Sample::new(
-        &k,
-        &ctl.act,
-        m.t_s,
-        m.omega_m_rad_s,
-        m.omega_v_rad_s,
-        accel_v,
-    );
+    let s = Sample::new(&k, &ctl.act, m, accel_v, slip_rates);
+    let two_theta = 2.0 * k.theta_m;
+
+    // A shift request, or a refusal.
+    if matches!(ctl.phase, Phase::Drive | Phase::Safe) {
+        ctl.phase = Phase::Drive;
+        if let Some(to) = d.target_gear.filter(|g| *g != ctl.gear) {
+            if d.drive_torque_nm <= 0.0 {
+                tel.reason = Reason::ShiftNeedsPositiveDemand;
+            } else if to == Gear::First && downshift_overspeeds(&k, &s) {
+                tel.reason = Reason::DownshiftWouldOverspeed;
+            } else if to == Gear::First && downshift_bound(&k, &s) <= 0.0 {
+                tel.reason = Reason::DownshiftNeedsMotorPower;
+            } else {
+                let p = if to == Gear::Second {
+                    Phase::TorqueRelease
+                } else {
+                    Phase::P0FirstFast
+                };
+                enter(ctl, p, m.t_s);
+                ctl.t_shift_s = m.t_s;
+                ctl.handed_over = false;
+                ctl.last_tracked_nm = d.drive_torque_nm;
+            }
+        }
+    } else if d.target_gear.is_some_and(|g| g != ctl.gear.other()) && ctl.phase != Phase::Clamp {
+        tel.reason = Reason::ShiftInProgress;
+    }
     let off = ctl.gear;
     let on = off.other();
-    let upshift = off == Gear::First;
 
-    // Transitions.
-    let prev_phase = ctl.phase;
-    match ctl.phase {
-        Phase::Drive | Phase::Safe => {
-            ctl.phase = Phase::Drive;
-            if let Some(to) = d.target_gear.filter(|g| *g != ctl.gear) {
-                if d.drive_torque_nm <= 0.0 {
-                    tel.reason = Reason::ShiftNeedsPositiveDemand;
-                } else if to == Gear::First
-                    && k.ratio[0] * m.omega_v_rad_s
-                        > c::DOWNSHIFT_SPEED_FRACTION * k.limits.speed_max_rad_s
-                {
-                    tel.reason = Reason::DownshiftWouldOverspeed;
-                } else {
-                    ctl.phase = if to == Gear::Second {
-                        Phase::TorqueRelease
-                    } else {
-                        Phase::P0FirstFast
-                    };
-                }
-            }
+    // The drive torque tracked during a shift: positive, bounded by the motor, and brought
+    // back to the demand along a ramp when a bound is lifted.
+    let in_shift = !matches!(ctl.phase, Phase::Drive | Phase::Clamp);
+    let tracked = if in_shift {
+        let mut demand = d.drive_torque_nm;
+        if demand < 0.0 {
+            tel.reason = Reason::ShiftDemandHeldAtZero;
+            demand = 0.0;
         }
-        _ => {
-            if d.target_gear.is_some_and(|g| g != on) && ctl.phase != Phase::Clamp {
-                tel.reason = Reason::ShiftInProgress;
+        let bound = match ctl.phase {
+            // The downshift's off-going clutch holds its capacity up to the low gear's speed.
+            Phase::P0FirstFast | Phase::P1FirstSmooth => downshift_bound(&k, &s),
+            Phase::P2SecondFast if !ctl.substep_done => downshift_bound(&k, &s),
+            // The upshift's motor carries the oncoming clutch at gear 1's speed, and keeps
+            // accelerating with the machine.
+            Phase::TorqueRelease | Phase::TorqueSlip | Phase::TorqueHandover => {
+                let avail =
+                    c::MOTOR_MARGIN * s.motor_max_nm - k.j_m * k.ratio[0] * s.accel_v.max(0.0);
+                avail * k.eta * k.ratio[1]
             }
-        }
-    }
-    if ctl.phase != Phase::Drive && prev_phase != ctl.phase {
-        enter(ctl, ctl.phase, m.t_s);
-    }
-
-    // The drive torque tracked during a shift, bounded by the motor.
-    let demand = d.drive_torque_nm.max(0.0);
-    let tracked = if ctl.phase == Phase::Drive || ctl.phase == Phase::Clamp {
-        d.drive_torque_nm
-    } else {
-        let (held_gear, motor_avail) = match ctl.phase {
-            // The downshift's off-going clutch must hold its capacity up to the low gear's speed.
-            Phase::P0FirstFast | Phase::P1FirstSmooth => (
-                Gear::Second,
-                k.limits
-                    .torque_max_at(k.ratio[0] * m.omega_v_rad_s + c::CROSS_SHIFT_SLIP_RAD_S),
-            ),
-            _ => (if upshift { on } else { Gear::First }, s.motor_max_nm),
+            _ => c::MOTOR_MARGIN * s.motor_max_nm * k.eta * k.ratio[on.index()],
         };
-        let bound = c::MOTOR_MARGIN * motor_avail * k.eta * k.ratio[held_gear.index()];
-        if demand > bound {
+        let mut t = demand.min(bound.max(0.0));
+        if t < demand {
             tel.reason = Reason::DemandBoundedByMotor;
-            bound
-        } else {
-            demand
         }
+        let fast_after_handover = ctl.phase == Phase::InertiaFast
+            || (ctl.phase == Phase::P2SecondFast && ctl.substep_done);
+        let smooth_or_forced = matches!(
+            ctl.phase,
+            Phase::InertiaSmooth | Phase::InertiaForced | Phase::P3SecondSmooth | Phase::P4Forced
+        );
+        let ramp = ctl.last_tracked_nm + c::BOUND_RECOVERY_PER_S * demand * k.period_s;
+        if ctl.recovering && fast_after_handover {
+            // After a bounded handover the torque comes back along a ramp while the slip
+            // falls fast...
+            t = t.min(ramp);
+        } else if ctl.recovering && smooth_or_forced {
+            // ...but not while it approaches zero: raising it then would speed the slip
+            // through zero and enlarge the lock-up step.
+            t = t.min(ctl.last_tracked_nm);
+        }
+        ctl.recovering |= t < demand;
+        t
+    } else if ctl.recovering {
+        // After a bounded shift the drive torque returns to the demand along a ramp.
+        let ramp = ctl.last_tracked_nm
+            + c::BOUND_RECOVERY_PER_S * libm::fabs(d.drive_torque_nm) * k.period_s;
+        let t = d.drive_torque_nm.min(ramp);
+        ctl.recovering = t < d.drive_torque_nm;
+        t
+    } else {
+        d.drive_torque_nm
     };
+    ctl.last_tracked_nm = tracked;
     tel.demand_tracked_nm = tracked;
+    if s.governed && s.omega_m > 0.0 {
+        tel.reason = Reason::MotorSpeedGoverned;
+    }
 
     let c_off = tracking_capacity(&k, off, tracked);
     let c_on = tracking_capacity(&k, on, tracked);
@@ -95,61 +119,105 @@ pub(super) fn step(
             .clamp(0.0, k.clamp_nm)
     };
     let released = |g: Gear, target: f64| {
-        s.capacity[g.index()] <= target * (1.0 + c::RELEASE_TOLERANCE) + 1.0
+        s.capacity[g.index()] <= target * (1.0 + c::RELEASE_TOLERANCE) + c::RELEASE_ALLOWANCE_NM
             || s.slip[g.index()] >= 0.5 * c::TORQUE_PHASE_SLIP_RAD_S
     };
-    let emptied = |ctl: &PaperController| {
-        ctl.substep_target_zero && s.capacity[off.index()] <= c::EMPTY_FRACTION * c_off + 0.5
-    };
+    let emptied =
+        |ctl: &PaperController| ctl.substep_target_zero && s.capacity[off.index()] <= c::EMPTY_NM;
     let s_on = s.slip[on.index()];
     let s_off = s.slip[off.index()];
     let rate_on = slip_rate(&k, &s, on);
     let rate_off = slip_rate(&k, &s, off);
-    let wn_fast = c::TORQUE_PHASE_BANDWIDTH_FACTOR / (2.0 * k.theta_m);
+    let measured_rate_on = s.slip_rate_meas[on.index()];
+    let wn_fast = c::TORQUE_PHASE_BANDWIDTH_FACTOR / two_theta;
     let slip_target = torque_phase_slip(&k, &s, c_on, on);
-    let two_theta = 2.0 * k.theta_m;
-    let lock_rate = 0.3 * libm::fabs(k.gamma_22) * k.period_s;
+    let lock_rate = c::LOCK_RATE_FRACTION * libm::fabs(k.gamma_22) * k.period_s;
     let locked = s_on <= 0.0 || lock_seen(s_on, ctl.last_slip_rad_s[on.index()], lock_rate);
+    let in_phase_s = m.t_s - ctl.t_phase_s;
+    let stalled_fast =
+        in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > -libm::fabs(k.gamma_22);
+    let stalled_smooth =
+        in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > 0.5 * k.gamma_22;
+    let after_handover = matches!(
+        ctl.phase,
+        Phase::InertiaFast
+            | Phase::InertiaSmooth
+            | Phase::InertiaForced
+            | Phase::P3SecondSmooth
+            | Phase::P4Forced
+    ) || (ctl.phase == Phase::P2SecondFast && ctl.substep_done);
 
-    // One transition out of a shift phase, on this sample's measurements.
+    // One transition, on this sample's measurements.
     let next = match ctl.phase {
+        // Lock-up seen in the speeds, whichever phase it comes in after the handover.
+        _ if after_handover && locked => Some(Phase::Clamp),
+        // The cross-shift of a downshift locked up clutch 1 early: it carries the drive.
+        Phase::P2SecondFast if s_on <= 0.0 && ctl.last_slip_rad_s[on.index()] > 0.0 => {
+            Some(Phase::Clamp)
+        }
+        // The watchdog: before the handover, back to the off-going gear; after it, clamp.
+        p if in_shift && p != Phase::Clamp && m.t_s - ctl.t_shift_s > c::SHIFT_WATCHDOG_S => {
+            tel.reason = Reason::ShiftWatchdog;
+            if ctl.handed_over {
+                Some(Phase::Clamp)
+            } else {
+                Some(Phase::Drive)
+            }
+        }
+        Phase::P0FirstFast | Phase::P1FirstSmooth if downshift_overspeeds(&k, &s) => {
+            tel.reason = Reason::DownshiftAbortedOverspeed;
+            Some(Phase::Drive)
+        }
         Phase::TorqueRelease if released(off, c_off) => Some(Phase::TorqueSlip),
         Phase::TorqueSlip if s_off >= c::HANDOVER_START_FRACTION * slip_target => {
             Some(Phase::TorqueHandover)
         }
         Phase::TorqueHandover if emptied(ctl) => Some(Phase::InertiaFast),
-        Phase::InertiaFast if s_on + two_theta * rate_on <= k.omega0_second => {
+        Phase::InertiaFast if s_on + two_theta * rate_on <= k.omega0_second || stalled_fast => {
             Some(Phase::InertiaSmooth)
         }
-        Phase::InertiaSmooth if s_on <= c::FORCED_SLIP_RAD_S => Some(Phase::InertiaForced),
+        Phase::InertiaSmooth if s_on <= c::FORCED_SLIP_RAD_S || stalled_smooth => {
+            Some(Phase::InertiaForced)
+        }
         Phase::P0FirstFast if !ctl.substep_done && released(off, c_off) => {
             ctl.substep_done = true;
             None
         }
-        Phase::P0FirstFast if ctl.substep_done && s_on + two_theta * rate_on >= k.omega0_first => {
+        Phase::P0FirstFast
+            if ctl.substep_done
+                && (s_on + two_theta * rate_on >= k.omega0_first
+                    || s_on >= c::CROSS_SHIFT_SLIP_RAD_S) =>
+        {
             Some(Phase::P1FirstSmooth)
         }
         Phase::P1FirstSmooth if s_on >= c::CROSS_SHIFT_SLIP_RAD_S => Some(Phase::P2SecondFast),
         Phase::P2SecondFast if !ctl.substep_done && emptied(ctl) => {
             ctl.substep_done = true;
+            ctl.handed_over = true;
+            ctl.t_phase_s = m.t_s;
             None
         }
         Phase::P2SecondFast
-            if ctl.substep_done && s_on + two_theta * rate_on <= k.omega0_second =>
+            if ctl.substep_done
+                && (s_on + two_theta * rate_on <= k.omega0_second || stalled_fast) =>
         {
             Some(Phase::P3SecondSmooth)
         }
-        Phase::P3SecondSmooth if s_on <= c::FORCED_SLIP_RAD_S => Some(Phase::P4Forced),
-        Phase::InertiaForced | Phase::P4Forced if locked => Some(Phase::Clamp),
+        Phase::P3SecondSmooth if s_on <= c::FORCED_SLIP_RAD_S || stalled_smooth => {
+            Some(Phase::P4Forced)
+        }
         Phase::Clamp if s.capacity[ctl.gear.index()] >= c::CLAMP_DONE_FRACTION * k.clamp_nm => {
             Some(Phase::Drive)
         }
         _ => None,
     };
     if let Some(p) = next {
-        if p == Phase::Clamp {
-            // Lock-up seen: the oncoming gear now carries the drive.
+        if p == Phase::Clamp && ctl.phase != Phase::Clamp {
+            // Lock-up seen (or forced by the watchdog): the oncoming gear now carries the drive.
             ctl.gear = on;
+        }
+        if p == Phase::InertiaFast {
+            ctl.handed_over = true;
         }
         enter(ctl, p, m.t_s);
     }
@@ -157,11 +225,12 @@ pub(super) fn step(
 
     // Commands of the phase.
     let (off, on) = (ctl.gear, ctl.gear.other());
+    let s_on = s.slip[on.index()];
     let mut caps = [0.0; 2];
     let motor = match ctl.phase {
         Phase::Drive | Phase::Safe | Phase::Clamp => {
             caps[ctl.gear.index()] = k.clamp_nm;
-            drive_motor_led(&k, &s, ctl.gear, d.drive_torque_nm)
+            drive_motor_led(&k, &s, ctl.gear, tracked)
         }
         Phase::TorqueRelease => {
             caps[off.index()] = deadbeat(ctl, off, c_off);
@@ -188,7 +257,8 @@ pub(super) fn step(
         }
         Phase::InertiaForced | Phase::P4Forced => {
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
-            slip_motor(&k, &ctl.act, &s, on, k.gamma_22 / k.theta_m, caps)
+            let u = forced_rate_loop(ctl, &s, on);
+            slip_motor(&k, &ctl.act, &s, on, u, caps)
         }
         Phase::P0FirstFast if !ctl.substep_done => {
             caps[off.index()] = deadbeat(ctl, off, c_off);
@@ -232,12 +302,41 @@ pub(super) fn step(
     }
 }
 
+/// Whether the low gear would put the motor above `DOWNSHIFT_SPEED_FRACTION` of its limit.
+fn downshift_overspeeds(k: &super::Constants, s: &super::generator::Sample) -> bool {
+    k.ratio[0] * s.omega_v + c::CROSS_SHIFT_SLIP_RAD_S
+        > c::DOWNSHIFT_SPEED_FRACTION * k.limits.speed_max_rad_s
+}
+
+/// The largest drive torque a downshift can track while clutch 2 holds it: the motor must
+/// carry clutch 2 at the low gear's speed, follow the machine's acceleration there and still
+/// raise the oncoming slip at `DOWNSHIFT_MIN_SYNC_RATE_RAD_S2`.
+fn downshift_bound(k: &super::Constants, s: &super::generator::Sample) -> f64 {
+    let w_low = k.ratio[0] * s.omega_v + c::CROSS_SHIFT_SLIP_RAD_S;
+    let avail = c::MOTOR_MARGIN * k.limits.torque_max_at(w_low)
+        - k.j_m * (k.ratio[0] * s.accel_v.max(0.0) + c::DOWNSHIFT_MIN_SYNC_RATE_RAD_S2);
+    avail * k.eta * k.ratio[1]
+}
+
+/// The forced phase's slip-rate loop: `u = Γ2,2/theta_m + K_p e + ∫ K_i e`, `e = Γ2,2 - ṡ`
+/// on the measured slip rate; with `1/theta_m + K_p = 2 w_f` and `K_i = w_f²` the rate error
+/// decays critically damped at `w_f`, and a constant error in the controller's model (a
+/// clutch that grips less than modelled, say) is integrated away instead of stalling the slip.
+fn forced_rate_loop(ctl: &mut PaperController, s: &super::generator::Sample, on: Gear) -> f64 {
+    let k = &ctl.k;
+    let wf = c::FORCED_BANDWIDTH_FACTOR / (2.0 * k.theta_m);
+    let e = k.gamma_22 - s.slip_rate_meas[on.index()];
+    let kp = 2.0 * wf - 1.0 / k.theta_m;
+    ctl.forced_integral += wf * wf * e * k.period_s;
+    k.gamma_22 / k.theta_m + kp * e + ctl.forced_integral
+}
+
 /// Slip the upshift torque phase builds on the off-going clutch before and during the
 /// handover: at least `Ω_tp`, and enough to pay for what the motor will lack while it takes
 /// the oncoming clutch's torque over. That deficit is its lag, led down to
 /// `theta_m / (1 + DRIVE_LEAD_GAIN)`, from the present torque to `c_on*`, plus, if the motor
 /// cannot reach `c_on* + J_m R_1 â_v` at all, the shortfall over the time the off-going
-/// clutch needs to empty (`theta_c ln(1/EMPTY_FRACTION)`); the slip is that deficit over
+/// clutch needs to empty (`theta_c ln(c_on* / EMPTY_NM)`); the slip is that deficit over
 /// `J_m`, with a 30 % margin.
 fn torque_phase_slip(
     k: &super::Constants,
@@ -247,7 +346,7 @@ fn torque_phase_slip(
 ) -> f64 {
     let lag = k.theta_m / (1.0 + c::DRIVE_LEAD_GAIN) * (c_on - s.motor_nm).max(0.0);
     let shortfall = (c_on + k.j_m * k.ratio[0] * s.accel_v - s.motor_max_nm).max(0.0);
-    let empty_s = k.theta_c[on.other().index()] * libm::log(1.0 / c::EMPTY_FRACTION);
+    let empty_s = k.theta_c[on.other().index()] * libm::log((c_on / c::EMPTY_NM).max(1.0));
     let bank = (lag + shortfall * empty_s) / k.j_m;
     c::TORQUE_PHASE_SLIP_RAD_S.max(1.3 * bank)
 }
@@ -315,6 +414,7 @@ fn enter(ctl: &mut PaperController, p: Phase, t_s: f64) {
     ctl.substep_done = false;
     ctl.substep_target_zero = false;
     ctl.phi = 1.0;
+    ctl.forced_integral = 0.0;
 }
 
 /// Motor and capacity commands of a torque handover from the clutch of gear `off` to the
@@ -363,7 +463,16 @@ fn handover(
         // The slip needs more than the motor gives: keep the off-going clutch on its own.
         off_t = g / i_off;
     }
-    if off_t <= 0.0 || saturated {
+    // A deadline keeps the handover going where the motor's torque cannot be trusted to rise
+    // (a model error, a motor near its limit): the off-going target falls at least along a
+    // ramp to zero in `HANDOVER_DEADLINE_THETA_C theta_c`, and the slip bank pays.
+    let deadline = c::HANDOVER_DEADLINE_THETA_C * k.theta_c[off.index()];
+    let ramp = (g / i_off) * (1.0 - (s.t_s - ctl.t_phase_s) / deadline).max(0.0);
+    off_t = off_t.min(ramp);
+    // Open the off-going clutch at once if its slip nears zero while it still carries torque
+    // (the notes' weak spot): a reversed residual torque would dip the drive.
+    let guard = slip <= c::HANDOVER_GUARD_FRACTION * target;
+    if off_t <= 0.0 || saturated || guard {
         // Done, or the motor is at its limit and cannot take more: the off-going clutch is
         // emptied as fast as its actuator allows and the slip bank pays the motor's deficit.
         off_t = 0.0;
