@@ -249,7 +249,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
     }
     for reason in &r.reasons {
         println!(
-            "  controller said {:?} from {} s on ({} samples)",
+            "  controller said {:?} from {:.3} s on ({} samples)",
             reason.reason, reason.first_t_s, reason.samples
         );
     }

@@ -39,6 +39,11 @@ proptest! {
             let d = Demand { drive_torque_nm: *td * 40.0, target_gear: Gear::from_number(*g as i64) };
             let (cmd, tel) = c.step(&m, &d);
             check(&cmd, &p);
+            // Within the torque and power limits at the measured speed, when it is plausible.
+            if tel.phase != Phase::Safe {
+                let limit = powershift_control::limits::MotorLimits::of(&p).torque_max_at(*wm);
+                prop_assert!(cmd.motor_torque_nm.abs() <= limit * (1.0 + 1e-12), "{} > {limit} at {wm}", cmd.motor_torque_nm);
+            }
             if !(wm.is_finite() && wv.is_finite()) {
                 prop_assert_eq!(tel.phase, Phase::Safe);
                 prop_assert_eq!(tel.reason, Reason::MeasurementNotFinite);

@@ -190,6 +190,9 @@ fn downshift_phases_come_in_the_documented_order() {
 
 #[test]
 fn with_20_percent_errors_in_the_modelled_inertias_both_shifts_complete_without_reversal() {
+    // The controller uses J_m (in the slip law and the drive law); it never uses J_v, which
+    // its acceleration estimate makes unnecessary, so the J_v half of this test checks that
+    // this stays so.
     for name in ["upshift.toml", "downshift.toml"] {
         let sc = shipped(name, &[]);
         for (fm, fv) in [(0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2)] {

@@ -39,38 +39,31 @@
 //!
 //! ## Phase selector
 //!
-//! Upshift 1 → 2 (s_2 > 0 from the start):
-//! 1. `torque-release`: clutch 1 goes down to `c_1*` (it stays stuck, so `T_d` is still
-//!    tracked by the motor in gear 1); ends when `ĉ_1` is within 2 % of `c_1*`.
-//! 2. `torque-slip`: the motor makes clutch 1 slip toward `Ω_tp` (critically damped); a
-//!    slipping clutch transmits exactly its capacity, which makes its torque controllable.
-//!    Ends when `s_1 >= Ω_tp / 2`.
-//! 3. `torque-handover`: `φ` goes from 1 to 0 in `3 theta_c`; the motor keeps `s_1` at
-//!    `Ω_tp` so that clutch 1 never reverses. Ends when `φ = 0` and `ĉ_1` is below 1 %.
-//! 4. `inertia-fast`: clutch 2 at `c_2*`, motor torque at its shift minimum (zero: the paper
-//!    keeps the power flow positive); ends at the trigger with `Γ2,2` and `Ω2 = Ω_f`.
-//! 5. `inertia-smooth`: critically damped toward `Ω0 = Ω_f + 2 theta_m Γ2,2`; ends at
-//!    `s_2 <= Ω_f`.
-//! 6. `inertia-forced`: `ṡ_2` held at `Γ2,2` until lock-up is seen in the speeds.
-//! 7. `lockup-clamp`: clutch 2 raised to its clamp capacity, motor back to the drive law.
+//! Upshift 1 → 2: `torque-release` (clutch 1 down to `c_1*`, still stuck), `torque-slip` (the
+//! motor makes it slip toward the torque-phase slip, sized to pay for the motor's lag and
+//! limits), `torque-handover` (led by the motor, with a deadline), `inertia-fast`,
+//! `inertia-smooth`, `inertia-forced`, `lockup-clamp`.
 //!
-//! Downshift 2 → 1 (s_1 < 0 from the start):
-//! * `p0-first-fast`: clutch 2 down to `c_2*` (as in the upshift's release), then the motor at
-//!   its limit speeds up; ends at the trigger with `Γ2,1` and `Ω2 = Ω2,1`;
-//! * `p1-first-smooth`: critically damped toward `Ω2,1 + 2 theta_m Γ2,1`; ends at `s_1 >= Ω2,1`;
-//! * `p2-second-fast`: the cross-shift (handover from clutch 2 to clutch 1, `s_1` held at
-//!   `Ω2,1`), then motor torque at its minimum until the trigger with `Γ2,2` and `Ω_f`;
-//! * `p3-second-smooth`, `p4-forced`, `lockup-clamp`: as the upshift's steps 5 to 7.
+//! Downshift 2 → 1: `p0-first-fast` (clutch 2 down to `c_2*`, then the motor at its limit),
+//! `p1-first-smooth`, `p2-second-fast` (a clutch-led cross-shift, then the fast reduction),
+//! `p3-second-smooth`, `p4-forced`, `lockup-clamp`.
+//!
+//! Every transition condition, with its symbols, is in `docs/controller.md`. Robustness: a
+//! fast or smooth phase whose slip stops approaching its target moves on after
+//! `STALL_THETA_M theta_m`; the forced phase closes a proportional-integral loop on the
+//! measured slip rate; lock-up is recognised from the speeds in every phase after the
+//! handover; a watchdog ends a shift that has not locked up after `SHIFT_WATCHDOG_S`.
 //!
 //! ## Refusals and limits
 //!
-//! A shift is refused, and the reason reported, if the demand is not positive (a power shift
-//! carries positive torque) or if a downshift would take the motor above 95 % of its speed
-//! limit. While shifting, the tracked demand is bounded so that the clutch being held at
-//! `c*` needs at most 95 % of the motor torque available at the relevant speed (the present
-//! motor speed for an upshift, the low gear's speed for a downshift): the controller then
-//! delivers the closest feasible drive torque and says so. Every motor command is bounded by
-//! the torque and power limits at the measured speed.
+//! A shift is refused, and the reason reported, if the demand is not positive, if a downshift
+//! would take the motor above 95 % of its speed limit, or if the motor could not hold the
+//! downshift's off-going clutch at the low gear's speed. During a shift the tracked demand is
+//! bounded so that the motor can carry the held clutch together with its own acceleration
+//! (the closest feasible torque, reported), held at the bounded value while the slip nears
+//! zero, and brought back along a ramp after lock-up. A downshift whose low-gear speed comes
+//! too close to the speed limit while it runs is aborted. Every motor command respects the
+//! torque and power limits at the measured speed and a speed governor.
 
 pub mod constants;
 mod generator;
