@@ -1,0 +1,31 @@
+//! A `#![no_std]` static library that links the plant and the paper's controller and has its
+//! own panic handler. It fails to build if any dependency pulls in `std` (E0152, a second
+//! `panic_impl`), and fails to link if anything allocates (no global allocator is defined,
+//! and `alloc` is not linked). It is a workspace of its own, built with `panic = "abort"` by
+//! `.ci/run`:
+//!
+//! `cargo clippy --manifest-path crates/nostd-check/Cargo.toml --release -- -D warnings`
+#![no_std]
+
+use powershift_control::paper::PaperConfig;
+use powershift_control::{Controller, Demand, Gear, Measurement};
+use powershift_plant::{MachineParams, Plant, Road};
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
+
+/// One controller step on a given input, so that the controller's code is compiled in.
+pub fn powershift_nostd_step(omega_m: f64, omega_v: f64, demand: f64) -> f64 {
+    let p = MachineParams::wheel_loader_10t();
+    let Ok(mut c) = PaperConfig::new(p, Gear::First, 1e-3).build() else { return f64::NAN };
+    let m = Measurement { t_s: 0.0, omega_m_rad_s: omega_m, omega_v_rad_s: omega_v };
+    let d = Demand { drive_torque_nm: demand, target_gear: Some(Gear::Second) };
+    let (cmd, _) = c.step(&m, &d);
+    let plant = Plant::new(p, &Road::default());
+    match plant {
+        Ok(pl) => cmd.motor_torque_nm + pl.params().eta,
+        Err(_) => f64::NAN,
+    }
+}
