@@ -19,9 +19,18 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 /// One controller step on a given input, so that the controller's code is compiled in.
 pub fn powershift_nostd_step(omega_m: f64, omega_v: f64, demand: f64) -> f64 {
     let p = MachineParams::wheel_loader_10t();
-    let Ok(mut c) = PaperConfig::new(p, Gear::First, 1e-3).build() else { return f64::NAN };
-    let m = Measurement { t_s: 0.0, omega_m_rad_s: omega_m, omega_v_rad_s: omega_v };
-    let d = Demand { drive_torque_nm: demand, target_gear: Some(Gear::Second) };
+    let Ok(mut c) = PaperConfig::new(p, Gear::First, 1e-3).build() else {
+        return f64::NAN;
+    };
+    let m = Measurement {
+        t_s: 0.0,
+        omega_m_rad_s: omega_m,
+        omega_v_rad_s: omega_v,
+    };
+    let d = Demand {
+        drive_torque_nm: demand,
+        target_gear: Some(Gear::Second),
+    };
     let (cmd, _) = c.step(&m, &d);
     let plant = Plant::new(p, &Road::default());
     match plant {
