@@ -71,7 +71,7 @@ impl Controller for HoldGear {
             demand_tracked_nm: d.drive_torque_nm,
             ..Telemetry::drive(self.gear)
         };
-        if !(m.t_s.is_finite() && m.omega_m_rad_s.is_finite() && m.omega_v_rad_s.is_finite()) {
+        if !m.is_finite() {
             tel.phase = Phase::Safe;
             tel.reason = Reason::MeasurementNotFinite;
             return (self.last, tel);

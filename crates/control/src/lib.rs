@@ -26,6 +26,56 @@ pub mod openloop;
 pub mod paper;
 
 pub use powershift_plant::{ActuatorCommand as Command, Gear};
+use powershift_plant::{ParamError, Range};
+
+/// A controller setting outside its range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConfigError {
+    /// A machine parameter of the controller's model.
+    Model(ParamError),
+    /// A setting of the controller.
+    OutOfRange {
+        /// The setting's name.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// The allowed range.
+        range: Range,
+    },
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ConfigError::Model(e) => write!(f, "model: {e}"),
+            ConfigError::OutOfRange {
+                field,
+                value,
+                range,
+            } => {
+                write!(f, "{field} = {value} is outside the allowed range {range}")
+            }
+        }
+    }
+}
+
+/// Checks `model` and each `(field, value, range)` of a configuration.
+pub fn check_config(
+    model: &powershift_plant::MachineParams,
+    settings: &[(&'static str, f64, Range)],
+) -> Result<(), ConfigError> {
+    model.validate().map_err(ConfigError::Model)?;
+    for &(field, value, range) in settings {
+        if !range.contains(value) {
+            return Err(ConfigError::OutOfRange {
+                field,
+                value,
+                range,
+            });
+        }
+    }
+    Ok(())
+}
 
 /// What the machine measures at one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,6 +87,13 @@ pub struct Measurement {
     /// Output speed referred to the wheels, `w_v` \[rad/s\] (the transmission output speed
     /// sensor divided by the final drive ratio).
     pub omega_v_rad_s: f64,
+}
+
+impl Measurement {
+    /// Whether time and both speeds are finite numbers.
+    pub fn is_finite(&self) -> bool {
+        self.t_s.is_finite() && self.omega_m_rad_s.is_finite() && self.omega_v_rad_s.is_finite()
+    }
 }
 
 /// What is asked of the drivetrain at one sample.

@@ -18,7 +18,7 @@ use crate::detect::lock_seen;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
 use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
-use powershift_plant::{MachineParams, ParamError, Range};
+use powershift_plant::{MachineParams, Range};
 
 /// Default overlap time \[s\] (tuned).
 pub const DEFAULT_OVERLAP_S: f64 = 0.4;
@@ -47,35 +47,7 @@ pub struct OpenLoopConfig {
 }
 
 /// A setting of [`OpenLoopConfig`] outside its range.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum OpenLoopError {
-    /// A machine parameter of the model.
-    Model(ParamError),
-    /// `overlap_s` or `overpressure`.
-    OutOfRange {
-        /// The setting.
-        field: &'static str,
-        /// The value.
-        value: f64,
-        /// The allowed range.
-        range: Range,
-    },
-}
-
-impl core::fmt::Display for OpenLoopError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            OpenLoopError::Model(e) => write!(f, "model: {e}"),
-            OpenLoopError::OutOfRange {
-                field,
-                value,
-                range,
-            } => {
-                write!(f, "{field} = {value} is outside the allowed range {range}")
-            }
-        }
-    }
-}
+pub type OpenLoopError = crate::ConfigError;
 
 impl OpenLoopConfig {
     /// Default settings for `model` starting in `gear`.
@@ -91,19 +63,13 @@ impl OpenLoopConfig {
 
     /// Validates the settings into a runnable controller.
     pub fn build(&self) -> Result<OpenLoop, OpenLoopError> {
-        self.model.validate().map_err(OpenLoopError::Model)?;
-        for (field, value, range) in [
-            ("overlap_s", self.overlap_s, OVERLAP_RANGE),
-            ("overpressure", self.overpressure, OVERPRESSURE_RANGE),
-        ] {
-            if !range.contains(value) {
-                return Err(OpenLoopError::OutOfRange {
-                    field,
-                    value,
-                    range,
-                });
-            }
-        }
+        crate::check_config(
+            &self.model,
+            &[
+                ("overlap_s", self.overlap_s, OVERLAP_RANGE),
+                ("overpressure", self.overpressure, OVERPRESSURE_RANGE),
+            ],
+        )?;
         let p = &self.model;
         Ok(OpenLoop {
             ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
@@ -153,7 +119,7 @@ impl Controller for OpenLoop {
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
         };
-        if !(m.t_s.is_finite() && m.omega_m_rad_s.is_finite() && m.omega_v_rad_s.is_finite()) {
+        if !m.is_finite() {
             tel.phase = Phase::Safe;
             tel.reason = Reason::MeasurementNotFinite;
             return (self.last, tel);

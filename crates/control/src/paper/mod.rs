@@ -72,8 +72,10 @@ mod selector;
 use crate::actuators::ActuatorModel;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
-use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
-use powershift_plant::{MachineParams, ParamError, Range};
+use crate::{
+    Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
+};
+use powershift_plant::{MachineParams, Range};
 
 /// Default `Γ2,1` \[rad/s²\].
 pub const DEFAULT_GAMMA_21: f64 = 20.0;
@@ -101,37 +103,6 @@ pub struct PaperConfig {
     pub gamma_22: f64,
 }
 
-/// A setting of [`PaperConfig`] outside its range.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ConfigError {
-    /// A machine parameter of the model.
-    Model(ParamError),
-    /// A controller setting.
-    OutOfRange {
-        /// `gamma_21`, `gamma_22` or `period_s`.
-        field: &'static str,
-        /// The value.
-        value: f64,
-        /// The allowed range.
-        range: Range,
-    },
-}
-
-impl core::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ConfigError::Model(e) => write!(f, "model: {e}"),
-            ConfigError::OutOfRange {
-                field,
-                value,
-                range,
-            } => {
-                write!(f, "{field} = {value} is outside the allowed range {range}")
-            }
-        }
-    }
-}
-
 impl PaperConfig {
     /// Default calibration for `model` starting in `gear` at `period_s`.
     pub fn new(model: MachineParams, gear: Gear, period_s: f64) -> Self {
@@ -146,20 +117,14 @@ impl PaperConfig {
 
     /// Validates the settings into a runnable controller.
     pub fn build(&self) -> Result<PaperController, ConfigError> {
-        self.model.validate().map_err(ConfigError::Model)?;
-        for (field, value, range) in [
-            ("gamma_21", self.gamma_21, GAMMA_21_RANGE),
-            ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
-            ("period_s", self.period_s, PERIOD_RANGE),
-        ] {
-            if !range.contains(value) {
-                return Err(ConfigError::OutOfRange {
-                    field,
-                    value,
-                    range,
-                });
-            }
-        }
+        crate::check_config(
+            &self.model,
+            &[
+                ("gamma_21", self.gamma_21, GAMMA_21_RANGE),
+                ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
+                ("period_s", self.period_s, PERIOD_RANGE),
+            ],
+        )?;
         let p = &self.model;
         let theta_m = p.theta_m_s;
         Ok(PaperController {
@@ -313,7 +278,7 @@ impl PaperController {
     /// Plausibility of the measurements: finite, and speeds within three times what the
     /// motor can reach.
     fn implausible(&self, m: &Measurement) -> Option<Reason> {
-        if !(m.t_s.is_finite() && m.omega_m_rad_s.is_finite() && m.omega_v_rad_s.is_finite()) {
+        if !m.is_finite() {
             return Some(Reason::MeasurementNotFinite);
         }
         let w_max = 3.0 * self.k.limits.speed_max_rad_s;
