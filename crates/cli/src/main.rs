@@ -52,6 +52,9 @@ enum Command {
         /// Also write the runs (into FILE's folder, under FILE_STEM-runs/) and an HTML report.
         #[arg(long, value_name = "FILE")]
         report: Option<PathBuf>,
+        /// With --report: overwrite an existing report and its runs.
+        #[arg(long)]
+        force: bool,
     },
     /// Write one self-contained HTML report comparing run folders written by `run`.
     Report {
@@ -61,6 +64,9 @@ enum Command {
         /// The HTML file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Overwrite an existing report.
+        #[arg(long)]
+        force: bool,
     },
     /// Check a scenario and print every value it resolves to, as JSON.
     Check {
@@ -118,10 +124,23 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             let files = run_to_dir(&sc, &dir, force)?;
             print_summary(&scenario, &sc, &files);
-            if !no_plot {
+            if no_plot {
+                // Figures of an earlier run would no longer match this trace.
+                for f in [
+                    powershift_report::SVG_FILE,
+                    powershift_report::PNG_FILE,
+                    powershift_report::PLOT_CSV_FILE,
+                ] {
+                    let _ = std::fs::remove_file(dir.join(f));
+                }
+            } else {
                 let (svg, png) = powershift_report::write_figures(&dir)?;
                 println!("        {}", svg.display());
                 println!("        {}", png.display());
+                println!(
+                    "        {} (the data the figure plots)",
+                    dir.join(powershift_report::PLOT_CSV_FILE).display()
+                );
             }
             Ok(())
         }
@@ -130,9 +149,10 @@ fn dispatch(cli: Cli) -> Result<()> {
             kinds,
             sets,
             report,
-        } => compare(&scenarios, &kinds, &sets, report.as_deref()),
-        Command::Report { runs, out } => {
-            powershift_report::report::write(&runs, &out)?;
+            force,
+        } => compare(&scenarios, &kinds, &sets, report.as_deref(), force),
+        Command::Report { runs, out, force } => {
+            powershift_report::report::write(&runs, &out, force)?;
             println!("wrote {} ({} runs)", out.display(), runs.len());
             Ok(())
         }
@@ -282,8 +302,16 @@ fn compare(
     kinds: &[String],
     sets: &[String],
     report: Option<&Path>,
+    force: bool,
 ) -> Result<()> {
     use powershift_sim::scenario::ControllerKind;
+    if let Some(file) = report {
+        anyhow::ensure!(
+            force || !file.exists(),
+            "{} exists; pass --force to overwrite it and its runs",
+            file.display()
+        );
+    }
     let mut runs = Vec::new();
     for p in paths {
         let sc = load(p, sets)?;
@@ -324,7 +352,7 @@ fn compare(
                 );
                 let dir = base.join(name);
                 let files =
-                    run_to_dir(sc, &dir, true).with_context(|| format!("running {label}"))?;
+                    run_to_dir(sc, &dir, force).with_context(|| format!("running {label}"))?;
                 powershift_report::write_figures(&dir)?;
                 dirs.push(dir);
                 files.result
@@ -402,7 +430,7 @@ fn compare(
         println!();
     }
     if let Some(file) = report {
-        powershift_report::report::write(&dirs, file)?;
+        powershift_report::report::write(&dirs, file, force)?;
         println!(
             "wrote {} and the runs under {}",
             file.display(),

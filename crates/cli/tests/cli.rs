@@ -299,3 +299,90 @@ fn run_draws_the_figures_unless_told_not_to_and_report_reads_the_runs() {
     assert!(String::from_utf8_lossy(&out.get_output().stderr).contains("nope"));
     assert!(!bad.exists());
 }
+
+#[test]
+fn report_keeps_an_existing_file_and_rejects_malformed_run_folders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    powershift()
+        .args(["run", "scenarios/hold-uphill.toml", "--out"])
+        .arg(&a)
+        .assert()
+        .success();
+    let html = tmp.path().join("r.html");
+    std::fs::write(&html, "mine").unwrap();
+    let out = powershift()
+        .arg("report")
+        .arg(&a)
+        .arg("--out")
+        .arg(&html)
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&out.get_output().stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&html).unwrap(), "mine");
+    powershift()
+        .arg("report")
+        .arg(&a)
+        .arg("--out")
+        .arg(&html)
+        .arg("--force")
+        .assert()
+        .success();
+    // A summary that is not one, and a trace without samples, are errors that say so.
+    let bad = tmp.path().join("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::copy(a.join("trace.csv"), bad.join("trace.csv")).unwrap();
+    std::fs::write(bad.join("summary.json"), "{}").unwrap();
+    let out = powershift()
+        .arg("report")
+        .arg(&bad)
+        .arg("--out")
+        .arg(tmp.path().join("x.html"))
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&out.get_output().stderr).contains("not a summary written by"));
+    std::fs::copy(a.join("summary.json"), bad.join("summary.json")).unwrap();
+    let header = std::fs::read_to_string(a.join("trace.csv"))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    std::fs::write(bad.join("trace.csv"), format!("{header}\n")).unwrap();
+    let out = powershift()
+        .arg("report")
+        .arg(&bad)
+        .arg("--out")
+        .arg(tmp.path().join("x.html"))
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&out.get_output().stderr).contains("no sample"));
+    assert!(!tmp.path().join("x.html").exists());
+}
+
+#[test]
+fn a_forced_run_without_figures_removes_the_stale_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    powershift()
+        .args(["run", "scenarios/hold-uphill.toml", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    assert!(tmp.path().join("plot.png").exists() && tmp.path().join("plot.csv").exists());
+    powershift()
+        .args([
+            "run",
+            "scenarios/hold-uphill.toml",
+            "--force",
+            "--no-plot",
+            "--set",
+            "road.grade_percent=5",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    for f in ["plot.png", "plot.svg", "plot.csv"] {
+        assert!(!tmp.path().join(f).exists(), "{f} left behind");
+    }
+}

@@ -39,7 +39,8 @@ pub struct Series {
     pub color: RGBColor,
 }
 
-/// Every series of the figure, in legend order.
+/// Every series of the figure, in legend order. Each has its own colour, so that a reader (and
+/// the tests) can tell every line apart.
 pub const SERIES: [Series; 13] = [
     Series {
         name: "motor torque T_m",
@@ -95,21 +96,21 @@ pub const SERIES: [Series; 13] = [
         panel: 2,
         column: "omega_m_rad_s",
         gear: 0,
-        color: RGBColor(0, 0, 0),
+        color: RGBColor(70, 70, 70),
     },
     Series {
         name: "clutch 1 output R_1 w_v",
         panel: 2,
         column: "omega_v_rad_s",
         gear: 1,
-        color: RGBColor(31, 119, 180),
+        color: RGBColor(0, 70, 150),
     },
     Series {
         name: "clutch 2 output R_2 w_v",
         panel: 2,
         column: "omega_v_rad_s",
         gear: 2,
-        color: RGBColor(214, 39, 40),
+        color: RGBColor(160, 20, 30),
     },
     Series {
         name: "slip s_1",
@@ -171,10 +172,16 @@ impl FigureInfo {
                     num(&sh["lockup_torque_step_nm"])
                 ));
             } else {
-                title.push_str("; shift NOT completed");
+                title.push_str(&format!(
+                    "; {} {}->{} NOT completed: {}",
+                    sh["direction"].as_str().unwrap_or(""),
+                    sh["from_gear"],
+                    sh["to_gear"],
+                    sh["incomplete_reason"].as_str().unwrap_or("")
+                ));
             }
         }
-        let events = summary["events"]
+        let mut events: Vec<(f64, String)> = summary["events"]
             .as_array()
             .map(|evs| {
                 evs.iter()
@@ -192,6 +199,9 @@ impl FigureInfo {
                     .collect()
             })
             .unwrap_or_default();
+        if sh.is_object() {
+            events.insert(0, (num(&sh["shift_start_s"]), "shift request".to_string()));
+        }
         Self {
             title,
             ratio: [num(&m["i_1"]) * i_f, num(&m["i_2"]) * i_f],
@@ -248,17 +258,51 @@ pub fn phase_bands(t: &TraceTable) -> Vec<(f64, f64, String)> {
     out
 }
 
-fn band_color(i: usize) -> RGBAColor {
-    const C: [(u8, u8, u8); 6] = [
+/// Shade of a phase band: a fixed colour per phase name, so that the same phase looks the same
+/// wherever it comes.
+fn band_color(name: &str) -> RGBAColor {
+    const C: [(u8, u8, u8); 7] = [
         (31, 119, 180),
         (255, 127, 14),
         (44, 160, 44),
         (148, 103, 189),
         (140, 86, 75),
         (188, 189, 34),
+        (23, 190, 207),
     ];
-    let (r, g, b) = C[i % C.len()];
+    let h = name
+        .bytes()
+        .fold(7u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32));
+    let (r, g, b) = if name == "drive" {
+        (128, 128, 128)
+    } else {
+        C[h as usize % C.len()]
+    };
     RGBColor(r, g, b).mix(0.10)
+}
+
+/// Colour of the vertical line of an event (none is used by a series).
+fn event_color(label: &str) -> RGBColor {
+    if label.starts_with("lock-up") {
+        RGBColor(120, 0, 160)
+    } else if label.starts_with("break-away") {
+        RGBColor(160, 90, 0)
+    } else {
+        RGBColor(90, 90, 90)
+    }
+}
+
+/// The right axis: the wheel torques with a quarter of the span of headroom above them (for
+/// the phase labels), and at least 10 % of the torque itself as span, so that a steady torque
+/// is not magnified into noise.
+fn wheel_range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let (lo, hi) = range(values.clone());
+    let scale = values
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let span = (hi - lo).max(0.1 * scale).max(1e-6);
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.6 * span, mid + 0.5 * span + 0.35 * span)
 }
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
@@ -288,25 +332,27 @@ where
         time.last().copied().unwrap_or(1.0).max(1e-9),
     );
     let values: Vec<Vec<f64>> = SERIES.iter().map(|s| series_values(t, s, info)).collect();
-    let panel_range = |p: u8| {
-        range(
-            SERIES
-                .iter()
-                .zip(&values)
-                .filter(|(s, _)| s.panel == p)
-                .flat_map(|(_, v)| v.iter().copied()),
-        )
+    let panel_values = |p: u8| {
+        SERIES
+            .iter()
+            .zip(&values)
+            .filter(move |(s, _)| s.panel == p)
+            .flat_map(|(_, v)| v.iter().copied())
     };
     let bands = phase_bands(t);
 
-    // Top: torques, with the wheel torques on the right axis.
-    let (lo0, hi0) = panel_range(0);
-    let (lo1, hi1) = panel_range(1);
+    // Top: torques, with the wheel torques on the right axis, in the upper part of the panel
+    // so that they stay clear of the clutch capacities at their clamp.
+    let (lo0, hi0) = {
+        let (lo, hi) = range(panel_values(0));
+        (lo, hi + 0.35 * (hi - lo))
+    };
+    let (lo1, hi1) = wheel_range(panel_values(1));
     let mut c = ChartBuilder::on(&top)
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)
-        .right_y_label_area_size(70)
+        .right_y_label_area_size(85)
         .caption("torques", ("sans-serif", 18))
         .build_cartesian_2d(t0..t1, lo0..hi0)?
         .set_secondary_coord(t0..t1, lo1..hi1);
@@ -317,60 +363,66 @@ where
         .draw()?;
     c.configure_secondary_axes()
         .y_desc("drive torque at the wheels [kN m]")
+        .y_label_formatter(&|v| format!("{v:.2}"))
         .label_style(("sans-serif", 14))
         .draw()?;
     for (i, (a, b, name)) in bands.iter().enumerate() {
         c.draw_series(std::iter::once(Rectangle::new(
             [(*a, lo0), (*b, hi0)],
-            band_color(i).filled(),
+            band_color(name).filled(),
         )))?;
-        let y = hi0 - (hi0 - lo0) * (0.04 + 0.05 * (i % 3) as f64);
+        // Labels in three staggered rows in the headroom above the data.
+        let y = hi0 - (hi0 - lo0) * (0.035 + 0.06 * (i % 3) as f64);
         c.draw_series(std::iter::once(Text::new(
             name.clone(),
             (*a, y),
-            ("sans-serif", 12).into_font().color(&BLACK.mix(0.75)),
+            ("sans-serif", 13).into_font().color(&BLACK.mix(0.8)),
         )))?;
     }
-    for (s, v) in SERIES.iter().zip(&values) {
+    // The demand is drawn after the drive torque, thinner, so that both stay visible.
+    for (s, v) in SERIES
+        .iter()
+        .zip(&values)
+        .filter(|(s, _)| s.panel < 2)
+        .rev()
+    {
         let pts = time
             .iter()
             .copied()
             .zip(v.iter().copied())
             .filter(|p| p.1.is_finite());
-        match s.panel {
-            0 => {
-                c.draw_series(LineSeries::new(pts, s.color.stroke_width(2)))?;
-            }
-            1 => {
-                c.draw_secondary_series(LineSeries::new(pts, s.color.stroke_width(2)))?;
-            }
-            _ => {}
+        let width = if s.column == "drive_torque_demand_nm" {
+            1
+        } else {
+            2
+        };
+        if s.panel == 0 {
+            c.draw_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
+        } else {
+            c.draw_secondary_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
         }
     }
-    for (te, label) in &info.events {
-        let color = if label.starts_with("lock-up") {
-            RGBColor(0, 128, 0)
-        } else {
-            RGBColor(200, 0, 0)
-        };
+    for (k, (te, label)) in info.events.iter().enumerate() {
+        let color = event_color(label);
         c.draw_series(std::iter::once(PathElement::new(
             vec![(*te, lo0), (*te, hi0)],
             color.stroke_width(1),
         )))?;
+        let y = lo0 + (0.03 + 0.06 * (k % 3) as f64) * (hi0 - lo0);
         c.draw_series(std::iter::once(Text::new(
-            label.clone(),
-            (*te, lo0 + 0.03 * (hi0 - lo0)),
-            ("sans-serif", 12).into_font().color(&color),
+            format!(" {label}"),
+            (*te, y),
+            ("sans-serif", 13).into_font().color(&color),
         )))?;
     }
 
     // Bottom: speeds.
-    let (lo2, hi2) = panel_range(2);
+    let (lo2, hi2) = range(panel_values(2));
     let mut c2 = ChartBuilder::on(&bottom)
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)
-        .right_y_label_area_size(70)
+        .right_y_label_area_size(85)
         .caption("speeds", ("sans-serif", 18))
         .build_cartesian_2d(t0..t1, lo2..hi2)?;
     c2.configure_mesh()
@@ -378,10 +430,10 @@ where
         .y_desc("speed and slip [rad/s]")
         .label_style(("sans-serif", 14))
         .draw()?;
-    for (i, (a, b, _)) in bands.iter().enumerate() {
+    for (a, b, name) in &bands {
         c2.draw_series(std::iter::once(Rectangle::new(
             [(*a, lo2), (*b, hi2)],
-            band_color(i).filled(),
+            band_color(name).filled(),
         )))?;
     }
     for (s, v) in SERIES.iter().zip(&values).filter(|(s, _)| s.panel == 2) {
@@ -394,28 +446,23 @@ where
         c2.draw_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
     }
     for (te, label) in &info.events {
-        let color = if label.starts_with("lock-up") {
-            RGBColor(0, 128, 0)
-        } else {
-            RGBColor(200, 0, 0)
-        };
         c2.draw_series(std::iter::once(PathElement::new(
             vec![(*te, lo2), (*te, hi2)],
-            color.stroke_width(1),
+            event_color(label).stroke_width(1),
         )))?;
     }
 
     // Legends, in their own column beside each panel.
     let (leg_top, leg_bottom) = legend.split_vertically((HEIGHT - 50) / 2);
     let entry =
-        |area: &DrawingArea<DB, Shift>, row: i32, s: &Series, suffix: &str| -> DrawResult<()> {
+        |area: &DrawingArea<DB, Shift>, row: i32, color: RGBColor, name: &str| -> DrawResult<()> {
             let y = 40 + 24 * row;
             area.draw(&PathElement::new(
                 vec![(10, y), (40, y)],
-                s.color.stroke_width(3),
+                color.stroke_width(3),
             ))?;
             area.draw(&Text::new(
-                format!("{}{suffix}", s.name),
+                name.to_string(),
                 (48, y - 9),
                 ("sans-serif", 17).into_font().color(&BLACK),
             ))?;
@@ -423,29 +470,65 @@ where
         };
     let mut row = 0;
     for s in SERIES.iter().filter(|s| s.panel < 2) {
-        entry(
-            &leg_top,
-            row,
-            s,
-            if s.panel == 1 { " (right axis)" } else { "" },
-        )?;
+        let name = if s.panel == 1 {
+            format!("{} (right axis)", s.name)
+        } else {
+            s.name.to_string()
+        };
+        entry(&leg_top, row, s.color, &name)?;
+        row += 1;
+    }
+    for (label, color) in [
+        ("shift request", event_color("")),
+        ("lock-up", event_color("lock-up")),
+        ("break-away", event_color("break-away")),
+    ] {
+        entry(&leg_top, row, color, label)?;
         row += 1;
     }
     leg_top.draw(&Text::new(
         "bands: controller phases",
         (10, 40 + 24 * row - 8),
-        ("sans-serif", 13).into_font().color(&BLACK.mix(0.7)),
-    ))?;
-    leg_top.draw(&Text::new(
-        "green line: lock-up, red: break-away",
-        (10, 40 + 24 * (row + 1) - 8),
-        ("sans-serif", 13).into_font().color(&BLACK.mix(0.7)),
+        ("sans-serif", 14).into_font().color(&BLACK.mix(0.7)),
     ))?;
     for (row, s) in SERIES.iter().filter(|s| s.panel == 2).enumerate() {
-        entry(&leg_bottom, row as i32, s, "")?;
+        entry(&leg_bottom, row as i32, s.color, s.name)?;
     }
     root.present()?;
     Ok(())
+}
+
+/// The data the figure plots, as CSV: `t_s`, then one column per series, named after its
+/// legend with its unit. It is written beside the figure as `plot.csv`.
+pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
+    let time = t.col("t_s").unwrap_or(&[]);
+    let values: Vec<Vec<f64>> = SERIES.iter().map(|s| series_values(t, s, info)).collect();
+    let mut out = String::from("t_s");
+    for s in SERIES.iter().filter(|s| !s.column.is_empty()) {
+        let unit = match s.panel {
+            0 => "N m",
+            1 => "kN m",
+            _ => "rad/s",
+        };
+        out.push_str(&format!(",{} [{unit}]", s.name));
+    }
+    out.push('\n');
+    for (i, ti) in time.iter().enumerate() {
+        out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
+        for (s, v) in SERIES
+            .iter()
+            .zip(&values)
+            .filter(|(s, _)| !s.column.is_empty())
+        {
+            let _ = s;
+            out.push(',');
+            out.push_str(&powershift_sim::recorder::fmt_f64(
+                v.get(i).copied().unwrap_or(f64::NAN),
+            ));
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// Writes the figure as SVG text.

@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 pub const SVG_FILE: &str = "plot.svg";
 /// Name of the PNG figure in a run folder.
 pub const PNG_FILE: &str = "plot.png";
+/// Name of the CSV of exactly the data the figure plots.
+pub const PLOT_CSV_FILE: &str = "plot.csv";
 
 /// Why a figure or report could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -50,15 +52,23 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
-/// Reads a run folder's `summary.json`.
+/// Reads a run folder's `summary.json`, which must hold the resolved scenario.
 pub fn read_summary(dir: &Path) -> Result<serde_json::Value, ReportError> {
     let p = dir.join(powershift_sim::output::SUMMARY_FILE);
     let text = std::fs::read_to_string(&p).map_err(|e| io_err(&p, e))?;
-    serde_json::from_str(&text).map_err(|e| io_err(&p, e))
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| io_err(&p, e))?;
+    if !v["scenario"]["machine"].is_object() {
+        return Err(io_err(
+            &p,
+            "not a summary written by `powershift run` (no \"scenario\" with its \"machine\")",
+        ));
+    }
+    Ok(v)
 }
 
 /// Draws `plot.svg` and `plot.png` of the run in `dir` from its `trace.csv` and
-/// `summary.json`, each written under a temporary name and renamed when complete.
+/// `summary.json`, and writes `plot.csv` with exactly the data they plot; each file is written
+/// under a temporary name and renamed when complete.
 pub fn write_figures(dir: &Path) -> Result<(PathBuf, PathBuf), ReportError> {
     let table = TraceTable::from_csv(&dir.join(powershift_sim::output::TRACE_FILE))?;
     let info = FigureInfo::from_summary(&read_summary(dir)?);
@@ -74,6 +84,10 @@ pub fn write_figures(dir: &Path) -> Result<(PathBuf, PathBuf), ReportError> {
     // The bitmap backend picks its encoder from the file name, so the temporary keeps `.png`.
     let png_tmp = dir.join(".plot.tmp.png");
     to_png(&table, &info, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
+    let csv_tmp = dir.join(".plot.csv.tmp");
+    std::fs::write(&csv_tmp, figure::to_csv(&table, &info)).map_err(|e| io_err(&csv_tmp, e))?;
+    std::fs::rename(&csv_tmp, dir.join(PLOT_CSV_FILE))
+        .map_err(|e| io_err(&dir.join(PLOT_CSV_FILE), e))?;
     std::fs::rename(&svg_tmp, &svg_path).map_err(|e| io_err(&svg_path, e))?;
     std::fs::rename(&png_tmp, &png_path).map_err(|e| io_err(&png_path, e))?;
     Ok((svg_path, png_path))

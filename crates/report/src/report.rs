@@ -32,8 +32,13 @@ impl RunData {
         let summary = read_summary(dir)?;
         let trace = TraceTable::from_csv(&dir.join(powershift_sim::output::TRACE_FILE))?;
         let sc = &summary["scenario"];
+        // The folder name tells apart runs of one scenario with different settings.
+        let folder = dir
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let label = format!(
-            "{} [{}]",
+            "{} [{}] ({folder})",
             sc["name"].as_str().unwrap_or("run"),
             sc["controller"]["kind"].as_str().unwrap_or("?")
         );
@@ -51,6 +56,8 @@ struct Metric {
     heading: &'static str,
     read: fn(&serde_json::Value) -> Option<f64>,
     digits: usize,
+    /// A shift metric (only completed shifts compete for best), or a whole-run one.
+    shift: bool,
 }
 
 fn f(v: &serde_json::Value) -> Option<f64> {
@@ -62,41 +69,49 @@ const METRICS: [Metric; 12] = [
         heading: "shift duration [s]",
         read: |s| f(&s["shift"]["shift_duration_s"]),
         digits: 3,
+        shift: true,
     },
     Metric {
         heading: "tracking RMS [%]",
         read: |s| f(&s["shift"]["tracking_rms_rel"]).map(|v| 100.0 * v),
         digits: 3,
+        shift: true,
     },
     Metric {
         heading: "tracking max [%]",
         read: |s| f(&s["shift"]["tracking_max_rel"]).map(|v| 100.0 * v),
         digits: 2,
+        shift: true,
     },
     Metric {
         heading: "ISE [N² m² s]",
         read: |s| f(&s["shift"]["tracking_ise_n2m2s"]),
         digits: 0,
+        shift: true,
     },
     Metric {
         heading: "|lock-up step| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_nm"]).map(f64::abs),
         digits: 1,
+        shift: true,
     },
     Metric {
         heading: "|eq. TorqueDrop| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_predicted_nm"]).map(f64::abs),
         digits: 1,
+        shift: true,
     },
     Metric {
         heading: "clutch heat, shift [J]",
         read: |s| f(&s["shift"]["friction_energy_j"]),
         digits: 0,
+        shift: true,
     },
     Metric {
         heading: "peak jerk [m/s³]",
         read: |s| f(&s["shift"]["peak_jerk_m_s3"]),
         digits: 2,
+        shift: true,
     },
     Metric {
         heading: "lock transitions",
@@ -105,21 +120,25 @@ const METRICS: [Metric; 12] = [
             Some(f(&lt["clutch1"])? + f(&lt["clutch2"])?)
         },
         digits: 0,
+        shift: true,
     },
     Metric {
         heading: "slip reversals",
         read: |s| f(&s["shift"]["slip_reversals"]),
         digits: 0,
+        shift: true,
     },
     Metric {
         heading: "clutch heat, run [J]",
         read: |s| f(&s["friction_energy_j"]),
         digits: 0,
+        shift: false,
     },
     Metric {
         heading: "energy balance error",
         read: |s| f(&s["energy_balance_rel_error"]),
         digits: 2,
+        shift: false,
     },
 ];
 
@@ -248,7 +267,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>powershift report</title>\n<style>\n\
          body{{font-family:'DejaVu Sans',sans-serif;margin:24px;color:#222}} table{{border-collapse:collapse;margin:12px 0}}\n\
          td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}} th{{background:#f0f0f0}} td.name{{text-align:left}}\n\
-         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig svg{{max-width:100%;height:auto}}\n\
+         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig{{overflow-x:auto}} .fig svg{{width:1600px;max-width:none;height:auto}}\n\
          code{{background:#f4f4f4;padding:0 3px}}\n</style></head><body>\n<h1>powershift report</h1>\n\
          <p>{} runs, made by powershift {}. Best value of each column in bold on green (lowest; for the lock-up step, \
          the smallest magnitude).</p>\n",
@@ -265,11 +284,19 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         .iter()
         .map(|r| METRICS.iter().map(|m| (m.read)(&r.summary)).collect())
         .collect();
+    // Only a completed shift can be best at a shift metric; the whole-run columns compare
+    // every run.
+    let completed: Vec<bool> = runs
+        .iter()
+        .map(|r| r.summary["shift"]["completed"].as_bool() == Some(true))
+        .collect();
     let best: Vec<Option<f64>> = (0..METRICS.len())
         .map(|j| {
             values
                 .iter()
-                .filter_map(|row| row[j])
+                .zip(&completed)
+                .filter(|(_, done)| **done || !METRICS[j].shift)
+                .filter_map(|(row, _)| row[j])
                 .filter(|v| v.is_finite())
                 .reduce(f64::min)
         })
@@ -326,11 +353,19 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         let _ = write!(h, "<h2>{}</h2>\n<div class=\"fig\">", esc(&r.label));
         let info = FigureInfo::from_summary(&r.summary);
         h.push_str(&to_svg(&r.trace, &info).map_err(draw_err)?);
-        let _ = writeln!(
-            h,
-            "</div>\n<p>Data: <code>{}</code> (columns named in the legend); figure files <code>plot.svg</code>, <code>plot.png</code> in that folder.</p>",
-            esc(&r.dir.join("trace.csv").display().to_string())
-        );
+        let csv = r.dir.join(crate::PLOT_CSV_FILE);
+        let data = if csv.exists() {
+            format!(
+                "<code>{}</code> (exactly the plotted series, one column each, named as in the legend)",
+                esc(&abs(&csv))
+            )
+        } else {
+            format!(
+                "the trace <code>{}</code> (the figure's series are computed from its columns as `crates/report/src/figure.rs` lists them)",
+                esc(&abs(&r.dir.join("trace.csv")))
+            )
+        };
+        let _ = writeln!(h, "</div>\n<p>Data: {data}.</p>");
     }
     // Parameters.
     h.push_str("<h2>Resolved parameters</h2>\n<p>Rows where the runs differ are highlighted.</p>\n<table id=\"params\"><thead><tr><th>key</th>");
@@ -380,15 +415,30 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
     Ok(h)
 }
 
-/// Writes the report of the run folders `dirs` to `out` (through a temporary file).
-pub fn write(dirs: &[PathBuf], out: &Path) -> Result<(), ReportError> {
+/// Writes the report of the run folders `dirs` to `out` (through a temporary file); an
+/// existing `out` is kept unless `force`.
+pub fn write(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), ReportError> {
+    if out.exists() && !force {
+        return Err(crate::io_err(out, "exists; pass --force to overwrite it"));
+    }
     let runs = dirs
         .iter()
         .map(|d| RunData::read(d))
         .collect::<Result<Vec<_>, _>>()?;
     let html = render(&runs)?;
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| crate::io_err(parent, e))?;
+    }
     let tmp = out.with_extension("html.tmp");
     std::fs::write(&tmp, html).map_err(|e| crate::io_err(&tmp, e))?;
     std::fs::rename(&tmp, out).map_err(|e| crate::io_err(out, e))?;
     Ok(())
+}
+
+/// A path as a reader can open it: absolute, when it can be made so.
+fn abs(p: &Path) -> String {
+    std::fs::canonicalize(p)
+        .unwrap_or_else(|_| p.to_path_buf())
+        .display()
+        .to_string()
 }

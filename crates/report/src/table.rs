@@ -70,6 +70,24 @@ impl TraceTable {
                 t.numeric[i].push(field.parse::<f64>().unwrap_or(f64::NAN));
             }
         }
+        // The figures need these columns, and at least one sample.
+        for column in [
+            "t_s",
+            "omega_m_rad_s",
+            "omega_v_rad_s",
+            "drive_torque_nm",
+            "drive_torque_demand_nm",
+        ] {
+            if t.col(column).is_none() {
+                return Err(TableError::Missing {
+                    path: path.display().to_string(),
+                    column: column.into(),
+                });
+            }
+        }
+        if t.is_empty() {
+            return Err(err("the trace has no sample".into()));
+        }
         Ok(t)
     }
 

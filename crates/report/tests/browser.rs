@@ -13,10 +13,10 @@ fn chromium() -> Option<PathBuf> {
     if let Ok(p) = std::env::var("POWERSHIFT_CHROMIUM") {
         return Some(PathBuf::from(p));
     }
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists())
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .flat_map(|d| ["chromium", "chromium-browser"].map(|n| d.join(n)))
+        .find(|p| p.is_file())
 }
 
 fn browser(bin: &Path, profile: &Path, args: &[&str]) -> std::process::Output {
@@ -70,17 +70,17 @@ fn the_report_renders_in_chromium_without_errors_one_row_per_run_and_not_blank()
     );
     let dom = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    let console_errors: Vec<&str> = stderr
+    // The report has no script: any console message at all (chromium logs console.error at
+    // INFO level) is a fault, and so is any failed load.
+    let console: Vec<&str> = stderr
         .lines()
         .filter(|l| {
             l.contains(":CONSOLE")
-                && (l.contains("ERROR") || l.contains("Uncaught") || l.contains("WARNING"))
+                || l.contains("Failed to load")
+                || l.contains("ERR_FILE_NOT_FOUND")
         })
         .collect();
-    assert!(
-        console_errors.is_empty(),
-        "console errors: {console_errors:?}"
-    );
+    assert!(console.is_empty(), "console messages: {console:?}");
     assert_eq!(
         dom.matches("<tr class=\"run\">").count(),
         runs.len(),
@@ -118,4 +118,11 @@ fn the_report_renders_in_chromium_without_errors_one_row_per_run_and_not_blank()
         "the screenshot is blank ({} colours)",
         colours.len()
     );
+    // The metrics table's best cells (their green background) are on screen.
+    let has = |c: (u8, u8, u8)| {
+        buf[..info.buffer_size()]
+            .chunks(bpp)
+            .any(|p| (p[0], p[1], p[2]) == c)
+    };
+    assert!(has((0xd8, 0xf5, 0xd0)), "no best-value cell rendered");
 }

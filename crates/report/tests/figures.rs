@@ -48,6 +48,50 @@ fn svg_is_xml_with_one_polyline_per_signal_and_every_legend_name() {
             s.name
         );
     }
+    // Each series is drawn from its own data: its polyline (found by its colour) has one
+    // point per sample, and its pixel heights are a linear image of the values (correlation
+    // -1, the y axis pointing down).
+    let info = FigureInfo::from_summary(&s);
+    for series in SERIES.iter().filter(|x| !x.column.is_empty()) {
+        let colour = format!(
+            "#{:02X}{:02X}{:02X}",
+            series.color.0, series.color.1, series.color.2
+        );
+        let line = doc
+            .descendants()
+            .filter(|n| {
+                n.has_tag_name("polyline")
+                    && n.attribute("stroke")
+                        .is_some_and(|c| c.eq_ignore_ascii_case(&colour))
+            })
+            .find(|n| {
+                n.attribute("points")
+                    .is_some_and(|p| p.split_whitespace().count() > 100)
+            })
+            .unwrap_or_else(|| panic!("no polyline for {}", series.name));
+        let ys: Vec<f64> = line
+            .attribute("points")
+            .unwrap()
+            .split_whitespace()
+            .map(|p| p.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
+        let vals = powershift_report::figure::series_values(&t, series, &info);
+        assert_eq!(ys.len(), vals.len(), "{}", series.name);
+        let n = ys.len() as f64;
+        let (my, mv) = (ys.iter().sum::<f64>() / n, vals.iter().sum::<f64>() / n);
+        let cov: f64 = ys.iter().zip(&vals).map(|(y, v)| (y - my) * (v - mv)).sum();
+        let sy = ys.iter().map(|y| (y - my).powi(2)).sum::<f64>().sqrt();
+        let sv = vals.iter().map(|v| (v - mv).powi(2)).sum::<f64>().sqrt();
+        if sv > 0.0 && sy > 0.0 {
+            // Pixel rounding keeps it from -1 exactly.
+            assert!(
+                cov / (sy * sv) < -0.98,
+                "{}: correlation {}",
+                series.name,
+                cov / (sy * sv)
+            );
+        }
+    }
     for phase in [
         "torque-release",
         "torque-handover",
@@ -93,6 +137,16 @@ fn png_has_the_documented_size_and_is_not_blank() {
         .map(|(x, y)| px(x, y))
         .collect();
     assert!(area.len() > 5, "plot area is uniform");
+    // Every series is drawn: its exact colour covers many pixels of the panels (the legend
+    // column, right of x = 1270, is left out).
+    for s in SERIES.iter().filter(|s| !s.column.is_empty()) {
+        let c = (s.color.0, s.color.1, s.color.2);
+        let n = (0..HEIGHT)
+            .flat_map(|y| (0..1270).map(move |x| (x, y)))
+            .filter(|(x, y)| px(*x, *y) == c)
+            .count();
+        assert!(n > 300, "{} covers {n} pixels", s.name);
+    }
 }
 
 #[test]
@@ -125,6 +179,10 @@ fn the_report_has_one_metrics_row_per_run_and_no_external_resource() {
     }
     let html = render(&runs).unwrap();
     assert_eq!(html.matches("<tr class=\"run\">").count(), 2);
+    assert!(
+        html.contains("(r0)") && html.contains("(r1)"),
+        "runs labelled by their folders"
+    );
     assert!(html.contains("class=\"best\""));
     assert!(
         html.contains("<tr class=\"diff\">"),
@@ -142,4 +200,63 @@ fn the_report_has_one_metrics_row_per_run_and_no_external_resource() {
     ] {
         assert!(!html.contains(banned), "{banned}");
     }
+}
+
+#[test]
+fn a_shift_that_did_not_complete_is_never_marked_best_at_a_shift_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let good = Scenario::load(&root.join("downshift.toml"), &[]).unwrap();
+    let sets = vec![
+        "start.speed_m_s=7".to_string(),
+        "road.grade_percent=0".to_string(),
+    ];
+    let refused = Scenario::load(&root.join("downshift.toml"), &sets).unwrap();
+    powershift_sim::output::run_to_dir(&good, &dir.path().join("good"), false).unwrap();
+    powershift_sim::output::run_to_dir(&refused, &dir.path().join("refused"), false).unwrap();
+    let runs = vec![
+        RunData::read(&dir.path().join("good")).unwrap(),
+        RunData::read(&dir.path().join("refused")).unwrap(),
+    ];
+    let html = render(&runs).unwrap();
+    let row = |name: &str| {
+        html.lines()
+            .find(|l| l.contains(name) && l.contains("<tr class=\"run\">"))
+            .unwrap()
+            .to_string()
+    };
+    // Only the two whole-run columns may be best for the refused run.
+    assert!(
+        row("(refused)").matches("class=\"best\"").count() <= 2,
+        "{}",
+        row("(refused)")
+    );
+    assert!(
+        row("(good)").matches("class=\"best\"").count() >= 9,
+        "{}",
+        row("(good)")
+    );
+}
+
+#[test]
+fn each_legend_name_plots_the_trace_column_it_names() {
+    // The figure's contract with the trace: which column (and which gear ratio) each legend
+    // entry is drawn from.
+    let expected = [
+        ("motor torque T_m", "motor_torque_nm", 0),
+        ("clutch 1 torque T_c1", "clutch1_torque_nm", 0),
+        ("clutch 2 torque T_c2", "clutch2_torque_nm", 0),
+        ("clutch 1 capacity c_1", "clutch1_capacity_nm", 0),
+        ("clutch 2 capacity c_2", "clutch2_capacity_nm", 0),
+        ("drive torque demand T_d*", "drive_torque_demand_nm", 0),
+        ("drive torque T_d", "drive_torque_nm", 0),
+        ("motor speed w_m", "omega_m_rad_s", 0),
+        ("clutch 1 output R_1 w_v", "omega_v_rad_s", 1),
+        ("clutch 2 output R_2 w_v", "omega_v_rad_s", 2),
+        ("slip s_1", "slip1_rad_s", 0),
+        ("slip s_2", "slip2_rad_s", 0),
+        ("zero", "", 0),
+    ];
+    let actual: Vec<_> = SERIES.iter().map(|s| (s.name, s.column, s.gear)).collect();
+    assert_eq!(actual, expected);
 }

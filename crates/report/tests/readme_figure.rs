@@ -1,7 +1,6 @@
 //! The figures shown in the README and docs are what the shipped command makes today: each is
-//! regenerated from its scenario and compared with the committed PNG, pixel for pixel. The
-//! documented tolerance is 0.1 % of the pixels, for rasterisation differences across
-//! platforms; on the reference machine the match is exact.
+//! regenerated from its scenario and compared with the committed PNG, pixel for pixel, with no
+//! tolerance: a change in any number of the title shows.
 //!
 //! To refresh them after a change that is meant to change them:
 //! `cargo run --release -- run scenarios/upshift.toml --out out/upshift --force` then copy
@@ -32,10 +31,10 @@ fn check(scenario: &str, committed: &str) {
         .zip(b.chunks(bpp))
         .filter(|(x, y)| x != y)
         .count();
-    let allowed = (w0 as usize * h0 as usize) / 1000;
+    let allowed = 0;
     assert!(
         differing <= allowed,
-        "{committed} is stale: {differing} pixels differ (tolerance {allowed}); regenerate it (see this file's header)"
+        "{committed} is stale: {differing} pixels differ; regenerate it (see this file's header)"
     );
 }
 
