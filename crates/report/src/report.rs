@@ -171,9 +171,9 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
     crate::font::register();
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1400, 520)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1600, 560)).into_drawing_area();
         root.fill(&WHITE)?;
-        let (chart_area, legend) = root.split_horizontally(1080);
+        let (chart_area, legend) = root.split_horizontally(1060);
         let mut t1 = 1e-9f64;
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for r in runs {
