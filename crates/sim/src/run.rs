@@ -205,13 +205,7 @@ fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) ->
     let period = sc.controller.period_s;
     let n = (SETTLE_S / period).round() as usize;
     let omega_v0 = x[IDX_OMEGA_V];
-    let accel = if omega_v0 == 0.0 {
-        0.0
-    } else {
-        let res = plant.resistance();
-        let t_v = res.grade_nm + res.rolling_nm * omega_v0.signum() + res.aero_nm(omega_v0);
-        (sc.demand.value(0.0) - t_v) / plant.driveline().j_v
-    };
+    let accel = steady_wheel_accel(plant, omega_v0, sc.demand.value(0.0));
     let ratio = plant.driveline().ratio[sc.start_gear.index()];
     let d = Demand {
         drive_torque_nm: sc.demand.value(0.0),
@@ -232,6 +226,17 @@ fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) ->
         last = Some(cmd);
     }
     last
+}
+
+/// The wheel acceleration of the steady motion that delivers `demand_nm` at wheel speed
+/// `omega_v0` (zero at standstill): `a* = (T_d* - T_v)/J_v`, the pre-roll's motion.
+pub fn steady_wheel_accel(plant: &Plant, omega_v0: f64, demand_nm: f64) -> f64 {
+    if omega_v0 == 0.0 {
+        return 0.0;
+    }
+    let res = plant.resistance();
+    let t_v = res.grade_nm + res.rolling_nm * omega_v0.signum() + res.aero_nm(omega_v0);
+    (demand_nm - t_v) / plant.driveline().j_v
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.
