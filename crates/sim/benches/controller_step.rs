@@ -30,8 +30,15 @@ impl Controller for Recording {
 fn bench(c: &mut Criterion) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/upshift.toml");
     let sc = Scenario::load(&p, &[]).unwrap();
-    let fresh = PaperConfig { ..PaperConfig::new(sc.machine, sc.start_gear, sc.controller.period_s) }.build().unwrap();
-    let mut rec = Recording { inner: fresh, steps: Vec::new() };
+    let fresh = PaperConfig {
+        ..PaperConfig::new(sc.machine, sc.start_gear, sc.controller.period_s)
+    }
+    .build()
+    .unwrap();
+    let mut rec = Recording {
+        inner: fresh,
+        steps: Vec::new(),
+    };
     powershift_sim::simulate_with(&sc, &mut rec, &mut NullRecorder).unwrap();
     let steps = rec.steps;
     eprintln!(
@@ -64,7 +71,11 @@ fn bench(c: &mut Criterion) {
         }
         ctl.step(m, d);
     }
-    eprintln!("slowest step (median of 200 replays): {:.0} ns at step {}", worst.0 * 1e9, worst.1);
+    eprintln!(
+        "slowest step (median of 200 replays): {:.0} ns at step {}",
+        worst.0 * 1e9,
+        worst.1
+    );
 }
 
 criterion_group!(benches, bench);
