@@ -269,7 +269,8 @@ enum PsStatus ps_controller_new(const struct PsCalibration *cal, struct PsContro
 
 /**
  * One controller sample. Non-finite or implausible measurements are not an error: the
- * controller holds a safe output and says why in `tel->reason`.
+ * controller holds a safe output and says why in `tel->reason`. A target gear other than
+ * 0, 1 or 2 is `PS_STATUS_OUT_OF_RANGE`, and then `cmd` and `tel` are left as they were.
  *
  * # Safety
  * `c` must be null or come from [`ps_controller_new`] and not be freed; the other pointers
@@ -348,8 +349,9 @@ enum PsStatus ps_plant_start(struct PsPlant *p, const struct PsCommand *held);
 enum PsStatus ps_plant_apply(struct PsPlant *p, double t_s, const struct PsCommand *cmd);
 
 /**
- * Integrates the plant from `t0_s` to `t1_s` in steps of at most `max_step_s`, locating
- * every lock-up, break-away and stop on the way.
+ * Integrates the plant from `t0_s` to `t1_s` (at most 1 s later: one controller sample) in
+ * steps of at most `max_step_s` (in [1e-7, 0.1] s), locating every lock-up, break-away and
+ * stop on the way.
  *
  * # Safety
  * `p` must be null or a live plant.
@@ -390,7 +392,7 @@ enum PsStatus ps_shift_metrics_observe(struct PsShiftMetrics *m,
                                        double demand_nm);
 
 /**
- * The shift metrics so far.
+ * The shift metrics so far; `PS_STATUS_OUT_OF_RANGE` before the sample of the request.
  *
  * # Safety
  * `m` must be null or a live object; `out` null or writable.

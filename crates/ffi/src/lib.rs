@@ -265,7 +265,8 @@ pub unsafe extern "C" fn ps_controller_new(
 }
 
 /// One controller sample. Non-finite or implausible measurements are not an error: the
-/// controller holds a safe output and says why in `tel->reason`.
+/// controller holds a safe output and says why in `tel->reason`. A target gear other than
+/// 0, 1 or 2 is `PS_STATUS_OUT_OF_RANGE`, and then `cmd` and `tel` are left as they were.
 ///
 /// # Safety
 /// `c` must be null or come from [`ps_controller_new`] and not be freed; the other pointers

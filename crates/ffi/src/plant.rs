@@ -83,8 +83,14 @@ pub unsafe extern "C" fn ps_plant_new(
         }
         // SAFETY: non-null and, by the contract, a PsMachine.
         let params: MachineParams = unsafe { &*machine }.into();
-        if !all_finite(&[grade_percent, rolling_resistance, speed_m_s]) {
+        let machine_finite = powershift_plant::FIELDS
+            .iter()
+            .all(|f| (f.get)(&params).is_finite());
+        if !machine_finite || !all_finite(&[grade_percent, rolling_resistance, speed_m_s]) {
             return PsStatus::NotFinite;
+        }
+        if !powershift_sim::scenario::SPEED_RANGE.contains(speed_m_s) {
+            return PsStatus::OutOfRange;
         }
         let road = Road {
             grade_percent,
@@ -129,6 +135,9 @@ pub unsafe extern "C" fn ps_plant_steady_accel(
         if p.is_null() || out.is_null() {
             return PsStatus::NullPointer;
         }
+        if !demand_nm.is_finite() {
+            return PsStatus::NotFinite;
+        }
         // SAFETY: non-null pointers, valid by the contract.
         let p = unsafe { &*p };
         let a = powershift_sim::run::steady_wheel_accel(&p.plant, p.x[IDX_OMEGA_V], demand_nm);
@@ -151,6 +160,9 @@ pub unsafe extern "C" fn ps_plant_measure(
     guard(|| {
         if p.is_null() || out.is_null() {
             return PsStatus::NullPointer;
+        }
+        if !t_s.is_finite() {
+            return PsStatus::NotFinite;
         }
         // SAFETY: non-null pointers, valid by the contract.
         let p = unsafe { &*p };
@@ -228,8 +240,12 @@ pub unsafe extern "C" fn ps_plant_apply(
     })
 }
 
-/// Integrates the plant from `t0_s` to `t1_s` in steps of at most `max_step_s`, locating
-/// every lock-up, break-away and stop on the way.
+/// Allowed longest integration step of [`ps_plant_advance`] \[s\].
+pub const MAX_STEP_RANGE_S: (f64, f64) = (1e-7, 0.1);
+
+/// Integrates the plant from `t0_s` to `t1_s` (at most 1 s later: one controller sample) in
+/// steps of at most `max_step_s` (in [1e-7, 0.1] s), locating every lock-up, break-away and
+/// stop on the way.
 ///
 /// # Safety
 /// `p` must be null or a live plant.
@@ -244,7 +260,11 @@ pub unsafe extern "C" fn ps_plant_advance(
         if !all_finite(&[t0_s, t1_s, max_step_s]) {
             return PsStatus::NotFinite;
         }
-        if max_step_s <= 0.0 || t1_s < t0_s {
+        // The step is bounded below as in scenario files, so that a call always ends.
+        if !(MAX_STEP_RANGE_S.0..=MAX_STEP_RANGE_S.1).contains(&max_step_s)
+            || t1_s < t0_s
+            || t1_s - t0_s > 1.0
+        {
             return PsStatus::OutOfRange;
         }
         let events = &mut p.events;
@@ -333,6 +353,16 @@ pub unsafe extern "C" fn ps_shift_metrics_observe(
         };
         // SAFETY: non-null pointers, valid and unaliased by the contract.
         let (m, p, tel) = unsafe { (&mut *m, &*p, *tel) };
+        let numbers = [
+            t_s,
+            demand_nm,
+            tel.accel_v_est_rad_s2,
+            tel.slip_rate_est_rad_s2,
+            tel.demand_tracked_nm,
+        ];
+        if !all_finite(&numbers) {
+            return PsStatus::NotFinite;
+        }
         let (Some(phase), Some(reason), Some(gear)) = (
             Phase::ALL.get(tel.phase as usize),
             Reason::ALL.get(tel.reason as usize),
@@ -357,7 +387,7 @@ pub unsafe extern "C" fn ps_shift_metrics_observe(
     })
 }
 
-/// The shift metrics so far.
+/// The shift metrics so far; `PS_STATUS_OUT_OF_RANGE` before the sample of the request.
 ///
 /// # Safety
 /// `m` must be null or a live object; `out` null or writable.
@@ -406,5 +436,53 @@ pub unsafe extern "C" fn ps_shift_metrics_free(m: *mut PsShiftMetrics) {
     if !m.is_null() {
         // SAFETY: from Box::into_raw in ps_shift_metrics_new, freed once.
         drop(unsafe { Box::from_raw(m) });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant() -> *mut PsPlant {
+        let m = crate::ps_machine_wheel_loader_10t();
+        let mut p = std::ptr::null_mut();
+        // SAFETY: valid pointers to locals.
+        let status = unsafe { ps_plant_new(&m, 10.0, 0.02, 2.0, 1, &mut p) };
+        assert_eq!(status, PsStatus::Ok);
+        p
+    }
+
+    #[test]
+    fn misuse_gets_a_status_and_never_hangs() {
+        let p = plant();
+        let mut a = 0.0;
+        // SAFETY: `p` is live; the other pointers are to locals.
+        unsafe {
+            assert_eq!(
+                ps_plant_steady_accel(p, f64::NAN, &mut a),
+                PsStatus::NotFinite
+            );
+            assert_eq!(ps_plant_advance(p, 1.0, 1.001, 1e-20), PsStatus::OutOfRange);
+            assert_eq!(ps_plant_advance(p, 0.0, 5.0, 1e-3), PsStatus::OutOfRange);
+            let mut m = PsMeasurement::default();
+            assert_eq!(
+                ps_plant_measure(p, f64::INFINITY, &mut m),
+                PsStatus::NotFinite
+            );
+            let mut bad = crate::ps_machine_wheel_loader_10t();
+            bad.eta = f64::NAN;
+            let mut q = std::ptr::null_mut();
+            assert_eq!(
+                ps_plant_new(&bad, 10.0, 0.02, 2.0, 1, &mut q),
+                PsStatus::NotFinite
+            );
+            let good = crate::ps_machine_wheel_loader_10t();
+            assert_eq!(
+                ps_plant_new(&good, 10.0, 0.02, 1e300, 1, &mut q),
+                PsStatus::OutOfRange
+            );
+            assert!(q.is_null());
+            ps_plant_free(p);
+        }
     }
 }

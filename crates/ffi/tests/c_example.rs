@@ -8,17 +8,44 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The static library cargo built beside this test binary (`target/<profile>/libpowershift.a`).
+/// The static library cargo built beside this test binary (`target/<profile>/libpowershift.a`),
+/// which must be newer than every source it is built from.
 fn staticlib() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().and_then(|d| d.parent()).unwrap();
     let lib = dir.join("libpowershift.a");
     assert!(
         lib.exists(),
-        "{} is missing: build the crate first (cargo builds it with the tests)",
+        "{} is missing: `cargo build -p powershift-ffi` first (scripts/test does)",
         lib.display()
     );
+    // A library older than a source would test yesterday's code.
+    let built = std::fs::metadata(&lib).unwrap().modified().unwrap();
+    for krate in ["ffi", "plant", "control", "sim"] {
+        for src in walk(&repo().join("crates").join(krate).join("src")) {
+            let changed = std::fs::metadata(&src).unwrap().modified().unwrap();
+            assert!(
+                changed <= built,
+                "{} is stale ({} changed since): `cargo build -p powershift-ffi`",
+                lib.display(),
+                src.display()
+            );
+        }
+    }
     lib
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
 }
 
 fn build(name: &str, extra: &[&str]) -> PathBuf {

@@ -16,6 +16,11 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     loop {}
 }
 
+/// Keeps [`powershift_nostd_step`], and so the plant and controller code, in the archive
+/// without `no_mangle` (which would need `unsafe`).
+#[used]
+pub static KEEP: fn(f64, f64, f64) -> f64 = powershift_nostd_step;
+
 /// One controller step on a given input, so that the controller's code is compiled in.
 pub fn powershift_nostd_step(omega_m: f64, omega_v: f64, demand: f64) -> f64 {
     let p = MachineParams::wheel_loader_10t();
