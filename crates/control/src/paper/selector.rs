@@ -363,7 +363,6 @@ fn ramped_handover(
     off: Gear,
     tracked: f64,
 ) -> [f64; 2] {
-    let on = off.other();
     let span = c::HANDOVER_THETA_C * k.theta_c[off.index()];
     ctl.phi = (ctl.phi - k.period_s / span).max(0.0);
     if ctl.phi == 0.0 {
@@ -374,15 +373,7 @@ fn ramped_handover(
         .act
         .deadbeat_capacity(off.index(), s.t_s, off_target)
         .clamp(0.0, k.clamp_nm);
-    let off_next = ctl.act.predict_capacity(off.index(), s.t_s, off_cmd);
-    let need = ((tracked / k.eta - k.ratio[off.index()] * off_next) / k.ratio[on.index()]).max(0.0);
-    let mut caps = [0.0; 2];
-    caps[off.index()] = off_cmd;
-    caps[on.index()] = ctl
-        .act
-        .deadbeat_capacity(on.index(), s.t_s, need)
-        .clamp(0.0, k.clamp_nm);
-    caps
+    complement(ctl, k, s, off, off_cmd, tracked)
 }
 
 /// Capacity commands once the oncoming clutch carries the drive alone: the off-going one is
@@ -395,17 +386,7 @@ fn oncoming_alone(
     off: Gear,
     tracked: f64,
 ) -> [f64; 2] {
-    let on = off.other();
-    let residual = ctl.act.predict_capacity(off.index(), s.t_s, 0.0);
-    let sign = if s.slip[off.index()] < 0.0 { -1.0 } else { 1.0 };
-    let need =
-        ((tracked / k.eta - k.ratio[off.index()] * sign * residual) / k.ratio[on.index()]).max(0.0);
-    let mut caps = [0.0; 2];
-    caps[on.index()] = ctl
-        .act
-        .deadbeat_capacity(on.index(), s.t_s, need)
-        .clamp(0.0, k.clamp_nm);
-    caps
+    complement(ctl, k, s, off, 0.0, tracked)
 }
 
 fn enter(ctl: &mut PaperController, p: Phase, t_s: f64) {
@@ -483,13 +464,32 @@ fn handover(
         .deadbeat_capacity(off.index(), s.t_s, off_t.max(0.0))
         .clamp(0.0, k.clamp_nm);
     // The oncoming clutch completes what the off-going one will really carry next sample.
+    let caps = complement(ctl, k, s, off, off_cmd, tracked);
+    (motor, caps)
+}
+
+/// Capacity commands with the off-going clutch at `off_cmd` and the oncoming clutch completing
+/// the wheel torque: `c_on = (T_d*/eta - R_off ĉ_off(t + T) sign(s_off)) / R_on`, with
+/// `ĉ_off(t + T)` what the off-going clutch will really have one sample later (its actuator
+/// may lag its command), transmitted in the direction of its slip.
+fn complement(
+    ctl: &PaperController,
+    k: &super::Constants,
+    s: &super::generator::Sample,
+    off: Gear,
+    off_cmd: f64,
+    tracked: f64,
+) -> [f64; 2] {
+    let on = off.other();
     let off_next = ctl.act.predict_capacity(off.index(), s.t_s, off_cmd);
-    let on_need = ((g - i_off * off_next) / i_on).max(0.0);
+    let sign = if s.slip[off.index()] < 0.0 { -1.0 } else { 1.0 };
+    let need =
+        ((tracked / k.eta - k.ratio[off.index()] * sign * off_next) / k.ratio[on.index()]).max(0.0);
     let mut caps = [0.0; 2];
     caps[off.index()] = off_cmd;
     caps[on.index()] = ctl
         .act
-        .deadbeat_capacity(on.index(), s.t_s, on_need)
+        .deadbeat_capacity(on.index(), s.t_s, need)
         .clamp(0.0, k.clamp_nm);
-    (motor, caps)
+    caps
 }
