@@ -163,12 +163,12 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Presets => {
             for p in PRESETS {
-                let m = &p.params;
+                let m = &p.params();
                 println!("{}", p.name);
                 println!("  {}", p.description);
                 println!(
-                    "  mass {:.0} kg, wheel radius {:.3} m, ratios i1 {} i2 {} final {}, eta {}",
-                    m.mass_kg, m.wheel_radius_m, m.i_1, m.i_2, m.i_final, m.eta
+                    "  mass {:.0} kg, wheel radius {:.3} m, ratios i1 {} i2 {} final {:.3}, eta {}; J_m {:.2} kg m2",
+                    m.mass_kg, m.wheel_radius_m, m.i_1, m.i_2, m.i_final, m.eta, m.j_m_kg_m2
                 );
                 println!(
                     "  motor {:.0} N m, {:.0} kW, {:.0} rpm; clutch clamp {:.0} N m; theta_m {} s, theta_c {} s",

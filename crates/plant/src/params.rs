@@ -107,6 +107,39 @@ impl MachineParams {
         }
     }
 
+    /// A machine of mass `mass_kg` scaled from the paper's 10 t wheel loader by documented laws:
+    ///
+    /// * wheel radius `∝ m^(1/3)` (geometric similarity), frontal area `∝ m^(2/3)`;
+    /// * motor torque limit from its displacement `V` at 400 bar, `V Δp / 2π` (rounded down to
+    ///   the nearest 10 N·m), motor speed limit as given (smaller motors turn faster), motor
+    ///   inertia `∝ V^(5/3)` (a bent-axis motor's rotating group, similar in shape);
+    /// * motor power limit: the engine power given;
+    /// * clutch clamp capacity 1.5 times the motor torque limit, as for the 10 t machine;
+    /// * gear ratios and final drive efficiency kept; final drive ratio chosen so that the
+    ///   motor's speed limit gives 11 m/s (40 km/h) in gear 2, as in the 10 t machine;
+    /// * actuator time constants kept (the paper's, which its algorithm claims not to need
+    ///   faster).
+    pub fn scaled(mass_kg: f64, power_w: f64, displacement_cm3: f64, speed_max_rpm: f64) -> Self {
+        let base = Self::wheel_loader_10t();
+        let ratio_m = mass_kg / base.mass_kg;
+        let r = base.wheel_radius_m * libm::cbrt(ratio_m);
+        let torque =
+            libm::floor(displacement_cm3 * 1e-6 * 400e5 / core::f64::consts::TAU / 10.0) * 10.0;
+        let w_max = speed_max_rpm * core::f64::consts::TAU / 60.0;
+        Self {
+            j_m_kg_m2: base.j_m_kg_m2 * libm::pow(displacement_cm3 / 160.0, 5.0 / 3.0),
+            mass_kg,
+            wheel_radius_m: r,
+            frontal_area_m2: base.frontal_area_m2 * libm::pow(ratio_m, 2.0 / 3.0),
+            i_final: w_max * r / (base.i_2 * 11.0),
+            motor_torque_max_nm: torque,
+            motor_power_max_w: power_w,
+            motor_speed_max_rad_s: w_max,
+            clutch_capacity_max_nm: 1.5 * torque,
+            ..base
+        }
+    }
+
     /// Equivalent vehicle inertia at the wheels `J_v = m r² + J_wheels` \[kg·m²\].
     pub fn j_v_kg_m2(&self) -> f64 {
         self.mass_kg * self.wheel_radius_m * self.wheel_radius_m + self.j_wheels_kg_m2
@@ -388,17 +421,44 @@ pub struct Preset {
     pub name: &'static str,
     /// What machine it is and where its values come from.
     pub description: &'static str,
+    /// Makes its parameters.
+    pub build: fn() -> MachineParams,
+}
+
+impl Preset {
     /// Its parameters.
-    pub params: MachineParams,
+    pub fn params(&self) -> MachineParams {
+        (self.build)()
+    }
 }
 
 /// All machine presets.
-pub const PRESETS: &[Preset] = &[Preset {
-    name: "wheel-loader-10t",
-    description: "the paper's 10 t wheel loader (its Table of vehicle parameters); motor limits \
-                  and clutch clamp capacity are documented assumptions",
-    params: MachineParams::wheel_loader_10t(),
-}];
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "wheel-loader-10t",
+        description: "the paper's 10 t wheel loader (its Table of vehicle parameters); motor limits \
+                      and clutch clamp capacity are documented assumptions",
+        build: MachineParams::wheel_loader_10t,
+    },
+    Preset {
+        name: "wheel-loader-5t",
+        description: "a 5 t compact wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
+                      65 kW, 110 cm3 motor (700 N m, 4500 rpm)",
+        build: || MachineParams::scaled(5000.0, 65_000.0, 110.0, 4500.0),
+    },
+    Preset {
+        name: "wheel-loader-18t",
+        description: "an 18 t wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
+                      180 kW, 250 cm3 motor (1590 N m, 3500 rpm)",
+        build: || MachineParams::scaled(18_000.0, 180_000.0, 250.0, 3500.0),
+    },
+    Preset {
+        name: "telehandler-8t",
+        description: "an 8 t telehandler, scaled from the 10 t wheel loader (see MachineParams::scaled): \
+                      90 kW, 125 cm3 motor (790 N m, 4200 rpm)",
+        build: || MachineParams::scaled(8000.0, 90_000.0, 125.0, 4200.0),
+    },
+];
 
 /// Finds a preset by name.
 pub fn preset(name: &str) -> Option<&'static Preset> {
@@ -432,6 +492,27 @@ mod tests {
             (f.set)(&mut p, 0.5 + k as f64);
             assert_eq!((f.get)(&p), 0.5 + k as f64, "{}", f.name);
         }
+    }
+
+    #[test]
+    fn every_preset_is_valid_and_the_scaling_keeps_the_10t_machine() {
+        for p in PRESETS {
+            p.params()
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+        // Scaling the 10 t machine to itself gives back its geometry and its top speed.
+        let s = MachineParams::scaled(9450.0, 120_000.0, 160.0, 4000.0);
+        let b = MachineParams::wheel_loader_10t();
+        assert!((s.wheel_radius_m - b.wheel_radius_m).abs() < 1e-12);
+        assert!((s.j_m_kg_m2 - b.j_m_kg_m2).abs() < 1e-12);
+        // 160 cm3 at 400 bar is 1019 N m, which the 10 t preset rounds to 1000.
+        assert!(
+            (s.motor_torque_max_nm - b.motor_torque_max_nm).abs() <= 0.02 * b.motor_torque_max_nm
+        );
+        let top =
+            |m: &MachineParams| m.motor_speed_max_rad_s * m.wheel_radius_m / (m.i_2 * m.i_final);
+        assert!((top(&s) - 11.0).abs() < 1e-9 && (top(&b) - 11.0).abs() < 0.2);
     }
 
     #[test]

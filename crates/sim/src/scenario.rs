@@ -487,7 +487,7 @@ fn resolve_machine(t: &toml::Table) -> Result<(String, MachineParams)> {
                     .join(", ")
             ),
         })?
-        .params;
+        .params();
     for (key, value) in t {
         if key == "preset" {
             continue;

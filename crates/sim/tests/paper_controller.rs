@@ -271,3 +271,26 @@ fn an_upshift_beyond_the_motor_power_is_bounded_and_reported() {
     }
     assert!(r.shift.unwrap().completed);
 }
+
+#[test]
+fn every_preset_completes_both_scaled_shifts_without_reversal() {
+    // The paper's claim of generality: the same calibration on machines of other sizes, at
+    // the shipped scenarios with the demand scaled by m r (docs/presets.md).
+    for p in powershift_plant::PRESETS {
+        let m = p.params();
+        let f = m.mass_kg * m.wheel_radius_m / (9450.0 * 0.615);
+        for (name, demand) in [("upshift.toml", 10_000.0), ("downshift.toml", 15_000.0)] {
+            let sets = [
+                format!("machine.preset={}", p.name),
+                format!("demand.drive_torque_nm={}", demand * f),
+            ];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let sc = shipped(name, &sets);
+            let m = shift_of(&sc);
+            assert!(m.completed, "{} {name}: {m:?}", p.name);
+            assert_eq!(m.slip_reversals, 0, "{} {name}", p.name);
+            let step = m.lockup_torque_step_nm.unwrap().abs() / (demand * f);
+            assert!(step < 0.04, "{} {name}: lock-up step {step}", p.name);
+        }
+    }
+}
