@@ -56,6 +56,26 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg.
+    Sweep {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// A grid axis KEY=START:STOP:N, e.g. controller.gamma_22=-5:-60:12 (repeatable).
+        #[arg(long = "grid", value_name = "KEY=START:STOP:N", required = true)]
+        grid: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Threads [default: all cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Override a scenario key at every point (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Overwrite existing outputs.
+        #[arg(long)]
+        force: bool,
+    },
     /// Write one self-contained HTML report comparing run folders written by `run`.
     Report {
         /// Run folders (each with trace.csv and summary.json).
@@ -151,6 +171,14 @@ fn dispatch(cli: Cli) -> Result<()> {
             report,
             force,
         } => compare(&scenarios, &kinds, &sets, report.as_deref(), force),
+        Command::Sweep {
+            scenario,
+            grid,
+            out,
+            jobs,
+            sets,
+            force,
+        } => sweep(&scenario, &grid, &out, jobs, &sets, force),
         Command::Report { runs, out, force } => {
             powershift_report::report::write(&runs, &out, force)?;
             println!("wrote {} ({} runs)", out.display(), runs.len());
@@ -439,6 +467,80 @@ fn compare(
                 .unwrap_or(Path::new(""))
                 .display()
         );
+    }
+    Ok(())
+}
+
+fn sweep(
+    path: &Path,
+    grid: &[String],
+    out: &Path,
+    jobs: Option<usize>,
+    sets: &[String],
+    force: bool,
+) -> Result<()> {
+    use powershift_sim::sweep;
+    use std::io::IsTerminal;
+    let axes = grid
+        .iter()
+        .map(|g| sweep::Axis::parse(g))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The base scenario must load on its own, so that a typo fails at once and not per point.
+    let base = load(path, sets)?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let files = ["sweep.csv", "pareto.csv", "pareto.svg"];
+    if !force {
+        for f in files {
+            anyhow::ensure!(
+                !out.join(f).exists(),
+                "{} exists; pass --force to overwrite it",
+                out.join(f).display()
+            );
+        }
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let points = sweep::points(&axes);
+    let threads = jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(points.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let tick = || bar.inc(1);
+    let rows = sweep::run_all(&text, &base.name, sets, &points, threads, &tick);
+    bar.finish_and_clear();
+    let write = |name: &str, body: String| -> Result<()> {
+        let tmp = out.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, body).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, out.join(name))
+            .with_context(|| format!("writing {}", out.join(name).display()))?;
+        Ok(())
+    };
+    write("sweep.csv", sweep::sweep_csv(&axes, &rows))?;
+    write("pareto.csv", sweep::pareto_csv(&axes, &rows))?;
+    write(
+        "pareto.svg",
+        powershift_report::pareto::pareto_svg(&rows)
+            .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
+    )?;
+    let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
+    let completed = rows
+        .iter()
+        .filter(|r| matches!(&r.outcome, Ok(Some(m)) if m.completed))
+        .count();
+    println!(
+        "powershift sweep: {} ({} points on {threads} threads)",
+        base.name,
+        rows.len()
+    );
+    println!("  {completed} shifts completed, {failed} points failed (their rows say why)");
+    for f in files {
+        println!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

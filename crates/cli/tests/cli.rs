@@ -386,3 +386,52 @@ fn a_forced_run_without_figures_removes_the_stale_ones() {
         assert!(!tmp.path().join(f).exists(), "{f} left behind");
     }
 }
+
+#[test]
+fn sweep_writes_its_table_fronts_and_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = powershift()
+        .args([
+            "sweep",
+            "scenarios/upshift.toml",
+            "--grid",
+            "controller.gamma_22=-5:-60:4",
+            "--jobs",
+            "2",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(
+        stdout.contains("4 points") && stdout.contains("pareto.svg"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(tmp.path().join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+    let svg = std::fs::read_to_string(tmp.path().join("pareto.svg")).unwrap();
+    assert!(svg.contains("Pareto front"));
+    // The front of duration against step holds every point: a larger |Γ2,2| is faster and
+    // rougher, so no point beats another in both.
+    let pareto = std::fs::read_to_string(tmp.path().join("pareto.csv")).unwrap();
+    assert_eq!(
+        pareto.lines().filter(|l| l.starts_with("step,")).count(),
+        4,
+        "{pareto}"
+    );
+    // A typo in the base scenario fails at once.
+    powershift()
+        .args([
+            "sweep",
+            "scenarios/upshift.toml",
+            "--grid",
+            "controller.gamma_22=-5:-60:4",
+            "--set",
+            "road.slope=1",
+            "--out",
+        ])
+        .arg(tmp.path().join("x"))
+        .assert()
+        .failure();
+}

@@ -6,6 +6,7 @@
 
 pub mod figure;
 pub mod font;
+pub mod pareto;
 pub mod report;
 pub mod table;
 

@@ -11,6 +11,7 @@
 //! * [`events`]: the log of lock-ups, break-aways and stops, with lock-up torque steps;
 //! * [`metrics`]: energy books and whole-run figures;
 //! * [`shift`]: shift-quality figures (duration, tracking, lock-up step, heat, jerk);
+//! * [`sweep`]: parameter sweeps in parallel, and their Pareto fronts;
 //! * [`output`]: writing `trace.csv` and `summary.json` all or nothing.
 
 pub mod baseline;
@@ -23,6 +24,7 @@ pub mod run;
 pub mod scenario;
 pub mod shift;
 pub mod signal;
+pub mod sweep;
 
 pub use metrics::RunSummary;
 pub use run::{SimError, simulate, simulate_with};

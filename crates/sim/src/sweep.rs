@@ -1,0 +1,336 @@
+//! Parameter sweeps: any scenario key over a grid, points run in parallel, one row each.
+//!
+//! A grid axis is `KEY=START:STOP:N` (N evenly spaced values, both ends included; N = 1 gives
+//! START). Several axes make a cartesian product, the first axis varying slowest. Each point is
+//! the scenario with its values applied as `--set KEY=VALUE`, so a point is checked exactly as
+//! a scenario file is, and a point that fails (a bad value, a run that cannot go on) becomes a
+//! row that says why. Rows come out in point order whatever the number of threads, so the
+//! output is identical with one thread or many.
+//!
+//! The Pareto fronts are the points of completed shifts that no other such point beats in
+//! both shift duration and the other figure (|lock-up step|, or tracking RMS): smaller is
+//! better in both.
+
+use crate::recorder::{NullRecorder, fmt_f64};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::shift::ShiftMetrics;
+use rayon::prelude::*;
+
+/// One axis of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Scenario key (dotted path).
+    pub key: String,
+    /// Its values, in order.
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    /// Parses `KEY=START:STOP:N`.
+    pub fn parse(spec: &str) -> Result<Axis, ScenarioError> {
+        let bad = |m: &str| ScenarioError::Set {
+            arg: spec.to_string(),
+            message: m.to_string(),
+        };
+        let (key, range) = spec
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=START:STOP:N"))?;
+        let parts: Vec<&str> = range.split(':').collect();
+        let [a, b, n] = parts[..] else {
+            return Err(bad("expected KEY=START:STOP:N"));
+        };
+        let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+        let (Some(a), Some(b)) = (num(a), num(b)) else {
+            return Err(bad("START and STOP must be finite numbers"));
+        };
+        let n: usize = n
+            .trim()
+            .parse()
+            .ok()
+            .filter(|n| (1..=10_000).contains(n))
+            .ok_or_else(|| bad("N must be a whole number in [1, 10000]"))?;
+        let values = (0..n)
+            .map(|i| {
+                if n == 1 {
+                    a
+                } else {
+                    a + (b - a) * i as f64 / (n - 1) as f64
+                }
+            })
+            .collect();
+        Ok(Axis {
+            key: key.trim().to_string(),
+            values,
+        })
+    }
+}
+
+/// The points of a grid, each a list of `(key, value)`, the first axis varying slowest.
+pub fn points(axes: &[Axis]) -> Vec<Vec<(String, f64)>> {
+    let mut out: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+    for axis in axes {
+        out = out
+            .into_iter()
+            .flat_map(|p| {
+                axis.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((axis.key.clone(), *v));
+                    q
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// The result of one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointResult {
+    /// Its settings.
+    pub settings: Vec<(String, f64)>,
+    /// Its shift metrics, or why there are none.
+    pub outcome: Result<Option<ShiftMetrics>, String>,
+}
+
+/// Runs one point: `text` is the scenario, `base` the sweep's own `--set`s.
+pub fn run_point(
+    text: &str,
+    name: &str,
+    base: &[String],
+    settings: &[(String, f64)],
+) -> PointResult {
+    let mut sets = base.to_vec();
+    sets.extend(settings.iter().map(|(k, v)| format!("{k}={v:?}")));
+    let outcome = Scenario::from_toml_str(text, name, &sets)
+        .map_err(|e| e.to_string())
+        .and_then(|sc| crate::simulate(&sc, &mut NullRecorder).map_err(|e| e.to_string()))
+        .map(|r| r.shift);
+    PointResult {
+        settings: settings.to_vec(),
+        outcome,
+    }
+}
+
+/// Runs every point on `threads` threads (rows in point order), calling `tick` after each.
+pub fn run_all(
+    text: &str,
+    name: &str,
+    base: &[String],
+    points: &[Vec<(String, f64)>],
+    threads: usize,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<PointResult> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build();
+    let work = || {
+        points
+            .par_iter()
+            .map(|p| {
+                let r = run_point(text, name, base, p);
+                tick();
+                r
+            })
+            .collect()
+    };
+    match pool {
+        Ok(pool) => pool.install(work),
+        Err(_) => work(),
+    }
+}
+
+/// The metric columns of `sweep.csv`, after the settings.
+pub const METRIC_COLUMNS: [&str; 10] = [
+    "completed",
+    "shift_duration_s",
+    "tracking_rms_rel",
+    "tracking_max_rel",
+    "tracking_ise_n2m2s",
+    "lockup_torque_step_nm",
+    "lockup_torque_step_predicted_nm",
+    "friction_energy_j",
+    "peak_jerk_m_s3",
+    "slip_reversals",
+];
+
+fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
+    let o = |v: Option<f64>| v.map(fmt_f64).unwrap_or_default();
+    vec![
+        (m.completed as u8).to_string(),
+        o(m.shift_duration_s),
+        fmt_f64(m.tracking_rms_rel),
+        fmt_f64(m.tracking_max_rel),
+        fmt_f64(m.tracking_ise_n2m2s),
+        o(m.lockup_torque_step_nm),
+        o(m.lockup_torque_step_predicted_nm),
+        fmt_f64(m.friction_energy_j),
+        fmt_f64(m.peak_jerk_m_s3),
+        m.slip_reversals.to_string(),
+    ]
+}
+
+/// `sweep.csv`: `point`, the settings, the metrics, and `error` (empty when the point ran).
+pub fn sweep_csv(axes: &[Axis], rows: &[PointResult]) -> String {
+    let mut out = String::from("point");
+    for a in axes {
+        out.push(',');
+        out.push_str(&a.key);
+    }
+    for c in METRIC_COLUMNS {
+        out.push(',');
+        out.push_str(c);
+    }
+    out.push_str(",error\n");
+    for (i, r) in rows.iter().enumerate() {
+        let mut f = vec![i.to_string()];
+        f.extend(r.settings.iter().map(|(_, v)| fmt_f64(*v)));
+        let (metrics, error) = match &r.outcome {
+            Ok(Some(m)) => (metric_fields(m), String::new()),
+            Ok(None) => (
+                vec![String::new(); METRIC_COLUMNS.len()],
+                "the scenario requests no shift".into(),
+            ),
+            Err(e) => (vec![String::new(); METRIC_COLUMNS.len()], e.clone()),
+        };
+        f.extend(metrics);
+        f.push(format!("\"{}\"", error.replace('"', "'")));
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Indices of the points on the Pareto front of (`x`, `y`), both to be small; points with a
+/// non-finite coordinate are left out.
+pub fn pareto_front(xy: &[(f64, f64)]) -> Vec<usize> {
+    (0..xy.len())
+        .filter(|&i| {
+            let (xi, yi) = xy[i];
+            xi.is_finite()
+                && yi.is_finite()
+                && !xy.iter().any(|&(xj, yj)| {
+                    xj.is_finite() && yj.is_finite() && xj <= xi && yj <= yi && (xj < xi || yj < yi)
+                })
+        })
+        .collect()
+}
+
+/// The two fronts: duration against |lock-up step| and against tracking RMS, as
+/// `(front name, x label, y label, [(point, x, y)])`.
+pub type Front = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Vec<(usize, f64, f64)>,
+);
+
+/// Both Pareto fronts of the completed shifts of `rows`.
+pub fn fronts(rows: &[PointResult]) -> Vec<Front> {
+    let get = |r: &PointResult, f: fn(&ShiftMetrics) -> Option<f64>| match &r.outcome {
+        Ok(Some(m)) if m.completed => f(m),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for (name, ylabel, fy) in [
+        (
+            "step",
+            "|lock-up step| [N m]",
+            (|m: &ShiftMetrics| m.lockup_torque_step_nm.map(f64::abs))
+                as fn(&ShiftMetrics) -> Option<f64>,
+        ),
+        ("rms", "tracking RMS [-]", |m: &ShiftMetrics| {
+            Some(m.tracking_rms_rel)
+        }),
+    ] {
+        let xy: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| {
+                (
+                    get(r, |m| m.shift_duration_s).unwrap_or(f64::NAN),
+                    get(r, fy).unwrap_or(f64::NAN),
+                )
+            })
+            .collect();
+        let front = pareto_front(&xy)
+            .into_iter()
+            .map(|i| (i, xy[i].0, xy[i].1))
+            .collect();
+        out.push((name, "shift duration [s]", ylabel, front));
+    }
+    out
+}
+
+/// `pareto.csv`: `front, point`, the settings, `x, y`.
+pub fn pareto_csv(axes: &[Axis], rows: &[PointResult]) -> String {
+    let mut out = String::from("front,point");
+    for a in axes {
+        out.push(',');
+        out.push_str(&a.key);
+    }
+    out.push_str(",shift_duration_s,y\n");
+    for (name, _, _, front) in fronts(rows) {
+        for (i, x, y) in front {
+            let mut f = vec![name.to_string(), i.to_string()];
+            f.extend(rows[i].settings.iter().map(|(_, v)| fmt_f64(*v)));
+            f.push(fmt_f64(x));
+            f.push(fmt_f64(y));
+            out.push_str(&f.join(","));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_parse_and_the_grid_is_the_cartesian_product_first_axis_slowest() {
+        let a = Axis::parse("controller.gamma_22=-5:-60:12").unwrap();
+        assert_eq!(a.values.len(), 12);
+        assert_eq!((a.values[0], a.values[11]), (-5.0, -60.0));
+        let b = Axis::parse("road.grade_percent=0:10:3").unwrap();
+        let p = points(&[b.clone(), Axis::parse("x=1:2:2").unwrap()]);
+        assert_eq!(p.len(), 6);
+        assert_eq!(
+            p[1],
+            vec![
+                ("road.grade_percent".to_string(), 0.0),
+                ("x".to_string(), 2.0)
+            ]
+        );
+        assert!(
+            Axis::parse("k=1:2").is_err()
+                && Axis::parse("k=a:2:3").is_err()
+                && Axis::parse("k=1:2:0").is_err()
+        );
+    }
+
+    #[test]
+    fn the_pareto_front_is_exactly_the_non_dominated_points() {
+        let xy = [
+            (1.0, 5.0),
+            (2.0, 2.0),
+            (3.0, 1.0),
+            (2.5, 2.5),
+            (1.0, 6.0),
+            (f64::NAN, 0.0),
+            (4.0, 1.0),
+        ];
+        // (2.5, 2.5) is beaten by (2, 2); (1, 6) by (1, 5); (4, 1) by (3, 1); NaN is out.
+        assert_eq!(pareto_front(&xy), vec![0, 1, 2]);
+        // Brute force on a grid of random-ish points: each front point is undominated, each
+        // other point dominated.
+        let pts: Vec<(f64, f64)> = (0..200)
+            .map(|i| (((i * 37) % 101) as f64, ((i * 53) % 97) as f64))
+            .collect();
+        let front = pareto_front(&pts);
+        for (i, &(x, y)) in pts.iter().enumerate() {
+            let dominated = pts
+                .iter()
+                .any(|&(a, b)| a <= x && b <= y && (a < x || b < y));
+            assert_eq!(front.contains(&i), !dominated, "point {i}");
+        }
+    }
+}

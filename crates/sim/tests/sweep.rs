@@ -1,0 +1,66 @@
+//! Sweeps: rows equal single runs, the thread count does not change a byte, and a bad point
+//! is a row that says why.
+use powershift_sim::Scenario;
+use powershift_sim::sweep::{Axis, points, run_all, run_point, sweep_csv};
+use std::path::Path;
+
+fn text() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/downshift.toml"),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_sweep_row_is_the_single_run_of_its_settings() {
+    let axes = [Axis::parse("controller.gamma_22=-5:-45:3").unwrap()];
+    let pts = points(&axes);
+    let rows = run_all(&text(), "downshift", &[], &pts, 2, &|| {});
+    for (p, row) in pts.iter().zip(&rows) {
+        let sets: Vec<String> = p.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+        let sc = Scenario::from_toml_str(&text(), "downshift", &sets).unwrap();
+        let single =
+            powershift_sim::simulate(&sc, &mut powershift_sim::recorder::NullRecorder).unwrap();
+        assert_eq!(
+            row.outcome.as_ref().unwrap().as_ref(),
+            single.shift.as_ref(),
+            "{p:?}"
+        );
+    }
+}
+
+#[test]
+fn one_thread_and_two_give_identical_output() {
+    let axes = [
+        Axis::parse("controller.gamma_22=-5:-60:4").unwrap(),
+        Axis::parse("controller.gamma_21=5:60:2").unwrap(),
+    ];
+    let pts = points(&axes);
+    let one = sweep_csv(&axes, &run_all(&text(), "d", &[], &pts, 1, &|| {}));
+    let two = sweep_csv(&axes, &run_all(&text(), "d", &[], &pts, 2, &|| {}));
+    assert_eq!(one, two);
+    assert_eq!(one.lines().count(), 1 + 8);
+}
+
+#[test]
+fn a_bad_point_is_a_row_that_says_why() {
+    let r = run_point(&text(), "d", &[], &[("controller.gamma_22".into(), -300.0)]);
+    let err = r.outcome.unwrap_err();
+    assert!(
+        err.contains("controller.gamma_22") && err.contains("-300"),
+        "{err}"
+    );
+    let axes = [Axis {
+        key: "controller.gamma_22".into(),
+        values: vec![-10.0, -300.0],
+    }];
+    let csv = sweep_csv(
+        &axes,
+        &run_all(&text(), "d", &[], &points(&axes), 2, &|| {}),
+    );
+    let last = csv.lines().last().unwrap();
+    assert!(
+        last.starts_with("1,-300,") && last.contains("outside the allowed range"),
+        "{last}"
+    );
+}
