@@ -72,6 +72,22 @@ enum Command {
         /// Override a scenario key at every point (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Run only shard K of N (points i with i % N == K-1): DIR/sweep.csv holds its rows and
+        /// DIR/shard.toml says what it was cut from; join shards with `powershift merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Overwrite existing outputs.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Join the shard folders of one sweep into the files one unsharded run writes.
+    Merge {
+        /// Shard folders written by `sweep --shard K/N`, every K once.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
         /// Overwrite existing outputs.
         #[arg(long)]
         force: bool,
@@ -177,8 +193,10 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             jobs,
             sets,
+            shard,
             force,
-        } => sweep(&scenario, &grid, &out, jobs, &sets, force),
+        } => sweep(&scenario, &grid, &out, jobs, &sets, shard.as_deref(), force),
+        Command::Merge { dirs, out, force } => merge(&dirs, &out, force),
         Command::Report { runs, out, force } => {
             powershift_report::report::write(&runs, &out, force)?;
             println!("wrote {} ({} runs)", out.display(), runs.len());
@@ -477,30 +495,39 @@ fn sweep(
     out: &Path,
     jobs: Option<usize>,
     sets: &[String],
+    shard: Option<&str>,
     force: bool,
 ) -> Result<()> {
+    use powershift_sim::shard::{Manifest, Shard, fingerprint};
     use powershift_sim::sweep;
     use std::io::IsTerminal;
     let axes = grid
         .iter()
         .map(|g| sweep::Axis::parse(g))
         .collect::<Result<Vec<_>, _>>()?;
+    let shard = shard
+        .map(Shard::parse)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!(e))?;
     // The base scenario must load on its own, so that a typo fails at once and not per point.
     let base = load(path, sets)?;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let files = ["sweep.csv", "pareto.csv", "pareto.svg"];
-    if !force {
-        for f in files {
-            anyhow::ensure!(
-                !out.join(f).exists(),
-                "{} exists; pass --force to overwrite it",
-                out.join(f).display()
-            );
-        }
-    }
+    let files: &[&str] = if shard.is_some() {
+        &["sweep.csv", "shard.toml"]
+    } else {
+        &["sweep.csv", "pareto.csv", "pareto.svg"]
+    };
+    refuse_overwrite(out, files, force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let points = sweep::points(&axes);
+    let all = sweep::points(&axes);
+    let s = shard.unwrap_or(Shard::ALL);
+    let (index, points): (Vec<usize>, Vec<_>) = all
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| s.owns(*i))
+        .map(|(i, p)| (i, p.clone()))
+        .unzip();
     let threads = jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -514,27 +541,33 @@ fn sweep(
     let tick = || bar.inc(1);
     let rows = sweep::run_all(&text, &base.name, sets, &points, threads, &tick);
     bar.finish_and_clear();
-    let write = |name: &str, body: String| -> Result<()> {
-        let tmp = out.join(format!(".{name}.tmp"));
-        std::fs::write(&tmp, body).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, out.join(name))
-            .with_context(|| format!("writing {}", out.join(name).display()))?;
-        Ok(())
-    };
-    write("sweep.csv", sweep::sweep_csv(&axes, &rows))?;
-    write("pareto.csv", sweep::pareto_csv(&axes, &rows))?;
-    write(
-        "pareto.svg",
-        powershift_report::pareto::pareto_svg(&rows)
-            .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
-    )?;
+    let mut csv = sweep::sweep_header(&axes);
+    for (i, r) in index.iter().zip(&rows) {
+        csv.push_str(&sweep::sweep_row(*i, r));
+    }
+    write_atomic(out, "sweep.csv", csv)?;
+    if let Some(s) = shard {
+        let m = Manifest {
+            shard: format!("{}/{}", s.k, s.n),
+            points: all.len(),
+            fingerprint: fingerprint(&text, grid, sets),
+        };
+        write_atomic(out, "shard.toml", toml_string(&m)?)?;
+    } else {
+        let keys: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
+        let obj: Vec<_> = rows.iter().map(sweep::Objectives::of).collect();
+        write_fronts(out, &keys, &obj)?;
+    }
     let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
     let completed = rows
         .iter()
         .filter(|r| matches!(&r.outcome, Ok(Some(m)) if m.completed))
         .count();
+    let of = shard.map_or(String::new(), |s| {
+        format!(", shard {}/{} of {}", s.k, s.n, all.len())
+    });
     println!(
-        "powershift sweep: {} ({} points on {threads} threads)",
+        "powershift sweep: {} ({} points on {threads} threads{of})",
         base.name,
         rows.len()
     );
@@ -543,4 +576,81 @@ fn sweep(
         println!("  wrote {}", out.join(f).display());
     }
     Ok(())
+}
+
+fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
+    let mut shards = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        let read = |f: &str| {
+            std::fs::read_to_string(d.join(f))
+                .with_context(|| format!("reading {}", d.join(f).display()))
+        };
+        shards.push((
+            d.display().to_string(),
+            read("shard.toml")?,
+            read("sweep.csv")?,
+        ));
+    }
+    let m = powershift_sim::shard::merge(&shards).map_err(|e| anyhow::anyhow!(e))?;
+    let files = ["sweep.csv", "pareto.csv", "pareto.svg"];
+    refuse_overwrite(out, &files, force)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_atomic(out, "sweep.csv", m.sweep_csv)?;
+    write_fronts(out, &m.keys, &m.objectives)?;
+    println!(
+        "powershift merge: {} shards, {} points",
+        dirs.len(),
+        m.objectives.len()
+    );
+    for f in files {
+        println!("  wrote {}", out.join(f).display());
+    }
+    Ok(())
+}
+
+fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {
+    if !force {
+        for f in files {
+            anyhow::ensure!(
+                !out.join(f).exists(),
+                "{} exists; pass --force to overwrite it",
+                out.join(f).display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Writes through a temporary file and a rename, so that no half-written file is left.
+fn write_atomic(out: &Path, name: &str, body: String) -> Result<()> {
+    let tmp = out.join(format!(".{name}.tmp"));
+    std::fs::write(&tmp, body).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, out.join(name))
+        .with_context(|| format!("writing {}", out.join(name).display()))?;
+    Ok(())
+}
+
+fn write_fronts(
+    out: &Path,
+    keys: &[String],
+    obj: &[powershift_sim::sweep::Objectives],
+) -> Result<()> {
+    write_atomic(
+        out,
+        "pareto.csv",
+        powershift_sim::sweep::pareto_csv(keys, obj),
+    )?;
+    write_atomic(
+        out,
+        "pareto.svg",
+        powershift_report::pareto::pareto_svg(obj)
+            .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
+    )
+}
+
+fn toml_string(m: &powershift_sim::shard::Manifest) -> Result<String> {
+    Ok(format!(
+        "shard = \"{}\"\npoints = {}\nfingerprint = \"{}\"\n",
+        m.shard, m.points, m.fingerprint
+    ))
 }

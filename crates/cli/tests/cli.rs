@@ -435,3 +435,102 @@ fn sweep_writes_its_table_fronts_and_figure() {
         .assert()
         .failure();
 }
+
+/// Runs `powershift sweep` on a 3 × 3 grid (one value of Γ2,2 is out of range, so some rows are
+/// failures whose message is part of the bytes) into `dir`, with `extra` arguments.
+fn small_sweep(dir: &std::path::Path, extra: &[&str]) {
+    powershift()
+        .args([
+            "sweep",
+            "scenarios/upshift.toml",
+            "--grid",
+            "controller.gamma_21=10:40:3",
+            "--grid",
+            "controller.gamma_22=-60:10:3",
+            "--jobs",
+            "2",
+        ])
+        .args(extra)
+        .arg("--out")
+        .arg(dir)
+        .assert()
+        .success();
+}
+
+#[test]
+fn three_merged_shards_give_the_bytes_of_one_unsharded_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    small_sweep(&whole, &[]);
+    let csv = std::fs::read_to_string(whole.join("sweep.csv")).unwrap();
+    assert!(
+        csv.lines().any(|l| !l.ends_with(",\"\"")),
+        "no failed row:\n{csv}"
+    );
+    let shard = |k: usize| tmp.path().join(format!("shard-{k}"));
+    for k in 1..=3 {
+        small_sweep(&shard(k), &["--shard", &format!("{k}/3")]);
+        assert!(!shard(k).join("pareto.csv").exists());
+    }
+    // Given in any order.
+    let merged = tmp.path().join("merged");
+    powershift()
+        .arg("merge")
+        .args([shard(3), shard(1), shard(2)])
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    for f in ["sweep.csv", "pareto.csv", "pareto.svg"] {
+        let a = std::fs::read(whole.join(f)).unwrap();
+        let b = std::fs::read(merged.join(f)).unwrap();
+        assert!(
+            a == b,
+            "{f} differs between the whole sweep and the merged shards"
+        );
+    }
+
+    let fails = |dirs: &[std::path::PathBuf], want: &str| {
+        let out = powershift()
+            .arg("merge")
+            .args(dirs)
+            .arg("--out")
+            .arg(tmp.path().join("never"))
+            .assert()
+            .failure();
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(err.contains(want), "wanted {want:?} in {err}");
+        assert!(
+            !tmp.path().join("never").exists(),
+            "a failed merge wrote files"
+        );
+    };
+    fails(&[shard(1), shard(3)], "missing shard(s): 2/3");
+    fails(&[shard(1), shard(2), shard(2), shard(3)], "given twice");
+    // A shard of another sweep (another grid) never merges.
+    let other = tmp.path().join("other");
+    powershift()
+        .args([
+            "sweep",
+            "scenarios/upshift.toml",
+            "--grid",
+            "controller.gamma_21=10:40:3",
+            "--grid",
+            "controller.gamma_22=-60:-10:3",
+            "--shard",
+            "2/3",
+            "--out",
+        ])
+        .arg(&other)
+        .assert()
+        .success();
+    fails(&[shard(1), other, shard(3)], "not the same sweep");
+    // A shard cut short (a row lost) is found.
+    let cut = tmp.path().join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    std::fs::copy(shard(2).join("shard.toml"), cut.join("shard.toml")).unwrap();
+    let rows = std::fs::read_to_string(shard(2).join("sweep.csv")).unwrap();
+    let kept: Vec<&str> = rows.lines().take(rows.lines().count() - 1).collect();
+    std::fs::write(cut.join("sweep.csv"), kept.join("\n") + "\n").unwrap();
+    fails(&[shard(1), cut, shard(3)], "is in no shard's sweep.csv");
+}

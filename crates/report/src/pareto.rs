@@ -3,29 +3,28 @@
 //! settings. Its data is `pareto.csv` (the fronts) and `sweep.csv` (every point).
 
 use plotters::prelude::*;
-use powershift_sim::sweep::{PointResult, fronts};
+use powershift_sim::sweep::{Objectives, fronts};
 
 /// The figure as SVG text.
-pub fn pareto_svg(rows: &[PointResult]) -> Result<String, Box<dyn std::error::Error>> {
+pub fn pareto_svg(points: &[Objectives]) -> Result<String, Box<dyn std::error::Error>> {
     crate::font::register();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1600, 700)).into_drawing_area();
         root.fill(&WHITE)?;
         let panels = root.split_evenly((1, 2));
-        for ((name, xl, yl, front), area) in fronts(rows).into_iter().zip(panels.iter()) {
-            let all: Vec<(f64, f64)> = rows
+        for ((name, xl, yl, front), area) in fronts(points).into_iter().zip(panels.iter()) {
+            let all: Vec<(f64, f64)> = points
                 .iter()
-                .filter_map(|r| match &r.outcome {
-                    Ok(Some(m)) if m.completed => Some((
-                        m.shift_duration_s.unwrap_or(f64::NAN),
+                .map(|o| {
+                    (
+                        o.duration_s,
                         if name == "step" {
-                            m.lockup_torque_step_nm.map(f64::abs).unwrap_or(f64::NAN)
+                            o.step_abs_nm
                         } else {
-                            m.tracking_rms_rel
+                            o.rms_rel
                         },
-                    )),
-                    _ => None,
+                    )
                 })
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
                 .collect();
@@ -65,7 +64,7 @@ pub fn pareto_svg(rows: &[PointResult]) -> Result<String, Box<dyn std::error::Er
                     .map(|(_, x, y)| Circle::new((*x, *y), 5, RGBColor(200, 0, 0).filled())),
             )?;
             for (i, x, y) in &front {
-                let label: Vec<String> = rows[*i]
+                let label: Vec<String> = points[*i]
                     .settings
                     .iter()
                     .map(|(k, v)| format!("{}={v:.4}", k.rsplit('.').next().unwrap_or(k)))

@@ -22,6 +22,7 @@ pub mod output;
 pub mod recorder;
 pub mod run;
 pub mod scenario;
+pub mod shard;
 pub mod shift;
 pub mod signal;
 pub mod sweep;

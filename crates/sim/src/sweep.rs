@@ -169,8 +169,9 @@ fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
     ]
 }
 
-/// `sweep.csv`: `point`, the settings, the metrics, and `error` (empty when the point ran).
-pub fn sweep_csv(axes: &[Axis], rows: &[PointResult]) -> String {
+/// The header line of `sweep.csv` (with its newline): `point`, the setting keys, the metrics,
+/// `error`.
+pub fn sweep_header(axes: &[Axis]) -> String {
     let mut out = String::from("point");
     for a in axes {
         out.push(',');
@@ -181,23 +182,113 @@ pub fn sweep_csv(axes: &[Axis], rows: &[PointResult]) -> String {
         out.push_str(c);
     }
     out.push_str(",error\n");
+    out
+}
+
+/// One line of `sweep.csv` (with its newline) for point `index` of the whole grid.
+pub fn sweep_row(index: usize, r: &PointResult) -> String {
+    let mut f = vec![index.to_string()];
+    f.extend(r.settings.iter().map(|(_, v)| fmt_f64(*v)));
+    let (metrics, error) = match &r.outcome {
+        Ok(Some(m)) => (metric_fields(m), String::new()),
+        Ok(None) => (
+            vec![String::new(); METRIC_COLUMNS.len()],
+            "the scenario requests no shift".into(),
+        ),
+        Err(e) => (vec![String::new(); METRIC_COLUMNS.len()], e.clone()),
+    };
+    f.extend(metrics);
+    f.push(format!("\"{}\"", error.replace('"', "'")));
+    let mut line = f.join(",");
+    line.push('\n');
+    line
+}
+
+/// `sweep.csv`: `point`, the settings, the metrics, and `error` (empty when the point ran).
+pub fn sweep_csv(axes: &[Axis], rows: &[PointResult]) -> String {
+    let mut out = sweep_header(axes);
     for (i, r) in rows.iter().enumerate() {
-        let mut f = vec![i.to_string()];
-        f.extend(r.settings.iter().map(|(_, v)| fmt_f64(*v)));
-        let (metrics, error) = match &r.outcome {
-            Ok(Some(m)) => (metric_fields(m), String::new()),
-            Ok(None) => (
-                vec![String::new(); METRIC_COLUMNS.len()],
-                "the scenario requests no shift".into(),
-            ),
-            Err(e) => (vec![String::new(); METRIC_COLUMNS.len()], e.clone()),
-        };
-        f.extend(metrics);
-        f.push(format!("\"{}\"", error.replace('"', "'")));
-        out.push_str(&f.join(","));
-        out.push('\n');
+        out.push_str(&sweep_row(i, r));
     }
     out
+}
+
+/// What the Pareto fronts need of one point; NaN where its shift did not complete.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objectives {
+    /// Its settings.
+    pub settings: Vec<(String, f64)>,
+    /// Shift duration, s.
+    pub duration_s: f64,
+    /// |lock-up torque step|, N·m.
+    pub step_abs_nm: f64,
+    /// Relative RMS tracking error, -.
+    pub rms_rel: f64,
+}
+
+impl Objectives {
+    /// The objectives of a point that ran.
+    pub fn of(r: &PointResult) -> Objectives {
+        let nan = f64::NAN;
+        let (duration_s, step_abs_nm, rms_rel) = match &r.outcome {
+            Ok(Some(m)) if m.completed => (
+                m.shift_duration_s.unwrap_or(nan),
+                m.lockup_torque_step_nm.map(f64::abs).unwrap_or(nan),
+                m.tracking_rms_rel,
+            ),
+            _ => (nan, nan, nan),
+        };
+        Objectives {
+            settings: r.settings.clone(),
+            duration_s,
+            step_abs_nm,
+            rms_rel,
+        }
+    }
+
+    /// The objectives of one line of `sweep.csv` with `n_settings` setting columns: the exact
+    /// values, since every number there is written in shortest round-trip form.
+    pub fn parse_row(keys: &[String], line: &str) -> Option<Objectives> {
+        let n = keys.len();
+        // The error column is last and quoted; it may hold commas, so it is never split.
+        let f: Vec<&str> = line.splitn(n + METRIC_COLUMNS.len() + 2, ',').collect();
+        if f.len() != n + METRIC_COLUMNS.len() + 2 {
+            return None;
+        }
+        let num = |s: &str| -> Option<f64> {
+            if s.is_empty() {
+                Some(f64::NAN)
+            } else {
+                s.parse().ok()
+            }
+        };
+        let mut settings = Vec::with_capacity(n);
+        for (k, v) in keys.iter().zip(&f[1..=n]) {
+            settings.push((k.clone(), v.parse().ok()?));
+        }
+        let col = |name: &str| {
+            METRIC_COLUMNS
+                .iter()
+                .position(|c| *c == name)
+                .map(|i| f[1 + n + i])
+        };
+        let nan = f64::NAN;
+        let (duration_s, step_abs_nm, rms_rel) = if col("completed")? == "1" {
+            (
+                num(col("shift_duration_s")?)?,
+                num(col("lockup_torque_step_nm")?)?.abs(),
+                num(col("tracking_rms_rel")?)?,
+            )
+        } else {
+            (nan, nan, nan)
+        };
+        Some(Objectives {
+            settings,
+            duration_s,
+            step_abs_nm,
+            rms_rel,
+        })
+    }
 }
 
 /// Indices of the points on the Pareto front of (`x`, `y`), both to be small; points with a
@@ -224,33 +315,18 @@ pub type Front = (
     Vec<(usize, f64, f64)>,
 );
 
-/// Both Pareto fronts of the completed shifts of `rows`.
-pub fn fronts(rows: &[PointResult]) -> Vec<Front> {
-    let get = |r: &PointResult, f: fn(&ShiftMetrics) -> Option<f64>| match &r.outcome {
-        Ok(Some(m)) if m.completed => f(m),
-        _ => None,
-    };
+/// Both Pareto fronts of the completed shifts among `points`.
+pub fn fronts(points: &[Objectives]) -> Vec<Front> {
     let mut out = Vec::new();
     for (name, ylabel, fy) in [
         (
             "step",
             "|lock-up step| [N m]",
-            (|m: &ShiftMetrics| m.lockup_torque_step_nm.map(f64::abs))
-                as fn(&ShiftMetrics) -> Option<f64>,
+            (|o: &Objectives| o.step_abs_nm) as fn(&Objectives) -> f64,
         ),
-        ("rms", "tracking RMS [-]", |m: &ShiftMetrics| {
-            Some(m.tracking_rms_rel)
-        }),
+        ("rms", "tracking RMS [-]", |o: &Objectives| o.rms_rel),
     ] {
-        let xy: Vec<(f64, f64)> = rows
-            .iter()
-            .map(|r| {
-                (
-                    get(r, |m| m.shift_duration_s).unwrap_or(f64::NAN),
-                    get(r, fy).unwrap_or(f64::NAN),
-                )
-            })
-            .collect();
+        let xy: Vec<(f64, f64)> = points.iter().map(|o| (o.duration_s, fy(o))).collect();
         let front = pareto_front(&xy)
             .into_iter()
             .map(|i| (i, xy[i].0, xy[i].1))
@@ -261,17 +337,17 @@ pub fn fronts(rows: &[PointResult]) -> Vec<Front> {
 }
 
 /// `pareto.csv`: `front, point`, the settings, `x, y`.
-pub fn pareto_csv(axes: &[Axis], rows: &[PointResult]) -> String {
+pub fn pareto_csv(keys: &[String], points: &[Objectives]) -> String {
     let mut out = String::from("front,point");
-    for a in axes {
+    for k in keys {
         out.push(',');
-        out.push_str(&a.key);
+        out.push_str(k);
     }
     out.push_str(",shift_duration_s,y\n");
-    for (name, _, _, front) in fronts(rows) {
+    for (name, _, _, front) in fronts(points) {
         for (i, x, y) in front {
             let mut f = vec![name.to_string(), i.to_string()];
-            f.extend(rows[i].settings.iter().map(|(_, v)| fmt_f64(*v)));
+            f.extend(points[i].settings.iter().map(|(_, v)| fmt_f64(*v)));
             f.push(fmt_f64(x));
             f.push(fmt_f64(y));
             out.push_str(&f.join(","));

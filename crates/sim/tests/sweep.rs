@@ -64,3 +64,29 @@ fn a_bad_point_is_a_row_that_says_why() {
         "{last}"
     );
 }
+
+/// `merge` rebuilds the fronts from `sweep.csv`'s text, so the text must give back every
+/// objective exactly (bit for bit), and a failed point none.
+#[test]
+fn sweep_rows_give_back_their_objectives_exactly() {
+    use powershift_sim::sweep::{Objectives, sweep_row};
+    let axes = [Axis::parse("controller.gamma_22=-60:10:4").unwrap()];
+    let pts = points(&axes);
+    let rows = run_all(&text(), "downshift", &[], &pts, 2, &|| {});
+    assert!(rows.iter().any(|r| r.outcome.is_err()));
+    assert!(rows.iter().any(|r| r.outcome.is_ok()));
+    let keys = vec![axes[0].key.clone()];
+    for (i, r) in rows.iter().enumerate() {
+        let want = Objectives::of(r);
+        let line = sweep_row(i, r);
+        let got = Objectives::parse_row(&keys, line.trim_end()).unwrap();
+        assert_eq!(got.settings, want.settings);
+        for (a, b) in [
+            (got.duration_s, want.duration_s),
+            (got.step_abs_nm, want.step_abs_nm),
+            (got.rms_rel, want.rms_rel),
+        ] {
+            assert_eq!(a.to_bits(), b.to_bits(), "row {line}");
+        }
+    }
+}
