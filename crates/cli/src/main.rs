@@ -80,6 +80,63 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Monte Carlo: the nominal controller against machines drawn around its model, with noisy,
+    /// quantized sensors: DIR/samples.csv, DIR/summary.csv, DIR/histograms.svg.
+    Robust {
+        /// Scenario file (TOML); its machine is the controller's nominal model.
+        scenario: PathBuf,
+        /// Number of samples.
+        #[arg(long, default_value_t = 200)]
+        samples: u64,
+        /// Seed of the study (each sample's own seed is derived from it).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
+        #[arg(long, value_name = "SAMPLE_SEED")]
+        rerun: Option<u64>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Threads [default: all cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Relative half-width of J_m and J_v.
+        #[arg(long, default_value_t = 0.2)]
+        inertia_rel: f64,
+        /// Relative half-width of the actuator time constants.
+        #[arg(long, default_value_t = 0.3)]
+        theta_rel: f64,
+        /// Relative half-width of eta.
+        #[arg(long, default_value_t = 0.05)]
+        eta_rel: f64,
+        /// Relative half-width of the clutch friction gains.
+        #[arg(long, default_value_t = 0.15)]
+        clutch_gain_rel: f64,
+        /// Half-width of the road grade [%].
+        #[arg(long, default_value_t = 3.0)]
+        grade_percent: f64,
+        /// Half-width of the rolling resistance coefficient.
+        #[arg(long, default_value_t = 0.01)]
+        rolling: f64,
+        /// Pulses per motor revolution (0: no quantization).
+        #[arg(long, default_value_t = 60)]
+        motor_ppr: u32,
+        /// Pulses per wheel revolution (0: no quantization).
+        #[arg(long, default_value_t = 1000)]
+        wheel_ppr: u32,
+        /// Motor speed noise, one standard deviation [rad/s].
+        #[arg(long, default_value_t = 0.2)]
+        motor_noise: f64,
+        /// Wheel speed noise, one standard deviation [rad/s].
+        #[arg(long, default_value_t = 0.005)]
+        wheel_noise: f64,
+        /// Overwrite existing outputs.
+        #[arg(long)]
+        force: bool,
+    },
     /// Join the shard folders of one sweep into the files one unsharded run writes.
     Merge {
         /// Shard folders written by `sweep --shard K/N`, every K once.
@@ -197,6 +254,53 @@ fn dispatch(cli: Cli) -> Result<()> {
             force,
         } => sweep(&scenario, &grid, &out, jobs, &sets, shard.as_deref(), force),
         Command::Merge { dirs, out, force } => merge(&dirs, &out, force),
+        Command::Robust {
+            scenario,
+            samples,
+            seed,
+            rerun,
+            out,
+            jobs,
+            sets,
+            inertia_rel,
+            theta_rel,
+            eta_rel,
+            clutch_gain_rel,
+            grade_percent,
+            rolling,
+            motor_ppr,
+            wheel_ppr,
+            motor_noise,
+            wheel_noise,
+            force,
+        } => {
+            let spread = powershift_sim::robust::Spread {
+                inertia_rel,
+                theta_rel,
+                eta_rel,
+                clutch_gain_rel,
+                grade_percent,
+                rolling,
+            };
+            let sensors = powershift_sim::robust::SensorSpec {
+                motor_pulses_per_rev: motor_ppr,
+                wheel_pulses_per_rev: wheel_ppr,
+                motor_noise_rad_s: motor_noise,
+                wheel_noise_rad_s: wheel_noise,
+            };
+            robust::run(&robust::Study {
+                scenario: &scenario,
+                sets: &sets,
+                samples,
+                seed,
+                rerun,
+                out: &out,
+                jobs,
+                spread,
+                sensors,
+                force,
+            })
+        }
         Command::Report { runs, out, force } => {
             powershift_report::report::write(&runs, &out, force)?;
             println!("wrote {} ({} runs)", out.display(), runs.len());
@@ -247,7 +351,7 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
+pub(crate) fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
     Scenario::load(path, sets).with_context(|| format!("in scenario {}", path.display()))
 }
 
@@ -578,6 +682,8 @@ fn sweep(
     Ok(())
 }
 
+mod robust;
+
 fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
     let mut shards = Vec::with_capacity(dirs.len());
     for d in dirs {
@@ -608,7 +714,7 @@ fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {
+pub(crate) fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {
     if !force {
         for f in files {
             anyhow::ensure!(
@@ -622,7 +728,7 @@ fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {
 }
 
 /// Writes through a temporary file and a rename, so that no half-written file is left.
-fn write_atomic(out: &Path, name: &str, body: String) -> Result<()> {
+pub(crate) fn write_atomic(out: &Path, name: &str, body: String) -> Result<()> {
     let tmp = out.join(format!(".{name}.tmp"));
     std::fs::write(&tmp, body).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, out.join(name))

@@ -534,3 +534,61 @@ fn three_merged_shards_give_the_bytes_of_one_unsharded_sweep() {
     std::fs::write(cut.join("sweep.csv"), kept.join("\n") + "\n").unwrap();
     fails(&[shard(1), cut, shard(3)], "is in no shard's sweep.csv");
 }
+
+#[test]
+fn robust_writes_samples_summary_and_histograms_and_refuses_bad_spreads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = powershift()
+        .args([
+            "robust",
+            "scenarios/upshift.toml",
+            "--samples",
+            "6",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(stdout.contains("success rate"), "{stdout}");
+    let csv = std::fs::read_to_string(tmp.path().join("samples.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    let summary = std::fs::read_to_string(tmp.path().join("summary.csv")).unwrap();
+    assert!(summary.starts_with("metric,samples,p50,p95,p99,worst,worst_seed\n"));
+    let svg = std::fs::read_to_string(tmp.path().join("histograms.svg")).unwrap();
+    assert!(svg.contains("shift_duration_s"));
+    // The second sample reruns alone from the seed in its row, to the same row.
+    let row = csv.lines().nth(2).unwrap();
+    let seed = row.split(',').nth(1).unwrap();
+    let rerun = powershift()
+        .args(["robust", "scenarios/upshift.toml", "--rerun", seed, "--out"])
+        .arg(tmp.path().join("unused"))
+        .assert()
+        .success();
+    let again = String::from_utf8_lossy(&rerun.get_output().stdout).to_string();
+    let again = again.lines().nth(1).unwrap();
+    assert_eq!(
+        again.split_once(',').unwrap().1,
+        row.split_once(',').unwrap().1
+    );
+    // A spread that could make an inertia negative is refused, naming flag, value and range.
+    let bad = powershift()
+        .args([
+            "robust",
+            "scenarios/upshift.toml",
+            "--inertia-rel",
+            "1.5",
+            "--out",
+        ])
+        .arg(tmp.path().join("bad"))
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&bad.get_output().stderr).to_string();
+    assert!(
+        err.contains("inertia_rel = 1.5") && err.contains("[0, 0.9]"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("bad").exists());
+}

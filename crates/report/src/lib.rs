@@ -6,6 +6,7 @@
 
 pub mod figure;
 pub mod font;
+pub mod histogram;
 pub mod pareto;
 pub mod report;
 pub mod table;

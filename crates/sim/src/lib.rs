@@ -20,6 +20,7 @@ pub mod integrator;
 pub mod metrics;
 pub mod output;
 pub mod recorder;
+pub mod robust;
 pub mod run;
 pub mod scenario;
 pub mod shard;

@@ -134,6 +134,18 @@ pub fn simulate_with(
     ctrl: &mut dyn Controller,
     recorder: &mut dyn Recorder,
 ) -> Result<RunSummary, SimError> {
+    simulate_sensed(sc, ctrl, &mut measure, recorder)
+}
+
+/// Runs `sc` with any controller, which reads the machine through `sense(t, state)` from
+/// `t = 0` on (the pre-roll's steady motion is fed exactly). Monte Carlo studies pass noisy,
+/// quantized sensors ([`crate::robust::Encoder`]); [`simulate_with`] passes the true speeds.
+pub fn simulate_sensed(
+    sc: &Scenario,
+    ctrl: &mut dyn Controller,
+    sense: &mut dyn FnMut(f64, &State) -> Measurement,
+    recorder: &mut dyn Recorder,
+) -> Result<RunSummary, SimError> {
     let mut plant = Plant::new(sc.machine, &sc.road)?;
     let mut x = plant.initial_state(sc.start_speed_m_s, sc.start_gear);
     let period = sc.controller.period_s;
@@ -148,7 +160,7 @@ pub fn simulate_with(
     // The actuators start at rest at the command held before t = 0 (the last of the
     // pre-roll), and the controller's first command acts from t = 0 on, like every later one.
     let held = settle(sc, &plant, &x, ctrl);
-    let (mut cmd, mut tel) = ctrl.step(&measure(0.0, &x), &demand(0.0));
+    let (mut cmd, mut tel) = ctrl.step(&sense(0.0, &x), &demand(0.0));
     plant.start(0.0, &mut x, &held.unwrap_or(cmd))?;
     plant.apply_command(0.0, &cmd)?;
     let mut events = EventLog::new(&plant);
@@ -159,7 +171,7 @@ pub fn simulate_with(
         let t = k as f64 * period;
         if k > 0 {
             let d = demand(t);
-            (cmd, tel) = ctrl.step(&measure(t, &x), &d);
+            (cmd, tel) = ctrl.step(&sense(t, &x), &d);
             plant.apply_command(t, &cmd)?;
         }
         let row = TraceRow::new(&plant, t, &x, &cmd, &tel, sc.demand.value(t));

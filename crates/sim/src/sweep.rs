@@ -153,7 +153,7 @@ pub const METRIC_COLUMNS: [&str; 10] = [
     "slip_reversals",
 ];
 
-fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
+pub(crate) fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
     let o = |v: Option<f64>| v.map(fmt_f64).unwrap_or_default();
     vec![
         (m.completed as u8).to_string(),

@@ -1,0 +1,124 @@
+//! `powershift robust`: a Monte Carlo study of the nominal controller against drawn machines.
+use anyhow::{Context, Result};
+use powershift_sim::robust::{self as mc, Limits, SensorSpec, Spread};
+use std::path::Path;
+
+/// What the command was asked.
+pub struct Study<'a> {
+    pub scenario: &'a Path,
+    pub sets: &'a [String],
+    pub samples: u64,
+    pub seed: u64,
+    pub rerun: Option<u64>,
+    pub out: &'a Path,
+    pub jobs: Option<usize>,
+    pub spread: Spread,
+    pub sensors: SensorSpec,
+    pub force: bool,
+}
+
+pub fn run(st: &Study) -> Result<()> {
+    use std::io::IsTerminal;
+    let flag = |e: String| {
+        let field = e.split(" = ").next().unwrap_or_default().replace('_', "-");
+        anyhow::anyhow!("{e} (flag --{field})")
+    };
+    st.spread.check().map_err(flag)?;
+    st.sensors.check().map_err(flag)?;
+    anyhow::ensure!(
+        (1..=10_000_000).contains(&st.samples),
+        "--samples = {} is outside the allowed range [1, 10000000]",
+        st.samples
+    );
+    let nominal = crate::load(st.scenario, st.sets)?;
+    anyhow::ensure!(
+        nominal.shift.is_some(),
+        "{}: the scenario requests no shift, so there is nothing to measure",
+        st.scenario.display()
+    );
+    let limits = Limits::default();
+    if let Some(seed) = st.rerun {
+        let s = mc::run_sample(&nominal, &st.spread, &st.sensors, 0, seed);
+        print!("{}", mc::samples_csv(&[s], &limits));
+        return Ok(());
+    }
+    let files = ["samples.csv", "summary.csv", "histograms.svg"];
+    crate::refuse_overwrite(st.out, &files, st.force)?;
+    std::fs::create_dir_all(st.out).with_context(|| format!("creating {}", st.out.display()))?;
+    let threads = st.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(st.samples)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let tick = || bar.inc(1);
+    let idx: Vec<u64> = (0..st.samples).collect();
+    let samples = mc::run_study(
+        &nominal,
+        &st.spread,
+        &st.sensors,
+        st.seed,
+        &idx,
+        threads,
+        &tick,
+    );
+    bar.finish_and_clear();
+    let summary = mc::summarize(&samples);
+    let verdicts: Vec<Option<String>> = samples.iter().map(|s| limits.verdict(s)).collect();
+    let ok = verdicts.iter().filter(|v| v.is_none()).count();
+    crate::write_atomic(st.out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+    crate::write_atomic(st.out, "summary.csv", mc::summary_csv(&summary))?;
+    crate::write_atomic(
+        st.out,
+        "histograms.svg",
+        powershift_report::histogram::histograms_svg(&summary)
+            .map_err(|e| anyhow::anyhow!("drawing histograms.svg: {e}"))?,
+    )?;
+    println!(
+        "powershift robust: {} ({} samples, seed {}, {threads} threads)",
+        nominal.name, st.samples, st.seed
+    );
+    println!(
+        "  success rate {:.1} % ({ok} of {}; limits: shift <= {} s, RMS <= {}, max <= {}, |step| <= {} N m, no slip reversal)",
+        100.0 * ok as f64 / samples.len() as f64,
+        samples.len(),
+        limits.shift_duration_s,
+        limits.tracking_rms_rel,
+        limits.tracking_max_rel,
+        limits.lockup_step_nm
+    );
+    println!(
+        "  {:<28} {:>12} {:>12} {:>12} {:>12}  worst seed",
+        "metric", "p50", "p95", "p99", "worst"
+    );
+    for m in &summary {
+        println!(
+            "  {:<28} {:>12.5} {:>12.5} {:>12.5} {:>12.5}  {}",
+            m.name, m.p50, m.p95, m.p99, m.worst, m.worst_seed
+        );
+    }
+    if let Some((s, why)) = samples
+        .iter()
+        .zip(&verdicts)
+        .find_map(|(s, v)| v.as_ref().map(|w| (s, w)))
+    {
+        println!(
+            "  first failure: sample {} (seed {}): {why}",
+            s.index, s.seed
+        );
+        println!(
+            "  rerun it alone: powershift robust {} --rerun {} --out {}",
+            st.scenario.display(),
+            s.seed,
+            st.out.display()
+        );
+    }
+    for f in files {
+        println!("  wrote {}", st.out.join(f).display());
+    }
+    Ok(())
+}
