@@ -4,7 +4,8 @@ use crate::Scenario;
 use crate::shift::ShiftMetrics;
 
 /// What makes a sample a success, beyond a completed shift with no slip reversal of a loaded
-/// clutch. Defaults are about five times the nominal paper machine's figures (docs/robustness.md).
+/// clutch. The defaults are generous against the nominal paper machine (shifts of 1.28–1.32 s,
+/// RMS 0.2–0.4 %, max 1.1–2.3 %, lock-up steps of 256–347 N·m; docs/robustness.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
     /// Longest shift \[s\]. Default 2.0.
