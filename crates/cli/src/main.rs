@@ -91,6 +91,9 @@ enum Command {
         /// Seed of the study (each sample's own seed is derived from it).
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run only shard K of N of the samples (index i with i % N == K-1); join with `merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
         #[arg(long, value_name = "SAMPLE_SEED")]
         rerun: Option<u64>,
@@ -258,6 +261,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             scenario,
             samples,
             seed,
+            shard,
             rerun,
             out,
             jobs,
@@ -293,6 +297,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 sets: &sets,
                 samples,
                 seed,
+                shard: shard.as_deref(),
                 rerun,
                 out: &out,
                 jobs,
@@ -652,6 +657,7 @@ fn sweep(
     write_atomic(out, "sweep.csv", csv)?;
     if let Some(s) = shard {
         let m = Manifest {
+            kind: "sweep".into(),
             shard: format!("{}/{}", s.k, s.n),
             points: all.len(),
             fingerprint: fingerprint(&text, grid, sets),
@@ -685,17 +691,27 @@ fn sweep(
 mod robust;
 
 fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
+    let first = dirs.first().context("no shard folders given")?;
+    let manifest = first.join("shard.toml");
+    let text = std::fs::read_to_string(&manifest)
+        .with_context(|| format!("reading {}", manifest.display()))?;
+    let kind = powershift_sim::shard::kind_of(&text)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", first.display()))?;
+    let data = if kind == "robust" {
+        "samples.csv"
+    } else {
+        "sweep.csv"
+    };
     let mut shards = Vec::with_capacity(dirs.len());
     for d in dirs {
         let read = |f: &str| {
             std::fs::read_to_string(d.join(f))
                 .with_context(|| format!("reading {}", d.join(f).display()))
         };
-        shards.push((
-            d.display().to_string(),
-            read("shard.toml")?,
-            read("sweep.csv")?,
-        ));
+        shards.push((d.display().to_string(), read("shard.toml")?, read(data)?));
+    }
+    if kind == "robust" {
+        return robust::merge(&shards, out, force);
     }
     let m = powershift_sim::shard::merge(&shards).map_err(|e| anyhow::anyhow!(e))?;
     let files = ["sweep.csv", "pareto.csv", "pareto.svg"];
@@ -704,7 +720,7 @@ fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
     write_atomic(out, "sweep.csv", m.sweep_csv)?;
     write_fronts(out, &m.keys, &m.objectives)?;
     println!(
-        "powershift merge: {} shards, {} points",
+        "powershift merge: {} sweep shards, {} points",
         dirs.len(),
         m.objectives.len()
     );
@@ -754,9 +770,9 @@ fn write_fronts(
     )
 }
 
-fn toml_string(m: &powershift_sim::shard::Manifest) -> Result<String> {
+pub(crate) fn toml_string(m: &powershift_sim::shard::Manifest) -> Result<String> {
     Ok(format!(
-        "shard = \"{}\"\npoints = {}\nfingerprint = \"{}\"\n",
-        m.shard, m.points, m.fingerprint
+        "kind = \"{}\"\nshard = \"{}\"\npoints = {}\nfingerprint = \"{}\"\n",
+        m.kind, m.shard, m.points, m.fingerprint
     ))
 }

@@ -1,6 +1,7 @@
 //! `powershift robust`: a Monte Carlo study of the nominal controller against drawn machines.
 use anyhow::{Context, Result};
-use powershift_sim::robust::{self as mc, Limits, SensorSpec, Spread};
+use powershift_sim::robust::{self as mc, Limits, MetricSummary, SensorSpec, Spread};
+use powershift_sim::shard::{Manifest, Shard, fingerprint};
 use std::path::Path;
 
 /// What the command was asked.
@@ -9,6 +10,7 @@ pub struct Study<'a> {
     pub sets: &'a [String],
     pub samples: u64,
     pub seed: u64,
+    pub shard: Option<&'a str>,
     pub rerun: Option<u64>,
     pub out: &'a Path,
     pub jobs: Option<usize>,
@@ -42,21 +44,31 @@ pub fn run(st: &Study) -> Result<()> {
         print!("{}", mc::samples_csv(&[s], &limits));
         return Ok(());
     }
-    let files = ["samples.csv", "summary.csv", "histograms.svg"];
-    crate::refuse_overwrite(st.out, &files, st.force)?;
+    let shard = st
+        .shard
+        .map(Shard::parse)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!(e))?;
+    let files: &[&str] = if shard.is_some() {
+        &["samples.csv", "shard.toml"]
+    } else {
+        &["samples.csv", "summary.csv", "histograms.svg"]
+    };
+    crate::refuse_overwrite(st.out, files, st.force)?;
     std::fs::create_dir_all(st.out).with_context(|| format!("creating {}", st.out.display()))?;
     let threads = st.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     });
+    let sh = shard.unwrap_or(Shard::ALL);
+    let idx: Vec<u64> = (0..st.samples).filter(|i| sh.owns(*i as usize)).collect();
     let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(st.samples)
+        indicatif::ProgressBar::new(idx.len() as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
     let tick = || bar.inc(1);
-    let idx: Vec<u64> = (0..st.samples).collect();
     let samples = mc::run_study(
         &nominal,
         &st.spread,
@@ -67,17 +79,37 @@ pub fn run(st: &Study) -> Result<()> {
         &tick,
     );
     bar.finish_and_clear();
-    let summary = mc::summarize(&samples);
+    if let Some(s) = shard {
+        crate::write_atomic(st.out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+        let text = std::fs::read_to_string(st.scenario)
+            .with_context(|| format!("reading {}", st.scenario.display()))?;
+        let settings = vec![format!(
+            "samples={} seed={} {:?} {:?}",
+            st.samples, st.seed, st.spread, st.sensors
+        )];
+        let m = Manifest {
+            kind: "robust".into(),
+            shard: format!("{}/{}", s.k, s.n),
+            points: st.samples as usize,
+            fingerprint: fingerprint(&text, &settings, st.sets),
+        };
+        crate::write_atomic(st.out, "shard.toml", crate::toml_string(&m)?)?;
+        println!(
+            "powershift robust: {} (shard {}/{}: {} of {} samples); join with powershift merge",
+            nominal.name,
+            s.k,
+            s.n,
+            idx.len(),
+            st.samples
+        );
+        return Ok(());
+    }
+    let rows: Vec<mc::StudyRow> = samples.iter().map(mc::StudyRow::of).collect();
+    let summary = mc::summarize(&rows);
     let verdicts: Vec<Option<String>> = samples.iter().map(|s| limits.verdict(s)).collect();
     let ok = verdicts.iter().filter(|v| v.is_none()).count();
     crate::write_atomic(st.out, "samples.csv", mc::samples_csv(&samples, &limits))?;
-    crate::write_atomic(st.out, "summary.csv", mc::summary_csv(&summary))?;
-    crate::write_atomic(
-        st.out,
-        "histograms.svg",
-        powershift_report::histogram::histograms_svg(&summary)
-            .map_err(|e| anyhow::anyhow!("drawing histograms.svg: {e}"))?,
-    )?;
+    write_summary(st.out, &summary)?;
     println!(
         "powershift robust: {} ({} samples, seed {}, {threads} threads)",
         nominal.name, st.samples, st.seed
@@ -119,6 +151,35 @@ pub fn run(st: &Study) -> Result<()> {
     }
     for f in files {
         println!("  wrote {}", st.out.join(f).display());
+    }
+    Ok(())
+}
+
+fn write_summary(out: &Path, summary: &[MetricSummary]) -> Result<()> {
+    crate::write_atomic(out, "summary.csv", mc::summary_csv(summary))?;
+    crate::write_atomic(
+        out,
+        "histograms.svg",
+        powershift_report::histogram::histograms_svg(summary)
+            .map_err(|e| anyhow::anyhow!("drawing histograms.svg: {e}"))?,
+    )
+}
+
+/// `powershift merge` of Monte Carlo shards.
+pub fn merge(shards: &[(String, String, String)], out: &Path, force: bool) -> Result<()> {
+    let (csv, rows) = powershift_sim::shard::merge_study(shards).map_err(|e| anyhow::anyhow!(e))?;
+    let files = ["samples.csv", "summary.csv", "histograms.svg"];
+    crate::refuse_overwrite(out, &files, force)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::write_atomic(out, "samples.csv", csv)?;
+    write_summary(out, &mc::summarize(&rows))?;
+    let ok = rows.len();
+    println!(
+        "powershift merge: {} robust shards, {ok} samples",
+        shards.len()
+    );
+    for f in files {
+        println!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

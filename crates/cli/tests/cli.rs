@@ -524,7 +524,7 @@ fn three_merged_shards_give_the_bytes_of_one_unsharded_sweep() {
         .arg(&other)
         .assert()
         .success();
-    fails(&[shard(1), other, shard(3)], "not the same sweep");
+    fails(&[shard(1), other, shard(3)], "not the same study");
     // A shard cut short (a row lost) is found.
     let cut = tmp.path().join("cut");
     std::fs::create_dir_all(&cut).unwrap();
@@ -591,4 +591,72 @@ fn robust_writes_samples_summary_and_histograms_and_refuses_bad_spreads() {
         "{err}"
     );
     assert!(!tmp.path().join("bad").exists());
+}
+
+#[test]
+fn three_merged_monte_carlo_shards_give_the_bytes_of_one_study() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = |dir: &std::path::Path, extra: &[&str]| {
+        powershift()
+            .args([
+                "robust",
+                "scenarios/downshift.toml",
+                "--samples",
+                "8",
+                "--seed",
+                "5",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(dir)
+            .assert()
+            .success();
+    };
+    let whole = tmp.path().join("whole");
+    study(&whole, &[]);
+    let shard = |k: usize| tmp.path().join(format!("shard-{k}"));
+    for k in 1..=3 {
+        study(&shard(k), &["--shard", &format!("{k}/3")]);
+        assert!(!shard(k).join("summary.csv").exists());
+    }
+    let merged = tmp.path().join("merged");
+    powershift()
+        .arg("merge")
+        .args([shard(2), shard(3), shard(1)])
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    for f in ["samples.csv", "summary.csv", "histograms.svg"] {
+        let a = std::fs::read(whole.join(f)).unwrap();
+        let b = std::fs::read(merged.join(f)).unwrap();
+        assert!(
+            a == b,
+            "{f} differs between the whole study and the merged shards"
+        );
+    }
+    // A shard of another seed is another study.
+    let other = tmp.path().join("other");
+    powershift()
+        .args([
+            "robust",
+            "scenarios/downshift.toml",
+            "--samples",
+            "8",
+            "--seed",
+            "6",
+        ])
+        .args(["--shard", "2/3", "--out"])
+        .arg(&other)
+        .assert()
+        .success();
+    let out = powershift()
+        .arg("merge")
+        .args([shard(1), other, shard(3)])
+        .arg("--out")
+        .arg(tmp.path().join("never"))
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("not the same study"), "{err}");
 }

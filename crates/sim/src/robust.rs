@@ -313,7 +313,7 @@ pub fn run_sample(
 
 mod study;
 pub use study::{
-    Limits, MetricOf, MetricSummary, STUDY_METRICS, TRUTH_COLUMNS, percentile, run_study,
+    Limits, MetricOf, MetricSummary, STUDY_METRICS, StudyRow, TRUTH_COLUMNS, percentile, run_study,
     samples_csv, summarize, summary_csv,
 };
 

@@ -8,6 +8,7 @@
 //! shard is missing or doubled and that every point is there once, then rebuilds the very
 //! bytes an unsharded run writes: the rows are copied, and the Pareto fronts are computed from
 //! the rows' numbers, which `sweep.csv` holds in shortest round-trip form.
+use crate::robust::StudyRow;
 use crate::sweep::{METRIC_COLUMNS, Objectives};
 use serde::{Deserialize, Serialize};
 
@@ -46,16 +47,18 @@ impl Shard {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
+    /// What was sharded: `sweep` or `robust`.
+    pub kind: String,
     /// `K/N`.
     pub shard: String,
-    /// Points in the whole grid.
+    /// Points in the whole grid (samples in the whole study).
     pub points: usize,
-    /// FNV-1a hash of the scenario text, the grid and the `--set`s, so that shards of
-    /// different sweeps never merge.
+    /// FNV-1a hash of the scenario text and every setting of the run (grid, `--set`s, seed,
+    /// spreads), so that shards of different studies never merge.
     pub fingerprint: String,
 }
 
-/// The fingerprint of a sweep: FNV-1a (64 bit) over its inputs, each followed by a NUL.
+/// The fingerprint of a study: FNV-1a (64 bit) over its inputs, each followed by a NUL.
 pub fn fingerprint(scenario_text: &str, grid: &[String], sets: &[String]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let parts = std::iter::once(scenario_text)
@@ -82,12 +85,17 @@ pub struct Merged {
     pub objectives: Vec<Objectives>,
 }
 
-/// Joins shards, each given as its folder's name (for errors), its `shard.toml` and its
-/// `sweep.csv`.
-pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
+/// Joins the rows of shards, each given as its folder's name (for errors), its `shard.toml`
+/// and its CSV file: the header line and every row in index order, after checking that all
+/// are of one `kind` and one study, that no shard is missing or doubled and no row is missing,
+/// doubled or another shard's.
+pub fn merge_rows<'a>(
+    shards: &'a [(String, String, String)],
+    file: &str,
+) -> Result<(&'a str, Vec<&'a str>, String), String> {
     let first = shards.first().ok_or("no shard folders given")?;
     let mut header: Option<(&str, &str)> = None;
-    let mut expect: Option<(usize, usize, String)> = None;
+    let mut expect: Option<(String, usize, usize, String)> = None;
     let mut seen_k: Vec<Option<String>> = Vec::new();
     let mut rows: Vec<Option<&str>> = Vec::new();
     for (dir, manifest, csv) in shards {
@@ -96,17 +104,17 @@ pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
         let s = Shard::parse(&m.shard).map_err(|e| format!("{dir}/shard.toml: {e}"))?;
         match &expect {
             None => {
-                expect = Some((s.n, m.points, m.fingerprint.clone()));
+                expect = Some((m.kind.clone(), s.n, m.points, m.fingerprint.clone()));
                 seen_k = vec![None; s.n];
                 rows = vec![None; m.points];
             }
-            Some((n, points, fp)) => {
-                if (s.n, m.points, &m.fingerprint) != (*n, *points, fp) {
+            Some((kind, n, points, fp)) => {
+                if (&m.kind, s.n, m.points, &m.fingerprint) != (kind, *n, *points, fp) {
                     return Err(format!(
-                        "{dir} is shard {} of a sweep with {} points and fingerprint {}, \
-                         but {} is of {n} shards, {points} points and fingerprint {fp}: \
-                         not the same sweep",
-                        m.shard, m.points, m.fingerprint, first.0
+                        "{dir} is {} shard {} of {} points with fingerprint {}, but {} is a \
+                         {kind} shard of {n} shards, {points} points and fingerprint {fp}: \
+                         not the same study",
+                        m.kind, m.shard, m.points, m.fingerprint, first.0
                     ));
                 }
             }
@@ -119,12 +127,12 @@ pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
         }
         seen_k[s.k - 1] = Some(dir.clone());
         let mut lines = csv.split_inclusive('\n');
-        let h = lines.next().ok_or(format!("{dir}/sweep.csv is empty"))?;
+        let h = lines.next().ok_or(format!("{dir}/{file} is empty"))?;
         match header {
             None => header = Some((h, dir)),
             Some((h0, d0)) if h0 != h => {
                 return Err(format!(
-                    "{dir}/sweep.csv and {d0}/sweep.csv differ in their columns"
+                    "{dir}/{file} and {d0}/{file} differ in their columns"
                 ));
             }
             Some(_) => {}
@@ -134,17 +142,12 @@ pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
                 .split(',')
                 .next()
                 .and_then(|v| v.parse().ok())
-                .ok_or(format!(
-                    "{dir}/sweep.csv: a row without a point index: {line:?}"
-                ))?;
+                .ok_or(format!("{dir}/{file}: a row without an index: {line:?}"))?;
             if i >= rows.len() || !s.owns(i) {
-                return Err(format!(
-                    "{dir}/sweep.csv: point {i} is not shard {}'s",
-                    m.shard
-                ));
+                return Err(format!("{dir}/{file}: row {i} is not shard {}'s", m.shard));
             }
             if rows[i].replace(line).is_some() {
-                return Err(format!("{dir}/sweep.csv: point {i} appears twice"));
+                return Err(format!("{dir}/{file}: row {i} appears twice"));
             }
         }
     }
@@ -159,16 +162,33 @@ pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
     }
     if let Some(i) = rows.iter().position(Option::is_none) {
         return Err(format!(
-            "point {i} is in no shard's sweep.csv (a shard cut short?)"
+            "row {i} is in no shard's {file} (a shard cut short?)"
         ));
     }
-    let (header, _) = header.ok_or("no sweep.csv")?;
+    let (header, _) = header.ok_or(format!("no {file}"))?;
+    let kind = expect.map(|e| e.0).unwrap_or_default();
+    Ok((header, rows.into_iter().flatten().collect(), kind))
+}
+
+/// The `kind` of a shard folder's `shard.toml`.
+pub fn kind_of(manifest: &str) -> Result<String, String> {
+    toml::from_str::<Manifest>(manifest)
+        .map(|m| m.kind)
+        .map_err(|e| format!("shard.toml: {}", e.message()))
+}
+
+/// Joins sweep shards (folder, `shard.toml`, `sweep.csv`).
+pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
+    let (header, rows, kind) = merge_rows(shards, "sweep.csv")?;
+    if kind != "sweep" {
+        return Err(format!("these are {kind} shards, not sweep shards"));
+    }
     let cols: Vec<&str> = header.trim_end().split(',').collect();
     let n_keys = cols.len().saturating_sub(METRIC_COLUMNS.len() + 2);
     let keys: Vec<String> = cols[1..1 + n_keys].iter().map(|s| s.to_string()).collect();
     let mut sweep_csv = header.to_string();
     let mut objectives = Vec::with_capacity(rows.len());
-    for (i, line) in rows.into_iter().flatten().enumerate() {
+    for (i, line) in rows.into_iter().enumerate() {
         sweep_csv.push_str(line);
         objectives.push(
             Objectives::parse_row(&keys, line.trim_end_matches('\n'))
@@ -180,6 +200,25 @@ pub fn merge(shards: &[(String, String, String)]) -> Result<Merged, String> {
         keys,
         objectives,
     })
+}
+
+/// Joins Monte Carlo shards (folder, `shard.toml`, `samples.csv`): `samples.csv` as one
+/// unsharded study writes it, and every sample's [`StudyRow`] for the summary.
+pub fn merge_study(shards: &[(String, String, String)]) -> Result<(String, Vec<StudyRow>), String> {
+    let (header, rows, kind) = merge_rows(shards, "samples.csv")?;
+    if kind != "robust" {
+        return Err(format!("these are {kind} shards, not robust shards"));
+    }
+    let mut csv = header.to_string();
+    let mut out = Vec::with_capacity(rows.len());
+    for (i, line) in rows.into_iter().enumerate() {
+        csv.push_str(line);
+        out.push(
+            StudyRow::parse(line.trim_end_matches('\n'))
+                .ok_or(format!("sample {i}: a row that does not parse: {line:?}"))?,
+        );
+    }
+    Ok((csv, out))
 }
 
 #[cfg(test)]

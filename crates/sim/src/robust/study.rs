@@ -125,18 +125,86 @@ pub struct MetricSummary {
     pub values: Vec<f64>,
 }
 
-/// Every metric's [`MetricSummary`] over `samples`.
-pub fn summarize(samples: &[Sample]) -> Vec<MetricSummary> {
+/// What a summary needs of one sample: its seed and, for a completed shift, each of
+/// [`STUDY_METRICS`] (`None` where the shift has none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyRow {
+    /// The sample's own seed.
+    pub seed: u64,
+    /// The metrics of a completed shift; `None` for any other sample.
+    pub values: Option<[Option<f64>; STUDY_METRICS.len()]>,
+}
+
+impl StudyRow {
+    /// The row of a sample that ran.
+    pub fn of(s: &Sample) -> StudyRow {
+        let values = match &s.outcome {
+            Ok(Some(m)) if m.completed => Some(STUDY_METRICS.map(|(_, get)| get(m))),
+            _ => None,
+        };
+        StudyRow {
+            seed: s.seed,
+            values,
+        }
+    }
+
+    /// The row of one line of `samples.csv`: exact, since every number there is written in
+    /// shortest round-trip form.
+    pub fn parse(line: &str) -> Option<StudyRow> {
+        let metrics = crate::sweep::METRIC_COLUMNS;
+        let first = 3 + TRUTH_COLUMNS.len();
+        // The last column (why) is quoted and may hold commas, so it is never split.
+        let f: Vec<&str> = line.splitn(first + metrics.len() + 1, ',').collect();
+        if f.len() != first + metrics.len() + 1 {
+            return None;
+        }
+        let seed = f[1].parse().ok()?;
+        let col = |name: &str| {
+            metrics
+                .iter()
+                .position(|c| *c == name)
+                .map(|i| f[first + i])
+        };
+        if col("completed")? != "1" {
+            return Some(StudyRow { seed, values: None });
+        }
+        let num = |name: &str| -> Option<Option<f64>> {
+            let v = col(name)?;
+            if v.is_empty() {
+                Some(None)
+            } else {
+                v.parse().ok().map(Some)
+            }
+        };
+        let values = [
+            num("shift_duration_s")?,
+            num("tracking_rms_rel")?,
+            num("tracking_max_rel")?,
+            num("lockup_torque_step_nm")?.map(f64::abs),
+            num("friction_energy_j")?,
+            num("peak_jerk_m_s3")?,
+            num("slip_reversals")?,
+        ];
+        Some(StudyRow {
+            seed,
+            values: Some(values),
+        })
+    }
+}
+
+/// Every metric's [`MetricSummary`] over `rows`.
+pub fn summarize(rows: &[StudyRow]) -> Vec<MetricSummary> {
     STUDY_METRICS
         .iter()
-        .map(|(name, get)| {
-            let pairs: Vec<(f64, u64)> = samples
+        .enumerate()
+        .map(|(k, (name, _))| {
+            let pairs: Vec<(f64, u64)> = rows
                 .iter()
-                .filter_map(|s| match &s.outcome {
-                    Ok(Some(m)) if m.completed => {
-                        get(m).filter(|v| v.is_finite()).map(|v| (v, s.seed))
-                    }
-                    _ => None,
+                .filter_map(|r| {
+                    r.values
+                        .and_then(|v| v[k])
+                        .filter(|v| v.is_finite())
+                        .map(|v| (v, r.seed))
                 })
                 .collect();
             let values: Vec<f64> = pairs.iter().map(|p| p.0).collect();
