@@ -223,15 +223,25 @@ impl Encoder {
         let a1 = a0 + 0.5 * (self.last_omega + omega) * dt;
         // Edges crossed in (a0, a1], at linearly interpolated times.
         let (lo, hi) = (a0.min(a1), a0.max(a1));
-        let mut k = (lo / self.pitch_rad).floor() + 1.0;
-        while k * self.pitch_rad <= hi {
+        // Edges are taken in the order the shaft meets them, so a shaft turning backwards
+        // gives edge times that increase too.
+        let first = (lo / self.pitch_rad).floor() as i64 + 1;
+        let last = (hi / self.pitch_rad).floor() as i64;
+        let edge_time = |k: i64| {
             let frac = if a1 == a0 {
                 1.0
             } else {
-                ((k * self.pitch_rad - a0) / (a1 - a0)).clamp(0.0, 1.0)
+                ((k as f64 * self.pitch_rad - a0) / (a1 - a0)).clamp(0.0, 1.0)
             };
-            self.edges = [self.edges[1], self.last_t + frac * dt];
-            k += 1.0;
+            self.last_t + frac * dt
+        };
+        let times: Vec<f64> = if a1 >= a0 {
+            (first..=last).map(edge_time).collect()
+        } else {
+            (first..=last).rev().map(edge_time).collect()
+        };
+        for te in times {
+            self.edges = [self.edges[1], te];
         }
         self.angle_rad = a1;
         self.last_t = t;

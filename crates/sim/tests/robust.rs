@@ -115,6 +115,12 @@ fn the_encoder_reads_a_constant_speed_exactly_and_lags_a_step_by_at_most_two_pul
         last = e.read(t0 + k as f64 * period, 0.0, &mut rng);
     }
     assert_eq!(last, 0.0);
+    // Turning backwards, it reads the negative speed exactly.
+    let mut b = Encoder::new(ppr, 0.0, 0.0, -omega);
+    for k in 0..50 {
+        let r = b.read(k as f64 * period, -omega, &mut rng);
+        assert!((r + omega).abs() < 1e-9 * omega, "{k}: {r}");
+    }
     // Noise only: its standard deviation is what was asked.
     let mut n = Encoder::new(0, 0.5, 0.0, 10.0);
     let v: Vec<f64> = (0..20000)
