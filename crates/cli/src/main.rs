@@ -142,7 +142,7 @@ enum Command {
     },
     /// Join the shard folders of one sweep into the files one unsharded run writes.
     Merge {
-        /// Shard folders written by `sweep --shard K/N`, every K once.
+        /// Shard folders written by `sweep --shard K/N` or `robust --shard K/N`, every K once.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// Output folder.
@@ -622,6 +622,18 @@ fn sweep(
     let base = load(path, sets)?;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let all = sweep::points(&axes);
+    // Every grid key must be a scenario key: a typo fails at once, not as rows of errors.
+    if let Some(p) = all.first() {
+        let mut with: Vec<String> = sets.to_vec();
+        with.extend(p.iter().map(|(k, v)| format!("{k}={v:?}")));
+        // Other errors (a value out of range at this point) are rows of their own.
+        if let Err(e @ powershift_sim::scenario::ScenarioError::UnknownKey { .. }) =
+            powershift_sim::Scenario::from_toml_str(&text, &base.name, &with)
+        {
+            anyhow::bail!("--grid: {e}");
+        }
+    }
     let files: &[&str] = if shard.is_some() {
         &["sweep.csv", "shard.toml"]
     } else {
@@ -629,7 +641,6 @@ fn sweep(
     };
     refuse_overwrite(out, files, force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let all = sweep::points(&axes);
     let s = shard.unwrap_or(Shard::ALL);
     let (index, points): (Vec<usize>, Vec<_>) = all
         .iter()
@@ -691,12 +702,35 @@ fn sweep(
 mod robust;
 
 fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
-    let first = dirs.first().context("no shard folders given")?;
-    let manifest = first.join("shard.toml");
-    let text = std::fs::read_to_string(&manifest)
-        .with_context(|| format!("reading {}", manifest.display()))?;
-    let kind = powershift_sim::shard::kind_of(&text)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", first.display()))?;
+    let mut kinds: Vec<(String, &Path)> = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        let manifest = d.join("shard.toml");
+        anyhow::ensure!(
+            manifest.exists(),
+            "{} has no shard.toml: merge joins folders written with --shard K/N",
+            d.display()
+        );
+        let text = std::fs::read_to_string(&manifest)
+            .with_context(|| format!("reading {}", manifest.display()))?;
+        let kind = powershift_sim::shard::kind_of(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", d.display()))?;
+        if let Some((k0, d0)) = kinds.first() {
+            anyhow::ensure!(
+                *k0 == kind,
+                "{} is a {kind} shard but {} is a {k0} shard: not the same study",
+                d.display(),
+                d0.display()
+            );
+        }
+        // Writing into a shard would destroy it.
+        anyhow::ensure!(
+            !same_dir(d, out),
+            "--out {} is one of the shard folders; choose another",
+            out.display()
+        );
+        kinds.push((kind, d.as_path()));
+    }
+    let kind = kinds.first().map(|k| k.0.clone()).unwrap_or_default();
     let data = if kind == "robust" {
         "samples.csv"
     } else {
@@ -728,6 +762,13 @@ fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
         println!("  wrote {}", out.join(f).display());
     }
     Ok(())
+}
+
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 pub(crate) fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {

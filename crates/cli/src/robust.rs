@@ -38,6 +38,15 @@ pub fn run(st: &Study) -> Result<()> {
         "{}: the scenario requests no shift, so there is nothing to measure",
         st.scenario.display()
     );
+    let eta_max = nominal.machine.eta * (1.0 + st.spread.eta_rel);
+    anyhow::ensure!(
+        eta_max <= 1.0,
+        "--eta-rel = {} would draw eta up to {eta_max} from the nominal {}, above its maximum 1; \
+         the allowed range here is [0, {}]",
+        st.spread.eta_rel,
+        nominal.machine.eta,
+        1.0 / nominal.machine.eta - 1.0
+    );
     let limits = Limits::default();
     if let Some(seed) = st.rerun {
         let s = mc::run_sample(&nominal, &st.spread, &st.sensors, 0, seed);
@@ -102,6 +111,9 @@ pub fn run(st: &Study) -> Result<()> {
             idx.len(),
             st.samples
         );
+        for f in files {
+            println!("  wrote {}", st.out.join(f).display());
+        }
         return Ok(());
     }
     let rows: Vec<mc::StudyRow> = samples.iter().map(mc::StudyRow::of).collect();
@@ -123,6 +135,8 @@ pub fn run(st: &Study) -> Result<()> {
         limits.tracking_max_rel,
         limits.lockup_step_nm
     );
+    let completed = rows.iter().filter(|r| r.values.is_some()).count();
+    println!("  percentiles over the {completed} completed shifts:");
     println!(
         "  {:<28} {:>12} {:>12} {:>12} {:>12}  worst seed",
         "metric", "p50", "p95", "p99", "worst"

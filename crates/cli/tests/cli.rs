@@ -660,3 +660,105 @@ fn three_merged_monte_carlo_shards_give_the_bytes_of_one_study() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
     assert!(err.contains("not the same study"), "{err}");
 }
+
+/// Review findings: mistakes a user makes with sweep, robust and merge fail at once, say what
+/// is wrong, and write nothing.
+#[test]
+fn sweep_robust_and_merge_mistakes_fail_up_front_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fails = |args: &[&str], out: &std::path::Path, want: &str| {
+        let o = powershift()
+            .args(args)
+            .arg("--out")
+            .arg(out)
+            .assert()
+            .failure();
+        let err = String::from_utf8_lossy(&o.get_output().stderr).to_string();
+        assert!(err.contains(want), "wanted {want:?} in {err}");
+        assert!(
+            !out.exists() || out.read_dir().unwrap().next().is_none(),
+            "{} written",
+            out.display()
+        );
+    };
+    // A grid key that is no scenario key is refused before any point runs.
+    fails(
+        &[
+            "sweep",
+            "scenarios/downshift.toml",
+            "--grid",
+            "controller.nosuch=1:2:3",
+        ],
+        &tmp.path().join("a"),
+        "--grid: unknown key `controller.nosuch`",
+    );
+    // A malformed grid names --grid, not --set.
+    fails(
+        &[
+            "sweep",
+            "scenarios/downshift.toml",
+            "--grid",
+            "controller.gamma_22=-5:-60:0",
+        ],
+        &tmp.path().join("b"),
+        "--grid controller.gamma_22=-5:-60:0: N must be",
+    );
+    // An efficiency spread that would draw eta above 1 is refused.
+    fails(
+        &[
+            "robust",
+            "scenarios/upshift.toml",
+            "--samples",
+            "3",
+            "--eta-rel",
+            "0.5",
+        ],
+        &tmp.path().join("c"),
+        "would draw eta up to 1.35",
+    );
+    // Merging shards of two kinds, an unsharded folder, or into a shard is refused.
+    let s1 = tmp.path().join("s1");
+    powershift()
+        .args([
+            "sweep",
+            "scenarios/upshift.toml",
+            "--grid",
+            "controller.gamma_22=-5:-60:2",
+        ])
+        .args(["--shard", "1/2", "--out"])
+        .arg(&s1)
+        .assert()
+        .success();
+    let r2 = tmp.path().join("r2");
+    powershift()
+        .args([
+            "robust",
+            "scenarios/upshift.toml",
+            "--samples",
+            "2",
+            "--shard",
+            "2/2",
+            "--out",
+        ])
+        .arg(&r2)
+        .assert()
+        .success();
+    let merge = |dirs: &[&std::path::Path], out: &std::path::Path, want: &str| {
+        let o = powershift()
+            .arg("merge")
+            .args(dirs)
+            .arg("--out")
+            .arg(out)
+            .arg("--force")
+            .assert()
+            .failure();
+        let err = String::from_utf8_lossy(&o.get_output().stderr).to_string();
+        assert!(err.contains(want), "wanted {want:?} in {err}");
+    };
+    merge(&[&s1, &r2], &tmp.path().join("m"), "not the same study");
+    let plain = tmp.path().join("plain");
+    std::fs::create_dir_all(&plain).unwrap();
+    merge(&[&plain], &tmp.path().join("m"), "has no shard.toml");
+    merge(&[&s1, &r2], &s1, "is one of the shard folders");
+    assert!(!tmp.path().join("m").exists());
+}

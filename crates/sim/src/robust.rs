@@ -281,8 +281,11 @@ pub fn run_sample(
 ) -> Sample {
     let mut rng = SplitMix64::new(seed);
     let truth = draw(nominal, spread, &mut rng);
-    let outcome = build_controller(nominal)
-        .map_err(|e| e.to_string())
+    let outcome = truth
+        .machine
+        .validate()
+        .map_err(|e| format!("the drawn machine is not valid: {e}"))
+        .and_then(|()| build_controller(nominal).map_err(|e| e.to_string()))
         .and_then(|mut ctrl| {
             // The sensors start at the true speeds, steady since long before.
             let mut enc: Option<[Encoder; 2]> = None;

@@ -72,6 +72,14 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+    /// A malformed `--grid` argument.
+    #[error("--grid {arg}: {message}")]
+    Grid {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 type Result<T> = std::result::Result<T, ScenarioError>;

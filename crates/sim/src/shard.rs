@@ -161,8 +161,12 @@ pub fn merge_rows<'a>(
         return Err(format!("missing shard(s): {}", missing.join(", ")));
     }
     if let Some(i) = rows.iter().position(Option::is_none) {
+        let n = seen_k.len();
+        let k = i % n;
+        let dir = seen_k[k].as_deref().unwrap_or("?");
         return Err(format!(
-            "row {i} is in no shard's {file} (a shard cut short?)"
+            "row {i} is in no shard's {file}: {dir}/{file} (shard {}/{n}) lacks it (a shard cut short?)",
+            k + 1
         ));
     }
     let (header, _) = header.ok_or(format!("no {file}"))?;

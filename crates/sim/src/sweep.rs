@@ -28,7 +28,7 @@ pub struct Axis {
 impl Axis {
     /// Parses `KEY=START:STOP:N`.
     pub fn parse(spec: &str) -> Result<Axis, ScenarioError> {
-        let bad = |m: &str| ScenarioError::Set {
+        let bad = |m: &str| ScenarioError::Grid {
             arg: spec.to_string(),
             message: m.to_string(),
         };
