@@ -97,9 +97,9 @@ enum Command {
         /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
         #[arg(long, value_name = "SAMPLE_SEED")]
         rerun: Option<u64>,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
+        /// Output folder (not needed with --rerun).
+        #[arg(long, required_unless_present = "rerun")]
+        out: Option<PathBuf>,
         /// Threads [default: all cores].
         #[arg(long)]
         jobs: Option<usize>,
@@ -299,7 +299,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 seed,
                 shard: shard.as_deref(),
                 rerun,
-                out: &out,
+                out: out.as_deref(),
                 jobs,
                 spread,
                 sensors,

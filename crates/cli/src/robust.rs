@@ -12,7 +12,7 @@ pub struct Study<'a> {
     pub seed: u64,
     pub shard: Option<&'a str>,
     pub rerun: Option<u64>,
-    pub out: &'a Path,
+    pub out: Option<&'a Path>,
     pub jobs: Option<usize>,
     pub spread: Spread,
     pub sensors: SensorSpec,
@@ -49,10 +49,21 @@ pub fn run(st: &Study) -> Result<()> {
     );
     let limits = Limits::default();
     if let Some(seed) = st.rerun {
-        let s = mc::run_sample(&nominal, &st.spread, &st.sensors, 0, seed);
+        // A sample's seed comes from the study's seed and its index: find the index again.
+        let index = (0..st.samples).find(|&i| mc::sample_seed(st.seed, i) == seed);
+        if index.is_none() {
+            eprintln!(
+                "note: seed {seed} is no sample of --seed {} --samples {}; its row shows sample 0",
+                st.seed, st.samples
+            );
+        }
+        let s = mc::run_sample(&nominal, &st.spread, &st.sensors, index.unwrap_or(0), seed);
         print!("{}", mc::samples_csv(&[s], &limits));
         return Ok(());
     }
+    let Some(out) = st.out else {
+        anyhow::bail!("--out is required (except with --rerun)");
+    };
     let shard = st
         .shard
         .map(Shard::parse)
@@ -63,8 +74,8 @@ pub fn run(st: &Study) -> Result<()> {
     } else {
         &["samples.csv", "summary.csv", "histograms.svg"]
     };
-    crate::refuse_overwrite(st.out, files, st.force)?;
-    std::fs::create_dir_all(st.out).with_context(|| format!("creating {}", st.out.display()))?;
+    crate::refuse_overwrite(out, files, st.force)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let threads = st.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -89,7 +100,7 @@ pub fn run(st: &Study) -> Result<()> {
     );
     bar.finish_and_clear();
     if let Some(s) = shard {
-        crate::write_atomic(st.out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+        crate::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
         let text = std::fs::read_to_string(st.scenario)
             .with_context(|| format!("reading {}", st.scenario.display()))?;
         let settings = vec![format!(
@@ -102,7 +113,7 @@ pub fn run(st: &Study) -> Result<()> {
             points: st.samples as usize,
             fingerprint: fingerprint(&text, &settings, st.sets),
         };
-        crate::write_atomic(st.out, "shard.toml", crate::toml_string(&m)?)?;
+        crate::write_atomic(out, "shard.toml", crate::toml_string(&m)?)?;
         println!(
             "powershift robust: {} (shard {}/{}: {} of {} samples); join with powershift merge",
             nominal.name,
@@ -112,7 +123,7 @@ pub fn run(st: &Study) -> Result<()> {
             st.samples
         );
         for f in files {
-            println!("  wrote {}", st.out.join(f).display());
+            println!("  wrote {}", out.join(f).display());
         }
         return Ok(());
     }
@@ -120,8 +131,8 @@ pub fn run(st: &Study) -> Result<()> {
     let summary = mc::summarize(&rows);
     let verdicts: Vec<Option<String>> = samples.iter().map(|s| limits.verdict(s)).collect();
     let ok = verdicts.iter().filter(|v| v.is_none()).count();
-    crate::write_atomic(st.out, "samples.csv", mc::samples_csv(&samples, &limits))?;
-    write_summary(st.out, &summary)?;
+    crate::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+    write_summary(out, &summary)?;
     println!(
         "powershift robust: {} ({} samples, seed {}, {threads} threads)",
         nominal.name, st.samples, st.seed
@@ -157,14 +168,15 @@ pub fn run(st: &Study) -> Result<()> {
             s.index, s.seed
         );
         println!(
-            "  rerun it alone: powershift robust {} --rerun {} --out {}",
+            "  rerun it alone: powershift robust {} --seed {} --samples {} --rerun {} (with the same spread and sensor flags)",
             st.scenario.display(),
-            s.seed,
-            st.out.display()
+            st.seed,
+            st.samples,
+            s.seed
         );
     }
     for f in files {
-        println!("  wrote {}", st.out.join(f).display());
+        println!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

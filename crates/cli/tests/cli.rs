@@ -562,17 +562,21 @@ fn robust_writes_samples_summary_and_histograms_and_refuses_bad_spreads() {
     // The second sample reruns alone from the seed in its row, to the same row.
     let row = csv.lines().nth(2).unwrap();
     let seed = row.split(',').nth(1).unwrap();
+    // With the study's seed and size it finds the index too, and needs no --out.
     let rerun = powershift()
-        .args(["robust", "scenarios/upshift.toml", "--rerun", seed, "--out"])
-        .arg(tmp.path().join("unused"))
+        .args([
+            "robust",
+            "scenarios/upshift.toml",
+            "--seed",
+            "3",
+            "--samples",
+            "6",
+        ])
+        .args(["--rerun", seed])
         .assert()
         .success();
     let again = String::from_utf8_lossy(&rerun.get_output().stdout).to_string();
-    let again = again.lines().nth(1).unwrap();
-    assert_eq!(
-        again.split_once(',').unwrap().1,
-        row.split_once(',').unwrap().1
-    );
+    assert_eq!(again.lines().nth(1).unwrap(), row);
     // A spread that could make an inertia negative is refused, naming flag, value and range.
     let bad = powershift()
         .args([
