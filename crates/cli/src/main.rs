@@ -255,7 +255,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             sets,
             shard,
             force,
-        } => sweep(&scenario, &grid, &out, jobs, &sets, shard.as_deref(), force),
+        } => sweep::run(&scenario, &grid, &out, jobs, &sets, shard.as_deref(), force),
         Command::Merge { dirs, out, force } => merge(&dirs, &out, force),
         Command::Robust {
             scenario,
@@ -598,106 +598,7 @@ fn compare(
     Ok(())
 }
 
-fn sweep(
-    path: &Path,
-    grid: &[String],
-    out: &Path,
-    jobs: Option<usize>,
-    sets: &[String],
-    shard: Option<&str>,
-    force: bool,
-) -> Result<()> {
-    use powershift_sim::shard::{Manifest, Shard, fingerprint};
-    use powershift_sim::sweep;
-    use std::io::IsTerminal;
-    let axes = grid
-        .iter()
-        .map(|g| sweep::Axis::parse(g))
-        .collect::<Result<Vec<_>, _>>()?;
-    let shard = shard
-        .map(Shard::parse)
-        .transpose()
-        .map_err(|e| anyhow::anyhow!(e))?;
-    // The base scenario must load on its own, so that a typo fails at once and not per point.
-    let base = load(path, sets)?;
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let all = sweep::points(&axes);
-    // Every grid key must be a scenario key: a typo fails at once, not as rows of errors.
-    if let Some(p) = all.first() {
-        let mut with: Vec<String> = sets.to_vec();
-        with.extend(p.iter().map(|(k, v)| format!("{k}={v:?}")));
-        // Other errors (a value out of range at this point) are rows of their own.
-        if let Err(e @ powershift_sim::scenario::ScenarioError::UnknownKey { .. }) =
-            powershift_sim::Scenario::from_toml_str(&text, &base.name, &with)
-        {
-            anyhow::bail!("--grid: {e}");
-        }
-    }
-    let files: &[&str] = if shard.is_some() {
-        &["sweep.csv", "shard.toml"]
-    } else {
-        &["sweep.csv", "pareto.csv", "pareto.svg"]
-    };
-    refuse_overwrite(out, files, force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let s = shard.unwrap_or(Shard::ALL);
-    let (index, points): (Vec<usize>, Vec<_>) = all
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| s.owns(*i))
-        .map(|(i, p)| (i, p.clone()))
-        .unzip();
-    let threads = jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(points.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let tick = || bar.inc(1);
-    let rows = sweep::run_all(&text, &base.name, sets, &points, threads, &tick);
-    bar.finish_and_clear();
-    let mut csv = sweep::sweep_header(&axes);
-    for (i, r) in index.iter().zip(&rows) {
-        csv.push_str(&sweep::sweep_row(*i, r));
-    }
-    write_atomic(out, "sweep.csv", csv)?;
-    if let Some(s) = shard {
-        let m = Manifest {
-            kind: "sweep".into(),
-            shard: format!("{}/{}", s.k, s.n),
-            points: all.len(),
-            fingerprint: fingerprint(&text, grid, sets),
-        };
-        write_atomic(out, "shard.toml", toml_string(&m)?)?;
-    } else {
-        let keys: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
-        let obj: Vec<_> = rows.iter().map(sweep::Objectives::of).collect();
-        write_fronts(out, &keys, &obj)?;
-    }
-    let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
-    let completed = rows
-        .iter()
-        .filter(|r| matches!(&r.outcome, Ok(Some(m)) if m.completed))
-        .count();
-    let of = shard.map_or(String::new(), |s| {
-        format!(", shard {}/{} of {}", s.k, s.n, all.len())
-    });
-    println!(
-        "powershift sweep: {} ({} points on {threads} threads{of})",
-        base.name,
-        rows.len()
-    );
-    println!("  {completed} shifts completed, {failed} points failed (their rows say why)");
-    for f in files {
-        println!("  wrote {}", out.join(f).display());
-    }
-    Ok(())
-}
+mod sweep;
 
 mod robust;
 
@@ -752,7 +653,7 @@ fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
     refuse_overwrite(out, &files, force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_atomic(out, "sweep.csv", m.sweep_csv)?;
-    write_fronts(out, &m.keys, &m.objectives)?;
+    sweep::write_fronts_streamed(out, &m.keys, &powershift_sim::sweep::fronts(&m.objectives))?;
     println!(
         "powershift merge: {} sweep shards, {} points",
         dirs.len(),
@@ -791,24 +692,6 @@ pub(crate) fn write_atomic(out: &Path, name: &str, body: String) -> Result<()> {
     std::fs::rename(&tmp, out.join(name))
         .with_context(|| format!("writing {}", out.join(name).display()))?;
     Ok(())
-}
-
-fn write_fronts(
-    out: &Path,
-    keys: &[String],
-    obj: &[powershift_sim::sweep::Objectives],
-) -> Result<()> {
-    write_atomic(
-        out,
-        "pareto.csv",
-        powershift_sim::sweep::pareto_csv(keys, obj),
-    )?;
-    write_atomic(
-        out,
-        "pareto.svg",
-        powershift_report::pareto::pareto_svg(obj)
-            .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
-    )
 }
 
 pub(crate) fn toml_string(m: &powershift_sim::shard::Manifest) -> Result<String> {

@@ -1,77 +1,101 @@
 //! The Pareto figure of a sweep: shift duration against |lock-up step| and against tracking
 //! RMS, every completed point in grey and the front in red, each front point labelled with its
 //! settings. Its data is `pareto.csv` (the fronts) and `sweep.csv` (every point).
+//!
+//! The grey cloud is drawn from a [`Cloud`] raster, one dot an occupied cell, so that the
+//! figure of a sweep of 10⁶ points is no larger than that of 10⁴.
 
 use plotters::prelude::*;
-use powershift_sim::sweep::{Objectives, fronts};
+use powershift_sim::front::{Cloud, Front, Fronts};
+use powershift_sim::sweep::Objectives;
 
-/// The figure as SVG text.
+/// The figure of `points` as SVG text (all points held: for a streamed sweep, see
+/// [`pareto_svg_of`]).
 pub fn pareto_svg(points: &[Objectives]) -> Result<String, Box<dyn std::error::Error>> {
+    let fronts = powershift_sim::sweep::fronts(points);
+    let clouds = clouds(&fronts, points.iter());
+    pareto_svg_of(&fronts.fronts(), &clouds)
+}
+
+/// The clouds of both fronts' panels: `points` marked on rasters over the fronts' bounds.
+pub fn clouds<'a>(fronts: &Fronts, points: impl Iterator<Item = &'a Objectives>) -> Vec<Cloud> {
+    let fs = fronts.fronts();
+    let mut clouds: Vec<Cloud> = fs.iter().map(|f| Cloud::new(f.bounds)).collect();
+    for o in points {
+        for (c, f) in clouds.iter_mut().zip(&fs) {
+            c.add(o.duration_s, f.y_of(o));
+        }
+    }
+    clouds
+}
+
+/// The figure of two fronts, each over the grey dots of its cloud, as SVG text.
+pub fn pareto_svg_of(
+    fronts: &[Front],
+    clouds: &[Cloud],
+) -> Result<String, Box<dyn std::error::Error>> {
     crate::font::register();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1600, 700)).into_drawing_area();
         root.fill(&WHITE)?;
         let panels = root.split_evenly((1, 2));
-        for ((name, xl, yl, front), area) in fronts(points).into_iter().zip(panels.iter()) {
-            let all: Vec<(f64, f64)> = points
-                .iter()
-                .map(|o| {
-                    (
-                        o.duration_s,
-                        if name == "step" {
-                            o.step_abs_nm
-                        } else {
-                            o.rms_rel
-                        },
-                    )
-                })
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
-                .collect();
-            let span = |v: &mut dyn Iterator<Item = f64>| {
-                let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                    (a.min(x), b.max(x))
-                });
-                if lo.is_finite() {
+        for ((f, cloud), area) in fronts.iter().zip(clouds).zip(panels.iter()) {
+            let span = |lo: f64, hi: f64| {
+                if lo.is_finite() && hi.is_finite() {
                     (lo - 0.05 * (hi - lo) - 1e-9, hi + 0.05 * (hi - lo) + 1e-9)
                 } else {
                     (0.0, 1.0)
                 }
             };
-            let (x0, x1) = span(&mut all.iter().map(|p| p.0));
-            let (y0, y1) = span(&mut all.iter().map(|p| p.1));
+            let (x0, x1) = span(f.bounds.0, f.bounds.1);
+            let (y0, y1) = span(f.bounds.2, f.bounds.3);
             let mut c = ChartBuilder::on(area)
                 .margin(15)
                 .caption(
-                    format!("Pareto front: {xl} against {yl}"),
+                    format!("Pareto front: {} against {}", f.x_label, f.y_label),
                     ("sans-serif", 17),
                 )
                 .x_label_area_size(40)
                 .y_label_area_size(80)
                 .build_cartesian_2d(x0..x1, y0..y1)?;
             c.configure_mesh()
-                .x_desc(xl)
-                .y_desc(yl)
+                .x_desc(f.x_label)
+                .y_desc(f.y_label)
                 .label_style(("sans-serif", 13))
                 .draw()?;
             c.draw_series(
-                all.iter()
-                    .map(|p| Circle::new(*p, 3, RGBColor(150, 150, 150).filled())),
+                cloud
+                    .dots()
+                    .into_iter()
+                    .map(|p| Circle::new(p, 3, RGBColor(150, 150, 150).filled())),
             )?;
             c.draw_series(
-                front
+                f.points
                     .iter()
-                    .map(|(_, x, y)| Circle::new((*x, *y), 5, RGBColor(200, 0, 0).filled())),
+                    .map(|p| Circle::new((p.x, p.y), 5, RGBColor(200, 0, 0).filled())),
             )?;
-            for (i, x, y) in &front {
-                let label: Vec<String> = points[*i]
+            // Points with the same objectives (an axis that does not act on this shift) are all
+            // on the front; they get one label, with their number.
+            let mut alike = std::collections::HashMap::<(u64, u64), usize>::new();
+            for p in &f.points {
+                *alike.entry((p.x.to_bits(), p.y.to_bits())).or_default() += 1;
+            }
+            for p in &f.points {
+                let Some(same) = alike.remove(&(p.x.to_bits(), p.y.to_bits())) else {
+                    continue;
+                };
+                let mut label: Vec<String> = p
                     .settings
                     .iter()
                     .map(|(k, v)| format!("{}={v:.4}", k.rsplit('.').next().unwrap_or(k)))
                     .collect();
+                if same > 1 {
+                    label.push(format!("(and {} more alike)", same - 1));
+                }
                 c.draw_series(std::iter::once(Text::new(
                     format!(" {}", label.join(" ")),
-                    (*x, *y),
+                    (p.x, p.y),
                     ("sans-serif", 12),
                 )))?;
             }

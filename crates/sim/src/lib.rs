@@ -16,6 +16,7 @@
 
 pub mod baseline;
 pub mod events;
+pub mod front;
 pub mod integrator;
 pub mod metrics;
 pub mod output;

@@ -65,22 +65,50 @@ impl Axis {
     }
 }
 
-/// The points of a grid, each a list of `(key, value)`, the first axis varying slowest.
-pub fn points(axes: &[Axis]) -> Vec<Vec<(String, f64)>> {
-    let mut out: Vec<Vec<(String, f64)>> = vec![Vec::new()];
-    for axis in axes {
-        out = out
-            .into_iter()
-            .flat_map(|p| {
-                axis.values.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push((axis.key.clone(), *v));
-                    q
-                })
+/// A grid: the cartesian product of its axes, the first axis varying slowest. Its points are
+/// made one at a time from their index, so a grid of 10⁶ points holds only its axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The axes, slowest first.
+    pub axes: Vec<Axis>,
+}
+
+impl Grid {
+    /// The number of points: the product of the axes' lengths (1 for no axis).
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// Whether the grid has no point (an axis without values).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Point `index` (below [`Grid::len`]) as `(key, value)` pairs, in axis order.
+    pub fn point(&self, index: usize) -> Vec<(String, f64)> {
+        let mut rest = index;
+        let mut out: Vec<(String, f64)> = self
+            .axes
+            .iter()
+            .rev()
+            .map(|a| {
+                let n = a.values.len().max(1);
+                let v = a.values.get(rest % n).copied().unwrap_or(f64::NAN);
+                rest /= n;
+                (a.key.clone(), v)
             })
             .collect();
+        out.reverse();
+        out
     }
-    out
+}
+
+/// The points of a grid, each a list of `(key, value)`, the first axis varying slowest.
+pub fn points(axes: &[Axis]) -> Vec<Vec<(String, f64)>> {
+    let g = Grid {
+        axes: axes.to_vec(),
+    };
+    (0..g.len()).map(|i| g.point(i)).collect()
 }
 
 /// The result of one point.
@@ -120,10 +148,7 @@ pub fn run_all(
     threads: usize,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<PointResult> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
-        .build();
-    let work = || {
+    in_pool(threads, || {
         points
             .par_iter()
             .map(|p| {
@@ -132,11 +157,57 @@ pub fn run_all(
                 r
             })
             .collect()
-    };
-    match pool {
+    })
+}
+
+fn in_pool<R: Send>(threads: usize, work: impl FnOnce() -> R + Send) -> R {
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+    {
         Ok(pool) => pool.install(work),
         Err(_) => work(),
     }
+}
+
+/// Points a streamed sweep runs at once for each thread: enough to keep the threads busy
+/// between two writes, few enough that the rows in flight stay a few hundred kB.
+pub const CHUNK_PER_THREAD: usize = 64;
+
+/// Runs the points of `grid` whose index `owns` accepts, on `threads` threads, and hands each
+/// result to `each` in index order as soon as its chunk is done; `tick` is called after each
+/// point. Only one chunk of results is held at a time, so memory does not grow with the grid.
+/// The first error from `each` stops the sweep and is returned.
+#[allow(clippy::too_many_arguments)]
+pub fn run_stream<E: Send>(
+    text: &str,
+    name: &str,
+    base: &[String],
+    grid: &Grid,
+    owns: &(dyn Fn(usize) -> bool + Sync),
+    threads: usize,
+    tick: &(dyn Fn() + Sync),
+    each: &mut (dyn FnMut(usize, PointResult) -> Result<(), E> + Send),
+) -> Result<(), E> {
+    let chunk = CHUNK_PER_THREAD * threads.max(1);
+    in_pool(threads, || {
+        let mut indices = (0..grid.len()).filter(|&i| owns(i)).peekable();
+        while indices.peek().is_some() {
+            let batch: Vec<usize> = indices.by_ref().take(chunk).collect();
+            let rows: Vec<PointResult> = batch
+                .par_iter()
+                .map(|&i| {
+                    let r = run_point(text, name, base, &grid.point(i));
+                    tick();
+                    r
+                })
+                .collect();
+            for (i, r) in batch.into_iter().zip(rows) {
+                each(i, r)?;
+            }
+        }
+        Ok(())
+    })
 }
 
 /// The metric columns of `sweep.csv`, after the settings.
@@ -306,55 +377,18 @@ pub fn pareto_front(xy: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
-/// The two fronts: duration against |lock-up step| and against tracking RMS, as
-/// `(front name, x label, y label, [(point, x, y)])`.
-pub type Front = (
-    &'static str,
-    &'static str,
-    &'static str,
-    Vec<(usize, f64, f64)>,
-);
-
-/// Both Pareto fronts of the completed shifts among `points`.
-pub fn fronts(points: &[Objectives]) -> Vec<Front> {
-    let mut out = Vec::new();
-    for (name, ylabel, fy) in [
-        (
-            "step",
-            "|lock-up step| [N m]",
-            (|o: &Objectives| o.step_abs_nm) as fn(&Objectives) -> f64,
-        ),
-        ("rms", "tracking RMS [-]", |o: &Objectives| o.rms_rel),
-    ] {
-        let xy: Vec<(f64, f64)> = points.iter().map(|o| (o.duration_s, fy(o))).collect();
-        let front = pareto_front(&xy)
-            .into_iter()
-            .map(|i| (i, xy[i].0, xy[i].1))
-            .collect();
-        out.push((name, "shift duration [s]", ylabel, front));
+/// Both Pareto fronts of the completed shifts among `points` (in grid order).
+pub fn fronts(points: &[Objectives]) -> crate::front::Fronts {
+    let mut f = crate::front::Fronts::default();
+    for (i, o) in points.iter().enumerate() {
+        f.add(i, o);
     }
-    out
+    f
 }
 
 /// `pareto.csv`: `front, point`, the settings, `x, y`.
 pub fn pareto_csv(keys: &[String], points: &[Objectives]) -> String {
-    let mut out = String::from("front,point");
-    for k in keys {
-        out.push(',');
-        out.push_str(k);
-    }
-    out.push_str(",shift_duration_s,y\n");
-    for (name, _, _, front) in fronts(points) {
-        for (i, x, y) in front {
-            let mut f = vec![name.to_string(), i.to_string()];
-            f.extend(points[i].settings.iter().map(|(_, v)| fmt_f64(*v)));
-            f.push(fmt_f64(x));
-            f.push(fmt_f64(y));
-            out.push_str(&f.join(","));
-            out.push('\n');
-        }
-    }
-    out
+    fronts(points).csv(keys)
 }
 
 #[cfg(test)]

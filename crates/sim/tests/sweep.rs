@@ -90,3 +90,45 @@ fn sweep_rows_give_back_their_objectives_exactly() {
         }
     }
 }
+
+#[test]
+fn a_streamed_sweep_gives_the_rows_of_a_collected_one_across_chunk_boundaries() {
+    use powershift_sim::sweep::{CHUNK_PER_THREAD, Grid, run_stream, sweep_row};
+    let axes = vec![
+        Axis::parse("controller.gamma_21=5:60:3").unwrap(),
+        Axis::parse("controller.gamma_22=-5:-60:50").unwrap(),
+    ];
+    let base = ["sim.duration_s=0.9".to_string()];
+    let pts = points(&axes);
+    let want: Vec<String> = run_all(&text(), "d", &base, &pts, 2, &|| {})
+        .iter()
+        .enumerate()
+        .map(|(i, r)| sweep_row(i, r))
+        .collect();
+    // Two of every three of the 150 points are this shard's: 100 points on one thread are a
+    // full chunk and a part one.
+    const { assert!(CHUNK_PER_THREAD < 100 && 100 < 2 * CHUNK_PER_THREAD) };
+    let grid = Grid { axes };
+    let mut got = Vec::new();
+    run_stream::<()>(
+        &text(),
+        "d",
+        &base,
+        &grid,
+        &|i| i % 3 != 0,
+        1,
+        &|| {},
+        &mut |i, r| {
+            got.push(sweep_row(i, &r));
+            Ok(())
+        },
+    )
+    .unwrap();
+    let want_owned: Vec<String> = want
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| i % 3 != 0)
+        .map(|(_, r)| r)
+        .collect();
+    assert_eq!(got, want_owned);
+}

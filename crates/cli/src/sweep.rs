@@ -1,0 +1,160 @@
+//! `powershift sweep`: a grid of points run in parallel, its rows streamed to `sweep.csv` as
+//! they come, so that memory stays flat however many points the grid has.
+use anyhow::{Context, Result};
+use powershift_sim::front::Fronts;
+use powershift_sim::shard::{Manifest, Shard, fingerprint};
+use powershift_sim::sweep::{self, Grid, Objectives};
+use std::io::{BufRead, BufReader, BufWriter, IsTerminal, Write};
+use std::path::Path;
+
+/// Runs the sweep and writes its files into `out`.
+pub fn run(
+    path: &Path,
+    grid: &[String],
+    out: &Path,
+    jobs: Option<usize>,
+    sets: &[String],
+    shard: Option<&str>,
+    force: bool,
+) -> Result<()> {
+    let axes = grid
+        .iter()
+        .map(|g| sweep::Axis::parse(g))
+        .collect::<Result<Vec<_>, _>>()?;
+    let shard = shard
+        .map(Shard::parse)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!(e))?;
+    // The base scenario must load on its own, so that a typo fails at once and not per point.
+    let base = crate::load(path, sets)?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let g = Grid { axes };
+    // Every grid key must be a scenario key: a typo fails at once, not as rows of errors.
+    if !g.is_empty() {
+        let mut with: Vec<String> = sets.to_vec();
+        with.extend(g.point(0).iter().map(|(k, v)| format!("{k}={v:?}")));
+        // Other errors (a value out of range at this point) are rows of their own.
+        if let Err(e @ powershift_sim::scenario::ScenarioError::UnknownKey { .. }) =
+            powershift_sim::Scenario::from_toml_str(&text, &base.name, &with)
+        {
+            anyhow::bail!("--grid: {e}");
+        }
+    }
+    let files: &[&str] = if shard.is_some() {
+        &["sweep.csv", "shard.toml"]
+    } else {
+        &["sweep.csv", "pareto.csv", "pareto.svg"]
+    };
+    crate::refuse_overwrite(out, files, force)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let s = shard.unwrap_or(Shard::ALL);
+    let owned = (0..g.len()).filter(|&i| s.owns(i)).count();
+    let threads = jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(owned as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let tick = || bar.inc(1);
+
+    // Rows go to a temporary file and are renamed into place at the end: an interrupted sweep
+    // leaves no half-written sweep.csv.
+    let tmp = out.join(".sweep.csv.tmp");
+    let file = std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+    let mut w = BufWriter::new(file);
+    let mut fronts = Fronts::default();
+    let (mut rows, mut failed, mut completed) = (0usize, 0usize, 0usize);
+    let streamed = w
+        .write_all(sweep::sweep_header(&g.axes).as_bytes())
+        .and_then(|()| {
+            sweep::run_stream(
+                &text,
+                &base.name,
+                sets,
+                &g,
+                &|i| s.owns(i),
+                threads,
+                &tick,
+                &mut |i, r| {
+                    rows += 1;
+                    failed += usize::from(r.outcome.is_err());
+                    completed += usize::from(matches!(&r.outcome, Ok(Some(m)) if m.completed));
+                    fronts.add(i, &Objectives::of(&r));
+                    w.write_all(sweep::sweep_row(i, &r).as_bytes())
+                },
+            )
+        })
+        .and_then(|()| w.flush());
+    bar.finish_and_clear();
+    drop(w);
+    if let Err(e) = streamed {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("writing {}", tmp.display()));
+    }
+    std::fs::rename(&tmp, out.join("sweep.csv"))
+        .with_context(|| format!("writing {}", out.join("sweep.csv").display()))?;
+
+    if let Some(s) = shard {
+        let m = Manifest {
+            kind: "sweep".into(),
+            shard: format!("{}/{}", s.k, s.n),
+            points: g.len(),
+            fingerprint: fingerprint(&text, grid, sets),
+        };
+        crate::write_atomic(out, "shard.toml", crate::toml_string(&m)?)?;
+    } else {
+        let keys: Vec<String> = g.axes.iter().map(|a| a.key.clone()).collect();
+        write_fronts_streamed(out, &keys, &fronts)?;
+    }
+    let of = shard.map_or(String::new(), |s| {
+        format!(", shard {}/{} of {}", s.k, s.n, g.len())
+    });
+    println!(
+        "powershift sweep: {} ({rows} points on {threads} threads{of})",
+        base.name
+    );
+    println!("  {completed} shifts completed, {failed} points failed (their rows say why)");
+    for f in files {
+        println!("  wrote {}", out.join(f).display());
+    }
+    Ok(())
+}
+
+/// `pareto.csv` from the fronts, and `pareto.svg` with its grey cloud read back row by row from
+/// the `sweep.csv` just written, so that no point is held for the figure either.
+pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Result<()> {
+    crate::write_atomic(out, "pareto.csv", fronts.csv(keys))?;
+    let csv = out.join("sweep.csv");
+    let reader = BufReader::new(
+        std::fs::File::open(&csv).with_context(|| format!("reading {}", csv.display()))?,
+    );
+    let fs = fronts.fronts();
+    let mut clouds: Vec<_> = fs
+        .iter()
+        .map(|f| powershift_sim::front::Cloud::new(f.bounds))
+        .collect();
+    for (n, line) in reader.lines().enumerate().skip(1) {
+        let line = line.with_context(|| format!("reading {}", csv.display()))?;
+        let o = Objectives::parse_row(keys, &line).with_context(|| {
+            format!(
+                "{} line {}: a row that does not parse",
+                csv.display(),
+                n + 1
+            )
+        })?;
+        for (c, f) in clouds.iter_mut().zip(&fs) {
+            c.add(o.duration_s, f.y_of(&o));
+        }
+    }
+    crate::write_atomic(
+        out,
+        "pareto.svg",
+        powershift_report::pareto::pareto_svg_of(&fs, &clouds)
+            .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
+    )
+}
