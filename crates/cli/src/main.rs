@@ -176,6 +176,31 @@ enum Command {
     Presets,
     /// List the machine parameters with units, ranges and descriptions.
     Params,
+    /// Build an FMI 2.0 co-simulation FMU (Linux x86-64): the closed loop, or the controller
+    /// alone with --controller-only.
+    Fmu {
+        /// The FMU file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// The controller alone (inputs: measured speeds, demand, target gear; outputs:
+        /// commands and phase) instead of drivetrain and controller.
+        #[arg(long)]
+        controller_only: bool,
+        /// Scenario whose machine, calibration, period and start give the parameters' start
+        /// values (default: the shipped upshift).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// The FMU's shared library (default: libpowershift_fmu.so beside this executable,
+        /// built by `cargo build --release -p powershift-fmu`).
+        #[arg(long)]
+        lib: Option<PathBuf>,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -257,6 +282,21 @@ fn dispatch(cli: Cli) -> Result<()> {
             force,
         } => sweep::run(&scenario, &grid, &out, jobs, &sets, shard.as_deref(), force),
         Command::Merge { dirs, out, force } => merge(&dirs, &out, force),
+        Command::Fmu {
+            out,
+            controller_only,
+            scenario,
+            sets,
+            lib,
+            force,
+        } => fmu::build(&fmu::Build {
+            out: &out,
+            controller_only,
+            scenario: scenario.as_deref(),
+            sets: &sets,
+            lib: lib.as_deref(),
+            force,
+        }),
         Command::Robust {
             scenario,
             samples,
@@ -598,6 +638,7 @@ fn compare(
     Ok(())
 }
 
+mod fmu;
 mod sweep;
 
 mod robust;

@@ -236,3 +236,11 @@ pub trait Controller {
     /// One sample: measurements and demand in, commands and telemetry out.
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry);
 }
+
+/// A borrowed controller steps the one it borrows, so that a simulator generic over its
+/// controller also takes `&mut dyn Controller`.
+impl<T: Controller + ?Sized> Controller for &mut T {
+    fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
+        (**self).step(m, d)
+    }
+}

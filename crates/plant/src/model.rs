@@ -224,6 +224,14 @@ impl Plant {
         })
     }
 
+    /// Changes the road at `t_s` (a co-simulation input; the caller checks its ranges) and
+    /// reselects the consistent mode, since a step in the load can make a stuck clutch break
+    /// away or a slipping vehicle stop at once.
+    pub fn set_road(&mut self, t_s: f64, x: &mut State, road: &Road) {
+        self.resistance = Resistance::new(&self.params, road);
+        self.select_mode(t_s, x);
+    }
+
     /// Slip of clutch `k`, `s_k = w_m - R_k w_v` \[rad/s\].
     #[inline]
     pub fn slip(&self, x: &State, k: usize) -> f64 {

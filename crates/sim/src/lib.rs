@@ -24,6 +24,7 @@ pub mod recorder;
 pub mod robust;
 pub mod run;
 pub mod scenario;
+pub mod session;
 pub mod shard;
 pub mod shift;
 pub mod signal;

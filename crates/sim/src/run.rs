@@ -13,11 +13,11 @@
 //! `t = 0` the actuators start at rest at its command. The controller sees only those
 //! measurements, never the plant's state.
 
-use crate::events::EventLog;
-use crate::integrator::{self, IntegrationError, Stats};
+use crate::integrator::IntegrationError;
 use crate::metrics::{Metrics, RunSummary};
-use crate::recorder::{Recorder, TraceRow};
+use crate::recorder::Recorder;
 use crate::scenario::{ControllerKind, Scenario};
+use crate::session::Session;
 use crate::shift::ShiftTracker;
 use powershift_control::hold::HoldConfig;
 use powershift_control::openloop::OpenLoopConfig;
@@ -146,54 +146,30 @@ pub fn simulate_sensed(
     sense: &mut dyn FnMut(f64, &State) -> Measurement,
     recorder: &mut dyn Recorder,
 ) -> Result<RunSummary, SimError> {
-    let mut plant = Plant::new(sc.machine, &sc.road)?;
-    let mut x = plant.initial_state(sc.start_speed_m_s, sc.start_gear);
-    let period = sc.controller.period_s;
     let n = sample_count(sc);
-    let mut stats = Stats::default();
-    let mut metrics = Metrics::new(&plant, &x);
-
     let demand = |t: f64| Demand {
         drive_torque_nm: sc.demand.value(t),
         target_gear: sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear),
     };
-    // The actuators start at rest at the command held before t = 0 (the last of the
-    // pre-roll), and the controller's first command acts from t = 0 on, like every later one.
-    let held = settle(sc, &plant, &x, ctrl);
-    let (mut cmd, mut tel) = ctrl.step(&sense(0.0, &x), &demand(0.0));
-    plant.start(0.0, &mut x, &held.unwrap_or(cmd))?;
-    plant.apply_command(0.0, &cmd)?;
-    let mut events = EventLog::new(&plant);
+    let (mut session, mut row) = Session::start(sc, ctrl, &demand(0.0), sense)?;
+    let mut metrics = Metrics::new(session.plant(), session.state());
     let mut tracker = sc
         .shift
         .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
     for k in 0..=n {
-        let t = k as f64 * period;
         if k > 0 {
-            let d = demand(t);
-            (cmd, tel) = ctrl.step(&sense(t, &x), &d);
-            plant.apply_command(t, &cmd)?;
+            let t = k as f64 * sc.controller.period_s;
+            row = session.advance(&demand(t), sense)?;
         }
-        let row = TraceRow::new(&plant, t, &x, &cmd, &tel, sc.demand.value(t));
         metrics.observe(&row);
         if let Some(tr) = tracker.as_mut() {
-            tr.observe(&row, &events.events);
+            tr.observe(&row, &session.events().events);
         }
         recorder.record(&row)?;
-        if k == n {
-            break;
-        }
-        integrator::advance(
-            &mut plant,
-            &mut x,
-            t,
-            (k + 1) as f64 * period,
-            sc.max_step_s,
-            &mut stats,
-            &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
-        )?;
     }
-    let mut summary = metrics.finish(&plant, &x, &stats, n, events.events);
+    let stats = *session.stats();
+    let events = session.events().events.clone();
+    let mut summary = metrics.finish(session.plant(), session.state(), &stats, n, events);
     let reasons: Vec<String> = summary
         .reasons
         .iter()
@@ -213,7 +189,12 @@ pub const SETTLE_S: f64 = 0.2;
 /// demand exactly: the wheel acceleration `a* = (T_d*(0) - T_v)/J_v`. This is the initial
 /// condition of the experiment (a machine that has been driving steadily), computed by the
 /// simulator; the controller receives only speeds, as always.
-fn settle(sc: &Scenario, plant: &Plant, x: &State, ctrl: &mut dyn Controller) -> Option<Command> {
+pub(crate) fn settle(
+    sc: &Scenario,
+    plant: &Plant,
+    x: &State,
+    ctrl: &mut dyn Controller,
+) -> Option<Command> {
     let period = sc.controller.period_s;
     let n = (SETTLE_S / period).round() as usize;
     let omega_v0 = x[IDX_OMEGA_V];
@@ -252,7 +233,7 @@ pub fn steady_wheel_accel(plant: &Plant, omega_v0: f64, demand_nm: f64) -> f64 {
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.
-fn measure(t_s: f64, x: &State) -> Measurement {
+pub fn measure(t_s: f64, x: &State) -> Measurement {
     Measurement {
         t_s,
         omega_m_rad_s: x[IDX_OMEGA_M],

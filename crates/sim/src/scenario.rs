@@ -320,6 +320,22 @@ impl Scenario {
             .map_err(classify_serde_error)?;
         file.resolve(default_name)
     }
+
+    /// Scenario text with `sets` applied and `name` filled in from `default_name` when it
+    /// has none: one file that loads on its own to the same scenario (after checking that it
+    /// does).
+    pub fn resolved_text(text: &str, default_name: &str, sets: &[String]) -> Result<String> {
+        Self::from_toml_str(text, default_name, sets)?;
+        let mut table: toml::Table = toml::from_str(text)
+            .map_err(|e| ScenarioError::Syntax(e.to_string().trim_end().to_string()))?;
+        for s in sets {
+            apply_set(&mut table, s)?;
+        }
+        table
+            .entry("name")
+            .or_insert_with(|| toml::Value::String(default_name.to_string()));
+        toml::to_string(&table).map_err(|e| ScenarioError::Syntax(e.to_string()))
+    }
 }
 
 impl File {

@@ -1,0 +1,168 @@
+//! One run, one controller period at a time: the loop of [`crate::run`] opened up so that a
+//! co-simulation master (the FMU) can drive it with its own inputs.
+//!
+//! [`Session::start`] does what a run does before and at `t = 0` (the pre-roll of
+//! [`crate::run::SETTLE_S`], the first command, the actuators at rest); each
+//! [`Session::advance`] integrates the plant across one period, steps the controller at the new
+//! sample with the demand given and returns that sample's [`TraceRow`]. [`crate::simulate`] is
+//! this loop with the scenario's own demand, so a session fed the same demand gives the same
+//! rows, bit for bit.
+
+use crate::events::EventLog;
+use crate::integrator::{self, Stats};
+use crate::recorder::TraceRow;
+use crate::run::{SimError, settle};
+use crate::scenario::Scenario;
+use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
+use powershift_plant::road::Road;
+use powershift_plant::{Plant, State};
+
+/// A run in progress.
+#[derive(Debug, Clone)]
+pub struct Session<C> {
+    plant: Plant,
+    x: State,
+    ctrl: C,
+    cmd: Command,
+    tel: Telemetry,
+    events: EventLog,
+    stats: Stats,
+    road: Road,
+    period_s: f64,
+    max_step_s: f64,
+    k: usize,
+    demand_nm: f64,
+}
+
+impl<C: Controller> Session<C> {
+    /// Starts `sc` with controller `ctrl` (fresh), which first reads `sense(0, x)` with
+    /// demand `d0`; returns the session and the row at `t = 0`.
+    pub fn start(
+        sc: &Scenario,
+        mut ctrl: C,
+        d0: &Demand,
+        sense: &mut dyn FnMut(f64, &State) -> Measurement,
+    ) -> Result<(Session<C>, TraceRow), SimError> {
+        let mut plant = Plant::new(sc.machine, &sc.road)?;
+        let mut x = plant.initial_state(sc.start_speed_m_s, sc.start_gear);
+        // The actuators start at rest at the command held before t = 0 (the last of the
+        // pre-roll), and the controller's first command acts from t = 0 on, like every later
+        // one.
+        let held = settle(sc, &plant, &x, &mut ctrl);
+        let (cmd, tel) = ctrl.step(&sense(0.0, &x), d0);
+        plant.start(0.0, &mut x, &held.unwrap_or(cmd))?;
+        plant.apply_command(0.0, &cmd)?;
+        let events = EventLog::new(&plant);
+        let s = Session {
+            plant,
+            x,
+            ctrl,
+            cmd,
+            tel,
+            events,
+            stats: Stats::default(),
+            road: sc.road,
+            period_s: sc.controller.period_s,
+            max_step_s: sc.max_step_s,
+            k: 0,
+            demand_nm: d0.drive_torque_nm,
+        };
+        let row = s.row();
+        Ok((s, row))
+    }
+
+    /// Integrates across one period to `t_{k+1} = (k+1) · period`, then steps the controller
+    /// there on `sense` with demand `d` and applies its command; returns the row at `t_{k+1}`.
+    pub fn advance(
+        &mut self,
+        d: &Demand,
+        sense: &mut dyn FnMut(f64, &State) -> Measurement,
+    ) -> Result<TraceRow, SimError> {
+        self.integrate()?;
+        self.control(d, sense)
+    }
+
+    /// The first half of [`Session::advance`]: the plant across one period, under the held
+    /// command, to the next sample. The session then waits for [`Session::control`].
+    pub fn integrate(&mut self) -> Result<(), SimError> {
+        let t = self.t_s();
+        let t_next = (self.k + 1) as f64 * self.period_s;
+        let events = &mut self.events;
+        integrator::advance(
+            &mut self.plant,
+            &mut self.x,
+            t,
+            t_next,
+            self.max_step_s,
+            &mut self.stats,
+            &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
+        )?;
+        self.k += 1;
+        Ok(())
+    }
+
+    /// The second half of [`Session::advance`]: the controller at the present sample on
+    /// `sense` with demand `d`, its command applied; returns the sample's row.
+    pub fn control(
+        &mut self,
+        d: &Demand,
+        sense: &mut dyn FnMut(f64, &State) -> Measurement,
+    ) -> Result<TraceRow, SimError> {
+        let t = self.t_s();
+        (self.cmd, self.tel) = self.ctrl.step(&sense(t, &self.x), d);
+        self.plant.apply_command(t, &self.cmd)?;
+        self.demand_nm = d.drive_torque_nm;
+        Ok(self.row())
+    }
+
+    /// Changes the road from now on (grade and rolling resistance), if it differs: the caller
+    /// checks the ranges ([`powershift_plant::road::GRADE_RANGE`]).
+    pub fn set_road(&mut self, road: Road) {
+        if road != self.road {
+            let t = self.t_s();
+            self.plant.set_road(t, &mut self.x, &road);
+            self.road = road;
+        }
+    }
+
+    /// The row of the present sample.
+    pub fn row(&self) -> TraceRow {
+        TraceRow::new(
+            &self.plant,
+            self.t_s(),
+            &self.x,
+            &self.cmd,
+            &self.tel,
+            self.demand_nm,
+        )
+    }
+
+    /// Time of the present sample, `k · period` \[s\].
+    pub fn t_s(&self) -> f64 {
+        self.k as f64 * self.period_s
+    }
+    /// Index `k` of the present sample.
+    pub fn sample(&self) -> usize {
+        self.k
+    }
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+    /// The plant's state.
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.ctrl
+    }
+    /// The mode events so far.
+    pub fn events(&self) -> &EventLog {
+        &self.events
+    }
+    /// The integrator's counters.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+}
