@@ -95,6 +95,9 @@ pub fn build(b: &Build) -> Result<()> {
         }
         zip.finish()?;
     }
+    if let Some(dir) = b.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let tmp = b.out.with_extension("fmu.tmp");
     std::fs::write(&tmp, buf.into_inner()).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, b.out).with_context(|| format!("writing {}", b.out.display()))?;

@@ -106,3 +106,48 @@ fn both_fmus_validate_and_match_the_native_run_in_fmpy() {
     println!("{text}{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "check_fmus.py failed:\n{text}");
 }
+
+#[test]
+fn the_readme_holds_the_fmu_snippet_that_scripts_test_runs() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let snippet = std::fs::read_to_string(root().join("examples/fmu/simulate.py")).unwrap();
+    assert!(
+        readme.contains(&snippet),
+        "README.md must hold examples/fmu/simulate.py verbatim (scripts/test runs that file)"
+    );
+}
+
+#[test]
+fn fmu_refuses_a_bad_scenario_and_a_missing_library_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.fmu");
+    for (args, says) in [
+        (["--set", "controller.gamma_22=5"], "controller.gamma_22"),
+        (["--lib", "/nonexistent/lib.so"], "/nonexistent/lib.so"),
+    ] {
+        let o = powershift()
+            .arg("fmu")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn the_same_inputs_give_the_same_fmu_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.fmu"), dir.path().join("b.fmu"));
+    for f in [&a, &b] {
+        powershift()
+            .args(["fmu", "--out"])
+            .arg(f)
+            .assert()
+            .success();
+    }
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+}

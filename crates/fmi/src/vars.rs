@@ -173,7 +173,12 @@ fn reason_code(r: &TraceRow) -> f64 {
 }
 
 /// Name, unit, description and accessor of an output.
-type OutputSpec = (&'static str, &'static str, &'static str, fn(&TraceRow) -> f64);
+type OutputSpec = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&TraceRow) -> f64,
+);
 
 /// The parameters both variants share: the machine, the calibration and the period.
 fn common_parameters() -> Vec<Var> {
