@@ -11,7 +11,8 @@ inputs = np.array(
            ("target_gear", np.int32), ("grade_percent", float)],
 )
 result = simulate_fmu(
-    "powershift.fmu", stop_time=3.0, step_size=0.001, input=inputs,
+    # output_interval is FMPy's communication step for co-simulation: one controller period.
+    "powershift.fmu", stop_time=3.0, output_interval=0.001, input=inputs,
     output=["gear", "phase", "vehicle_speed_m_s", "drive_torque_nm", "friction_energy_j"],
 )
 end = result[-1]

@@ -10,8 +10,9 @@ Usage: check_fmus.py CLOSED.fmu CONTROLLER.fmu TRACE.csv REPLAY.csv
    phases it gave, to 1e-9 relative. This replays the native loop rather than closing it
    around a Python plant, which would be a second plant to keep in sync with the Rust one.
 4. The FMI boundary: an out-of-range parameter is refused in fmi2EnterInitializationMode with
-   a logged message naming it; calls in the wrong state and a NaN input are refused with
-   fmi2Error, and the instance goes on.
+   a logged message naming it; calls in the wrong state and a NaN demand are refused with
+   fmi2Error and change nothing; outputs can be read in initialization mode; a NaN measured
+   speed reaches the controller, which answers with reason measurement-not-finite.
 Exit status 0 when everything holds.
 """
 import csv
@@ -171,12 +172,23 @@ def main(closed, controller, trace_csv, replay_csv):
           f"no logged message names controller.gamma_22 = 5: {logged}")
     fmu.setReal([vr["controller.gamma_22"]], [-10.0])
     fmu.enterInitializationMode()
+    init_out = fmu.getReal(reals_out)
+    check(all(math.isfinite(v) for v in init_out), f"outputs in initialization mode: {init_out}")
     fmu.exitInitializationMode()
     try:
-        fmu.setReal([vr["omega_m_rad_s"]], [math.nan])
-        failures.append("a NaN input was accepted")
+        fmu.setReal([vr["drive_torque_demand_nm"]], [math.nan])
+        failures.append("a NaN demand was accepted")
     except FMICallException:
         pass
+    # Outputs may be read before the first step (they are InitialUnknowns).
+    check(all(math.isfinite(v) for v in fmu.getReal(reals_out)), "initial outputs")
+    # A NaN measured speed reaches the controller, which reacts as documented: reason
+    # measurement-not-finite, commands finite.
+    fmu.setReal([vr["omega_m_rad_s"]], [math.nan])
+    reason = fmu.getInteger([vr["reason"]])[0]
+    check(reason == 2, f"reason {reason} on a NaN motor speed, not 2 (measurement-not-finite)")
+    check(all(math.isfinite(v) for v in fmu.getReal(reals_out)), "commands on a NaN speed")
+    fmu.setReal([vr["omega_m_rad_s"]], [150.0])
     try:
         fmu.setReal([vr["controller.gamma_21"]], [30.0])
         failures.append("a fixed parameter was set after initialisation")
@@ -188,8 +200,9 @@ def main(closed, controller, trace_csv, replay_csv):
     fmu.terminate()
     fmu.freeInstance()
     print("logged: " + " | ".join(logged))
-    print("boundary: wrong-state call, out-of-range parameter, NaN input and late parameter "
-          "refused; the instance went on")
+    print("boundary: wrong-state call, out-of-range parameter, NaN demand and late parameter "
+          "refused; outputs read in initialization mode; a NaN speed met the controller's "
+          "measurement-not-finite reaction")
 
     if failures:
         print(f"{len(failures)} failures:")

@@ -232,6 +232,14 @@ impl Instance {
             }
             _ => {}
         }
+        // A measured speed of the controller alone goes to the controller as it is, NaN
+        // included: the controller's own plausibility checks are the documented reaction
+        // (reason `measurement-not-finite`), and a sensor fault can be injected this way.
+        let measured = matches!(v.role, Role::OmegaM | Role::OmegaV);
+        if measured && !value.is_finite() {
+            self.values[i] = value;
+            return Ok(());
+        }
         if !value.is_finite() {
             return Err(Refused(format!(
                 "{} = {value}: not a finite number; the value is left at {}",
@@ -258,6 +266,14 @@ impl Instance {
             return Ok(self.values[i]);
         };
         let name = v.name.clone();
+        if self.mode == Mode::Initialization {
+            // Initial outputs (they are InitialUnknowns): those of the first sample with the
+            // parameters and inputs as they are now, from a copy, so that parameters and
+            // inputs may still change before fmi2ExitInitializationMode.
+            let mut c = self.clone();
+            c.exit_initialization()?;
+            return c.get(vr, ty);
+        }
         let inputs = self.inputs();
         let row = match &mut self.run {
             Some(Run::Closed(e)) => e.row(&inputs),

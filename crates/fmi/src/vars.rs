@@ -149,11 +149,14 @@ pub fn phase_table() -> String {
         .join(", ")
 }
 
-/// The table of reason codes: `code=name` pairs (`none` is nothing to say).
+/// The table of reason codes: `code=name` pairs (`(none)`: nothing to say).
 pub fn reason_table() -> String {
     Reason::ALL
         .iter()
-        .map(|r| format!("{}={}", r.code(), r.name()))
+        .map(|r| match r.name() {
+            "" => format!("{}=(none)", r.code()),
+            n => format!("{}={n}", r.code()),
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }
