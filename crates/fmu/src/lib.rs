@@ -409,6 +409,15 @@ fn no_such(c: *mut c_void, what: &str) -> Status {
     })
 }
 
+/// A get or set of a type these FMUs have no variables of: fine for no values, refused else.
+fn empty_only(c: *mut c_void, n: usize, ty: &str) -> Status {
+    if n == 0 {
+        with(c, |_| OK)
+    } else {
+        no_such(c, &format!("these FMUs have no {ty} variables"))
+    }
+}
+
 /// No Boolean variables: refused unless empty.
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2GetBoolean(
@@ -417,11 +426,7 @@ pub extern "C" fn fmi2GetBoolean(
     n: usize,
     _v: *mut c_int,
 ) -> Status {
-    if n == 0 {
-        with(c, |_| OK)
-    } else {
-        no_such(c, "these FMUs have no Boolean variables")
-    }
+    empty_only(c, n, "Boolean")
 }
 
 /// No Boolean variables: refused unless empty.
@@ -432,11 +437,7 @@ pub extern "C" fn fmi2SetBoolean(
     n: usize,
     _v: *const c_int,
 ) -> Status {
-    if n == 0 {
-        with(c, |_| OK)
-    } else {
-        no_such(c, "these FMUs have no Boolean variables")
-    }
+    empty_only(c, n, "Boolean")
 }
 
 /// No String variables: refused unless empty.
@@ -447,11 +448,7 @@ pub extern "C" fn fmi2GetString(
     n: usize,
     _v: *mut *const c_char,
 ) -> Status {
-    if n == 0 {
-        with(c, |_| OK)
-    } else {
-        no_such(c, "these FMUs have no String variables")
-    }
+    empty_only(c, n, "String")
 }
 
 /// No String variables: refused unless empty.
@@ -462,11 +459,7 @@ pub extern "C" fn fmi2SetString(
     n: usize,
     _v: *const *const c_char,
 ) -> Status {
-    if n == 0 {
-        with(c, |_| OK)
-    } else {
-        no_such(c, "these FMUs have no String variables")
-    }
+    empty_only(c, n, "String")
 }
 
 /// # Safety
