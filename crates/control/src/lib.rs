@@ -14,14 +14,23 @@
 //! * [`paper::PaperController`]: the paper's power-shift controller (phase selector and torque
 //!   generator, upshift torque and inertia phases, downshift phases P0–P4);
 //! * [`openloop::OpenLoop`]: a conventional open-loop overlapping shift, the baseline;
-//! * [`hold::HoldGear`]: holds the engaged gear and tracks the drive-torque demand.
+//! * [`hold::HoldGear`]: holds the engaged gear and tracks the drive-torque demand;
+//! * [`auto::AutoShift`]: the paper's controller under a shift manager ([`manager`]) that
+//!   chooses the gear and the kind of shift, power or interrupted ([`interrupted`]).
+//!
+//! [`driver::SpeedDriver`] is a driver model: a PI on vehicle speed that produces the
+//! drive-torque demand.
 #![cfg_attr(not(test), no_std)]
 
 pub mod actuators;
+pub mod auto;
 pub mod detect;
+pub mod driver;
 pub mod estimate;
 pub mod hold;
+pub mod interrupted;
 pub mod limits;
+pub mod manager;
 pub mod openloop;
 pub mod paper;
 
@@ -160,7 +169,103 @@ named_enum! {
         Sync => "sync",
         /// Inputs implausible: the controller holds a safe output.
         Safe => "safe",
+        /// Interrupted shift: the drive torque is ramped down in the off-going gear.
+        InterruptRampDown => "int-ramp-down",
+        /// Interrupted shift: the off-going clutch is opened; no clutch carries torque.
+        InterruptOpen => "int-open",
+        /// Interrupted shift: the motor alone synchronises with the oncoming gear.
+        InterruptSync => "int-sync",
+        /// Interrupted shift: the oncoming clutch engages at (nearly) zero slip.
+        InterruptEngage => "int-engage",
+        /// Interrupted shift: the drive torque is ramped back up in the oncoming gear.
+        InterruptRampUp => "int-ramp-up",
     }
+}
+
+named_enum! {
+    /// The kind of gear change under way.
+    ShiftKind {
+        /// No shift: driving in gear.
+        None => "",
+        /// Power shift (the paper's controller): traction kept, friction paid.
+        Power => "power",
+        /// Interrupted shift: traction given up, almost no friction.
+        Interrupted => "interrupted",
+    }
+}
+
+named_enum! {
+    /// Why the shift manager chose a gear, or kept the present one.
+    Decision {
+        /// Nothing decided at this sample.
+        None => "",
+        /// Upshift: the speed passed the upshift threshold and gear 2 can carry the demand.
+        UpshiftSpeed => "upshift-speed",
+        /// Upshift: gear 1 has brought the motor close to its speed limit.
+        UpshiftMotorSpeed => "upshift-motor-speed-limit",
+        /// Downshift: the speed fell below the downshift threshold.
+        DownshiftSpeed => "downshift-speed",
+        /// Downshift: the demand exceeds what gear 2 can deliver (kick-down).
+        DownshiftKickdown => "downshift-kickdown",
+        /// A gear was requested from outside (the demand's target gear).
+        Requested => "requested",
+        /// A shift is wanted but the minimum dwell time in gear has not passed.
+        HeldDwell => "held-dwell",
+        /// A downshift is wanted but the low gear would take the motor above its speed limit.
+        HeldOverspeed => "held-motor-speed-limit",
+        /// A shift was refused by the controller that was to make it; the manager waits a
+        /// dwell time before it asks again.
+        Refused => "refused",
+    }
+}
+
+named_enum! {
+    /// Why the shift manager chose the kind of shift.
+    KindReason {
+        /// No shift chosen at this sample.
+        None => "",
+        /// Power shift: uphill at low speed, where an interruption would let the machine roll
+        /// back (the paper's rule).
+        UphillLowSpeed => "uphill-low-speed",
+        /// Power shift: the machine would stop during an interruption of traction.
+        WouldStop => "would-stop-during-interruption",
+        /// Power shift: the resistance has not been estimated yet (the start of a run), and a
+        /// power shift cannot let the machine roll back.
+        NoEstimate => "no-resistance-estimate-yet",
+        /// Interrupted shift: the grade is below the power-shift threshold.
+        Flat => "grade-below-threshold",
+        /// Interrupted shift: the speed is above the power-shift threshold.
+        Fast => "speed-above-threshold",
+        /// Interrupted shift: no positive drive torque is asked, so there is no traction to keep.
+        NoTraction => "no-traction-demanded",
+        /// The kind is fixed by the configuration.
+        Configured => "configured",
+    }
+}
+
+/// What the shift management reports at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShiftInfo {
+    /// Kind of the shift under way.
+    pub kind: ShiftKind,
+    /// The gear decision of this sample.
+    pub decision: Decision,
+    /// Why the present shift has its kind.
+    pub kind_reason: KindReason,
+    /// Estimated resistance as an equivalent grade \[%\]: the resistance torque the controller
+    /// infers from its motor torque and the measured acceleration, over `m g r`. Rolling
+    /// resistance is included, so a flat road reads a few percent. 0 when not estimated.
+    pub resistance_grade_percent: f64,
+}
+
+impl ShiftInfo {
+    /// Nothing to report.
+    pub const NONE: ShiftInfo = ShiftInfo {
+        kind: ShiftKind::None,
+        decision: Decision::None,
+        kind_reason: KindReason::None,
+        resistance_grade_percent: 0.0,
+    };
 }
 
 named_enum! {
@@ -215,6 +320,8 @@ pub struct Telemetry {
     pub slip_rate_est_rad_s2: f64,
     /// The drive torque the controller tracks after its limits \[N·m\].
     pub demand_tracked_nm: f64,
+    /// Shift management ([`ShiftInfo::NONE`] for controllers without one).
+    pub shift: ShiftInfo,
 }
 
 impl Telemetry {
@@ -227,6 +334,7 @@ impl Telemetry {
             accel_v_est_rad_s2: 0.0,
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: 0.0,
+            shift: ShiftInfo::NONE,
         }
     }
 }

@@ -118,6 +118,7 @@ impl Controller for OpenLoop {
             accel_v_est_rad_s2: self.accel.rate(),
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
+            shift: crate::ShiftInfo::NONE,
         };
         if !m.is_finite() {
             tel.phase = Phase::Safe;

@@ -126,6 +126,13 @@ impl Stepper for ControllerOnly {
             vehicle_accel_m_s2: 0.0,
             friction_energy_j: 0.0,
             demand_tracked_nm: tel.demand_tracked_nm,
+            shift_kind: tel.shift.kind.name(),
+            decision: tel.shift.decision.name(),
+            kind_reason: tel.shift.kind_reason.name(),
+            resistance_grade_est_percent: tel.shift.resistance_grade_percent,
+            grade_percent: 0.0,
+            distance_m: 0.0,
+            target_speed_m_s: None,
         })
     }
 

@@ -15,6 +15,7 @@
 //! * [`output`]: writing `trace.csv` and `summary.json` all or nothing.
 
 pub mod baseline;
+pub mod cycle;
 pub mod events;
 pub mod front;
 pub mod integrator;

@@ -101,6 +101,8 @@ pub struct RunSummary {
     pub reasons: Vec<ReasonEntry>,
     /// Shift-quality figures, if the scenario requests a shift ([`crate::shift`]).
     pub shift: Option<crate::shift::ShiftMetrics>,
+    /// Work-cycle figures, for runs with a driver or automatic shifting ([`crate::cycle`]).
+    pub cycle: Option<crate::cycle::CycleMetrics>,
 }
 
 /// One reason the controller gave, with when it first gave it and how often.
@@ -195,6 +197,7 @@ impl Metrics {
             tie_up_samples: self.tie_up_samples,
             reasons: self.reasons.clone(),
             shift: None,
+            cycle: None,
         }
     }
 }

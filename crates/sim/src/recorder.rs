@@ -4,7 +4,11 @@
 //! `clutchk_locked` is 1 while clutch k sticks; `phase` is the controller's phase name and
 //! `reason` its telemetry reason (empty when there is nothing to say); `friction_energy_j` is
 //! the clutch heat since the start and `demand_tracked_nm` the drive torque the controller
-//! tracks after its limits. Numbers are written in
+//! tracks after its limits. `shift_kind`, `decision` and `kind_reason` are the shift manager's
+//! telemetry ([`powershift_control::ShiftInfo`], empty for controllers without one),
+//! `resistance_grade_est_percent` its resistance estimate, `grade_percent` the road grade at
+//! the machine, `distance_m` the distance driven and `target_speed_m_s` the driver model's
+//! target (empty without a driver). Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
 
 use powershift_control::{Command, Telemetry};
@@ -13,7 +17,7 @@ use powershift_plant::{Plant, State};
 use std::io::Write;
 
 /// The trace's column names, in order.
-pub const COLUMNS: [&str; 25] = [
+pub const COLUMNS: [&str; 32] = [
     "t_s",
     "gear",
     "phase",
@@ -39,6 +43,13 @@ pub const COLUMNS: [&str; 25] = [
     "reason",
     "friction_energy_j",
     "demand_tracked_nm",
+    "shift_kind",
+    "decision",
+    "kind_reason",
+    "resistance_grade_est_percent",
+    "grade_percent",
+    "distance_m",
+    "target_speed_m_s",
 ];
 
 /// The signals at one controller sample.
@@ -84,6 +95,20 @@ pub struct TraceRow {
     pub friction_energy_j: f64,
     /// Drive torque the controller tracks after its limits \[N·m\].
     pub demand_tracked_nm: f64,
+    /// Kind of the shift under way (`power`, `interrupted`, or empty).
+    pub shift_kind: &'static str,
+    /// The shift manager's decision at this sample (empty when none).
+    pub decision: &'static str,
+    /// Why the present shift has its kind (empty when none).
+    pub kind_reason: &'static str,
+    /// The controller's estimate of the resistance as an equivalent grade \[%\].
+    pub resistance_grade_est_percent: f64,
+    /// Road grade at the machine \[%\].
+    pub grade_percent: f64,
+    /// Distance driven since the start \[m\].
+    pub distance_m: f64,
+    /// The driver model's target speed \[m/s\], if the scenario has a driver.
+    pub target_speed_m_s: Option<f64>,
 }
 
 impl TraceRow {
@@ -121,11 +146,18 @@ impl TraceRow {
             vehicle_accel_m_s2: s.accel_v * r,
             friction_energy_j: x[IDX_E_FRICTION1] + x[IDX_E_FRICTION2],
             demand_tracked_nm: tel.demand_tracked_nm,
+            shift_kind: tel.shift.kind.name(),
+            decision: tel.shift.decision.name(),
+            kind_reason: tel.shift.kind_reason.name(),
+            resistance_grade_est_percent: tel.shift.resistance_grade_percent,
+            grade_percent: 0.0,
+            distance_m: 0.0,
+            target_speed_m_s: None,
         }
     }
 
     /// The row's CSV fields, in the order of [`COLUMNS`].
-    pub fn fields(&self) -> [String; 25] {
+    pub fn fields(&self) -> [String; 32] {
         let f = fmt_f64;
         [
             f(self.t_s),
@@ -153,6 +185,13 @@ impl TraceRow {
             self.reason.to_string(),
             f(self.friction_energy_j),
             f(self.demand_tracked_nm),
+            self.shift_kind.to_string(),
+            self.decision.to_string(),
+            self.kind_reason.to_string(),
+            f(self.resistance_grade_est_percent),
+            f(self.grade_percent),
+            f(self.distance_m),
+            self.target_speed_m_s.map(f).unwrap_or_default(),
         ]
     }
 }

@@ -13,13 +13,16 @@
 //! `t = 0` the actuators start at rest at its command. The controller sees only those
 //! measurements, never the plant's state.
 
+use crate::cycle::{CycleTracker, Inputs};
 use crate::integrator::IntegrationError;
 use crate::metrics::{Metrics, RunSummary};
 use crate::recorder::Recorder;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::session::Session;
 use crate::shift::ShiftTracker;
+use powershift_control::auto::AutoConfig;
 use powershift_control::hold::HoldConfig;
+use powershift_control::manager::ManagerConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
@@ -61,6 +64,8 @@ pub enum AnyController {
     OpenLoop(powershift_control::openloop::OpenLoop),
     /// Hold the engaged gear.
     Hold(powershift_control::hold::HoldGear),
+    /// Automatic shifting.
+    Auto(powershift_control::auto::AutoShift),
 }
 
 impl Controller for AnyController {
@@ -69,6 +74,7 @@ impl Controller for AnyController {
             AnyController::Paper(c) => c.step(m, d),
             AnyController::OpenLoop(c) => c.step(m, d),
             AnyController::Hold(c) => c.step(m, d),
+            AnyController::Auto(c) => c.step(m, d),
         }
     }
 }
@@ -114,6 +120,21 @@ pub fn build_controller(sc: &Scenario) -> Result<AnyController, SimError> {
         .build()
         .map(AnyController::Hold)
         .map_err(|e| SimError::Controller(e.to_string())),
+        ControllerKind::Auto => AutoConfig {
+            paper: PaperConfig {
+                gamma_21: c.gamma_21,
+                gamma_22: c.gamma_22,
+                ..PaperConfig::new(model, sc.start_gear, c.period_s)
+            },
+            manager: ManagerConfig {
+                model,
+                ..sc.manager.config
+            },
+            ramp_s: sc.manager.ramp_s,
+        }
+        .build()
+        .map(AnyController::Auto)
+        .map_err(|e| err(&e)),
     }
 }
 
@@ -147,23 +168,41 @@ pub fn simulate_sensed(
     recorder: &mut dyn Recorder,
 ) -> Result<RunSummary, SimError> {
     let n = sample_count(sc);
-    let demand = |t: f64| Demand {
-        drive_torque_nm: sc.demand.value(t),
-        target_gear: sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear),
-    };
-    let (mut session, mut row) = Session::start(sc, ctrl, &demand(0.0), sense)?;
+    let mut inputs = Inputs::new(sc)?;
+    let (mut session, mut row) = Session::start(sc, ctrl, &inputs.first(sc), sense)?;
+    row.target_speed_m_s = inputs.target_m_s;
+    if let Some(road) = inputs.road(0.0, 0.0) {
+        session.set_road(road);
+        row.grade_percent = road.grade_percent;
+    }
     let mut metrics = Metrics::new(session.plant(), session.state());
     let mut tracker = sc
         .shift
         .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
+    let mut cycle = (sc.driver.is_some() || sc.controller.kind == ControllerKind::Auto)
+        .then(|| CycleTracker::new(sc.start_gear.number()));
     for k in 0..=n {
         if k > 0 {
             let t = k as f64 * sc.controller.period_s;
-            row = session.advance(&demand(t), sense)?;
+            session.integrate()?;
+            // The sensors are read once per sample; the driver and the controller see the
+            // same reading.
+            let m = sense(t, session.state());
+            let tracked = session.telemetry().demand_tracked_nm;
+            let d = inputs.demand(sc, &m, tracked, session.distance_m());
+            row = session.control(&d, &mut |_, _| m)?;
+            row.target_speed_m_s = inputs.target_m_s;
+            if let Some(road) = inputs.road(t, session.distance_m()) {
+                session.set_road(road);
+                row.grade_percent = road.grade_percent;
+            }
         }
         metrics.observe(&row);
         if let Some(tr) = tracker.as_mut() {
             tr.observe(&row, &session.events().events);
+        }
+        if let Some(c) = cycle.as_mut() {
+            c.observe(&row);
         }
         recorder.record(&row)?;
     }
@@ -176,6 +215,7 @@ pub fn simulate_sensed(
         .map(|r| r.reason.to_string())
         .collect();
     summary.shift = tracker.and_then(|tr| tr.finish(&reasons));
+    summary.cycle = cycle.map(|c| c.finish(&summary.energy));
     Ok(summary)
 }
 

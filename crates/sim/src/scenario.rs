@@ -5,6 +5,10 @@
 //! validation (every value checked against its allowed range, naming field, value and range).
 //! The keys are documented in `docs/scenarios.md`.
 
+mod cycle;
+
+pub use cycle::{Axis, DriverSpec, ManagerSpec, Profile};
+
 use crate::signal::Signal;
 use powershift_plant::road::{GRADE_RANGE, ROLLING_RANGE};
 use powershift_plant::{FIELDS, Gear, MachineParams, Range, Road, preset};
@@ -93,6 +97,9 @@ pub enum ControllerKind {
     OpenLoop,
     /// Hold the start gear ([`powershift_control::hold::HoldGear`]).
     Hold,
+    /// Automatic shifting: the shift manager over the paper's controller and the interrupted
+    /// shift ([`powershift_control::auto::AutoShift`]).
+    Auto,
 }
 
 impl ControllerKind {
@@ -102,13 +109,15 @@ impl ControllerKind {
             ControllerKind::Paper => "paper",
             ControllerKind::OpenLoop => "open-loop",
             ControllerKind::Hold => "hold",
+            ControllerKind::Auto => "auto",
         }
     }
     /// Every kind.
-    pub const ALL: [ControllerKind; 3] = [
+    pub const ALL: [ControllerKind; 4] = [
         ControllerKind::Paper,
         ControllerKind::OpenLoop,
         ControllerKind::Hold,
+        ControllerKind::Auto,
     ];
 
     /// The settings a kind takes besides `kind` and `period_s`.
@@ -117,6 +126,7 @@ impl ControllerKind {
             ControllerKind::Paper => &["gamma_21", "gamma_22"],
             ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
             ControllerKind::Hold => &["inertia_compensation"],
+            ControllerKind::Auto => &["gamma_21", "gamma_22"],
         }
     }
 }
@@ -132,14 +142,21 @@ pub struct Scenario {
     pub machine_preset: String,
     /// Machine parameters after the overrides.
     pub machine: MachineParams,
-    /// Road.
+    /// Road at the start.
     pub road: Road,
+    /// The grade as a table against time or distance, if it is not constant.
+    pub grade_profile: Option<Profile>,
     /// Initial vehicle speed \[m/s\].
     pub start_speed_m_s: f64,
     /// Initially engaged gear.
     pub start_gear: Gear,
-    /// Drive-torque demand at the wheels \[N·m\] over time.
+    /// Drive-torque demand at the wheels \[N·m\] over time; with a driver, the constant
+    /// demand of the steady motion at the start (the driver's initial state).
     pub demand: Signal,
+    /// The driver model, if the scenario gives a target speed instead of a demand.
+    pub driver: Option<DriverSpec>,
+    /// The shift manager (used by controller kind `auto`).
+    pub manager: ManagerSpec,
     /// Shift request, if any.
     pub shift: Option<ShiftRequest>,
     /// Controller and its settings.
@@ -202,14 +219,17 @@ struct File {
     shift: Option<ShiftSection>,
     #[serde(default)]
     controller: ControllerSection,
+    manager: Option<cycle::ManagerSection>,
+    driver: Option<cycle::DriverSection>,
     sim: Option<SimSection>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RoadSection {
-    #[serde(default)]
-    grade_percent: f64,
+    #[serde(default = "zero_grade")]
+    grade_percent: Signal,
+    grade_against: Option<String>,
     #[serde(default = "default_rolling")]
     rolling_resistance: f64,
 }
@@ -218,10 +238,15 @@ fn default_rolling() -> f64 {
     Road::default().rolling_resistance
 }
 
+fn zero_grade() -> Signal {
+    Signal::Constant(0.0)
+}
+
 impl Default for RoadSection {
     fn default() -> Self {
         Self {
-            grade_percent: 0.0,
+            grade_percent: zero_grade(),
+            grade_against: None,
             rolling_resistance: default_rolling(),
         }
     }
@@ -341,14 +366,16 @@ impl Scenario {
 impl File {
     fn resolve(self, default_name: &str) -> Result<Scenario> {
         let (machine_preset, machine) = resolve_machine(&self.machine)?;
-        check("road.grade_percent", self.road.grade_percent, GRADE_RANGE)?;
+        let (grade0, grade_profile) =
+            cycle::grade_profile(self.road.grade_percent, &self.road.grade_against)?;
+        check("road.grade_percent", grade0, GRADE_RANGE)?;
         check(
             "road.rolling_resistance",
             self.road.rolling_resistance,
             ROLLING_RANGE,
         )?;
         let road = Road {
-            grade_percent: self.road.grade_percent,
+            grade_percent: grade0,
             rolling_resistance: self.road.rolling_resistance,
         };
         check("start.speed_m_s", self.start.speed_m_s, SPEED_RANGE)?;
@@ -370,12 +397,35 @@ impl File {
                 ),
             });
         }
-        let demand = self
-            .demand
-            .ok_or_else(|| ScenarioError::Missing("demand.drive_torque_nm".into()))?;
-        demand
-            .drive_torque_nm
-            .validate("demand.drive_torque_nm", DEMAND_RANGE)?;
+        let driver = match (self.driver, &self.demand) {
+            (Some(_), Some(_)) => {
+                return Err(ScenarioError::Form {
+                    path: "driver".into(),
+                    message: "give either [demand] (the drive torque) or [driver] (a target speed the driver model follows), not both".into(),
+                });
+            }
+            (Some(d), None) => Some(d.resolve(machine)?),
+            (None, _) => None,
+        };
+        let demand = match (&driver, self.demand) {
+            // The driver starts from the steady motion: the demand that holds the start speed.
+            (Some(_), _) => {
+                let res = powershift_plant::road::Resistance::new(&machine, &road);
+                let w0 = self.start.speed_m_s / machine.wheel_radius_m;
+                let d0 = if w0 == 0.0 {
+                    res.grade_nm
+                } else {
+                    res.grade_nm + res.rolling_nm * w0.signum() + res.aero_nm(w0)
+                };
+                Signal::Constant(d0)
+            }
+            (None, d) => {
+                let d = d.ok_or_else(|| ScenarioError::Missing("demand.drive_torque_nm".into()))?;
+                d.drive_torque_nm
+                    .validate("demand.drive_torque_nm", DEMAND_RANGE)?;
+                d.drive_torque_nm
+            }
+        };
         let sim = self
             .sim
             .ok_or_else(|| ScenarioError::Missing("sim.duration_s".into()))?;
@@ -453,6 +503,16 @@ impl File {
             max_step_s,
             Range::closed(1e-7, c.period_s),
         )?;
+        if self.manager.is_some() && kind != ControllerKind::Auto {
+            return Err(ScenarioError::Form {
+                path: "manager".into(),
+                message: format!(
+                    "a section of controller kind \"auto\", not of {:?}",
+                    kind.name()
+                ),
+            });
+        }
+        let manager = self.manager.unwrap_or_default().resolve(machine)?;
         let shift = match self.shift {
             None => None,
             Some(s) => {
@@ -471,7 +531,10 @@ impl File {
             road,
             start_speed_m_s: self.start.speed_m_s,
             start_gear,
-            demand: demand.drive_torque_nm,
+            grade_profile,
+            demand,
+            driver,
+            manager,
             shift,
             controller: ControllerSpec {
                 kind,
@@ -687,9 +750,14 @@ impl Scenario {
             "description": self.description,
             "machine": machine,
             "road": {
-                "grade_percent": self.road.grade_percent,
+                "grade_percent": match &self.grade_profile {
+                    None => serde_json::json!(self.road.grade_percent),
+                    Some(p) => p.signal.to_json(),
+                },
+                "grade_against": self.grade_profile.as_ref().map_or("time", |p| p.against.name()),
                 "rolling_resistance": self.road.rolling_resistance,
             },
+            "driver": self.driver.as_ref().map(|d| d.to_json()),
             "start": { "speed_m_s": self.start_speed_m_s, "gear": self.start_gear.number() },
             "demand": { "drive_torque_nm": self.demand.to_json() },
             "shift": shift,
@@ -716,6 +784,11 @@ impl Scenario {
             }
             ControllerKind::Hold => {
                 m.insert("inertia_compensation".into(), c.inertia_compensation.into());
+            }
+            ControllerKind::Auto => {
+                m.insert("gamma_21".into(), c.gamma_21.into());
+                m.insert("gamma_22".into(), c.gamma_22.into());
+                m.insert("manager".into(), self.manager.to_json());
             }
         }
         serde_json::Value::Object(m)

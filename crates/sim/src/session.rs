@@ -14,6 +14,7 @@ use crate::recorder::TraceRow;
 use crate::run::{SimError, settle};
 use crate::scenario::Scenario;
 use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
+use powershift_plant::model::IDX_OMEGA_V;
 use powershift_plant::road::Road;
 use powershift_plant::{Plant, State};
 
@@ -32,6 +33,7 @@ pub struct Session<C> {
     max_step_s: f64,
     k: usize,
     demand_nm: f64,
+    distance_m: f64,
 }
 
 impl<C: Controller> Session<C> {
@@ -66,6 +68,7 @@ impl<C: Controller> Session<C> {
             max_step_s: sc.max_step_s,
             k: 0,
             demand_nm: d0.drive_torque_nm,
+            distance_m: 0.0,
         };
         let row = s.row();
         Ok((s, row))
@@ -87,6 +90,7 @@ impl<C: Controller> Session<C> {
     pub fn integrate(&mut self) -> Result<(), SimError> {
         let t = self.t_s();
         let t_next = (self.k + 1) as f64 * self.period_s;
+        let v0 = self.x[IDX_OMEGA_V];
         let events = &mut self.events;
         integrator::advance(
             &mut self.plant,
@@ -97,6 +101,10 @@ impl<C: Controller> Session<C> {
             &mut self.stats,
             &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
         )?;
+        // The distance by the trapezoidal rule on the sampled wheel speed: what a road table
+        // against distance needs, at the controller's rate.
+        self.distance_m +=
+            0.5 * (v0 + self.x[IDX_OMEGA_V]) * self.plant.params().wheel_radius_m * (t_next - t);
         self.k += 1;
         Ok(())
     }
@@ -127,14 +135,28 @@ impl<C: Controller> Session<C> {
 
     /// The row of the present sample.
     pub fn row(&self) -> TraceRow {
-        TraceRow::new(
-            &self.plant,
-            self.t_s(),
-            &self.x,
-            &self.cmd,
-            &self.tel,
-            self.demand_nm,
-        )
+        TraceRow {
+            grade_percent: self.road.grade_percent,
+            distance_m: self.distance_m,
+            ..TraceRow::new(
+                &self.plant,
+                self.t_s(),
+                &self.x,
+                &self.cmd,
+                &self.tel,
+                self.demand_nm,
+            )
+        }
+    }
+
+    /// Distance driven since the start, trapezoidal on the sampled speed \[m\].
+    pub fn distance_m(&self) -> f64 {
+        self.distance_m
+    }
+
+    /// The telemetry of the present sample.
+    pub fn telemetry(&self) -> &Telemetry {
+        &self.tel
     }
 
     /// Time of the present sample, `k · period` \[s\].

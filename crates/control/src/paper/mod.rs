@@ -222,6 +222,45 @@ impl PaperController {
     pub fn phase(&self) -> Phase {
         self.phase
     }
+
+    /// The gear whose clutch carries the drive.
+    pub fn gear(&self) -> Gear {
+        self.gear
+    }
+
+    /// The controller's model of the actuators, as its commands have left them.
+    pub fn actuators(&self) -> &ActuatorModel {
+        &self.act
+    }
+
+    /// Feeds a sample to the estimators only, while another controller commands the machine
+    /// (the interrupted shift of [`crate::auto::AutoShift`]), so that they are converged when
+    /// this controller takes over again.
+    pub fn observe(&mut self, m: &Measurement) {
+        if m.is_finite() {
+            self.accel.update(m.t_s, m.omega_v_rad_s);
+            for k in 0..2 {
+                self.slip_rates[k]
+                    .update(m.t_s, m.omega_m_rad_s - self.k.ratio[k] * m.omega_v_rad_s);
+            }
+        }
+    }
+
+    /// Takes over again in drive in `gear`, with the actuators where `act` says they are and
+    /// `last` as the command in force: the end of an interrupted shift.
+    pub fn resume(&mut self, gear: Gear, act: &ActuatorModel, last: Command) {
+        self.act = *act;
+        self.last = last;
+        self.gear = gear;
+        self.phase = Phase::Drive;
+        self.recovering = false;
+        self.handed_over = false;
+        self.substep_done = false;
+        self.substep_target_zero = false;
+        self.phi = 1.0;
+        self.forced_integral = 0.0;
+        self.started = true;
+    }
 }
 
 impl Controller for PaperController {
@@ -233,6 +272,7 @@ impl Controller for PaperController {
             accel_v_est_rad_s2: self.accel.rate(),
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
+            shift: crate::ShiftInfo::NONE,
         };
         if let Some(reason) = self.implausible(m) {
             tel.phase = Phase::Safe;

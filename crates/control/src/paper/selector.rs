@@ -285,8 +285,15 @@ pub(super) fn step(
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
             bound_shift_motor(&s, c::SHIFT_MOTOR_TORQUE_MIN_NM)
         }
-        Phase::Overlap | Phase::Sync => {
-            // Phases of the open-loop baseline; never entered here.
+        Phase::Overlap
+        | Phase::Sync
+        | Phase::InterruptRampDown
+        | Phase::InterruptOpen
+        | Phase::InterruptSync
+        | Phase::InterruptEngage
+        | Phase::InterruptRampUp => {
+            // Phases of the open-loop baseline and of the interrupted shift; never entered
+            // here.
             caps[ctl.gear.index()] = k.clamp_nm;
             drive_motor(&k, &s, ctl.gear, d.drive_torque_nm)
         }

@@ -1,0 +1,247 @@
+//! Automatic shifting: the shift manager ([`crate::manager`]) over the paper's power-shift
+//! controller ([`crate::paper`]) and the interrupted shift ([`crate::interrupted`]).
+//!
+//! In drive the paper's controller tracks the demand in the engaged gear and the manager
+//! watches speed, demand and the estimated resistance. When it wants another gear it picks
+//! the kind of shift: a power shift is the paper's controller given the target gear; an
+//! interrupted shift is ramped down and up by the paper's controller in drive, with the
+//! clutch opening, the synchronisation and the engagement commanded here. Every sample's
+//! telemetry carries the kind, the decision and its reason ([`crate::ShiftInfo`]).
+//!
+//! No tie-up by construction: in drive one clutch is clamped and the other commanded to zero;
+//! the power shift hands over between two slipping clutches; the interrupted shift opens the
+//! off-going clutch before the oncoming one receives any capacity.
+
+use crate::actuators::ActuatorModel;
+use crate::estimate::RateEstimator;
+use crate::interrupted::{self, Interrupted, Step};
+use crate::manager::{ManagerConfig, ShiftManager};
+use crate::paper::{PaperConfig, PaperController};
+use crate::{
+    Command, ConfigError, Controller, Decision, Demand, Gear, KindReason, Measurement, Phase,
+    Reason, ShiftInfo, ShiftKind, Telemetry,
+};
+use powershift_plant::Range;
+
+/// Allowed torque ramp time of the interrupted shift \[s\].
+pub const RAMP_RANGE: Range = Range::closed(0.01, 5.0);
+
+/// Settings of [`AutoShift`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoConfig {
+    /// The power-shift controller (its model, start gear and period are the whole
+    /// controller's).
+    pub paper: PaperConfig,
+    /// The shift manager (its model should be the paper's).
+    pub manager: ManagerConfig,
+    /// Torque ramp time of the interrupted shift, down and up \[s\]. Default
+    /// [`interrupted::DEFAULT_RAMP_S`].
+    pub ramp_s: f64,
+}
+
+impl AutoConfig {
+    /// Defaults for the paper's settings `paper`.
+    pub fn new(paper: PaperConfig) -> Self {
+        Self {
+            manager: ManagerConfig::new(paper.model),
+            paper,
+            ramp_s: interrupted::DEFAULT_RAMP_S,
+        }
+    }
+
+    /// Validates the settings into a runnable controller.
+    pub fn build(&self) -> Result<AutoShift, ConfigError> {
+        let paper = self.paper.build()?;
+        let manager = self.manager.build(self.paper.gear)?;
+        if !RAMP_RANGE.contains(self.ramp_s) {
+            return Err(ConfigError::OutOfRange {
+                field: "ramp_s",
+                value: self.ramp_s,
+                range: RAMP_RANGE,
+            });
+        }
+        let p = &self.paper.model;
+        Ok(AutoShift {
+            paper,
+            manager,
+            int: Interrupted::new(p, self.paper.period_s, self.ramp_s),
+            act: ActuatorModel::new(p, self.paper.period_s),
+            accel: RateEstimator::new(crate::paper::constants::ACCEL_FILTER_TAU_S),
+            kind: ShiftKind::None,
+            decision: Decision::None,
+            kind_reason: KindReason::None,
+            to: self.paper.gear,
+            last: Command::default(),
+            started: false,
+            t_first_s: None,
+            settle_s: 5.0 * p.theta_m_s.max(crate::paper::constants::ACCEL_FILTER_TAU_S),
+        })
+    }
+}
+
+/// Runtime form of the automatic controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoShift {
+    paper: PaperController,
+    manager: ShiftManager,
+    int: Interrupted,
+    act: ActuatorModel,
+    accel: RateEstimator,
+    kind: ShiftKind,
+    decision: Decision,
+    kind_reason: KindReason,
+    /// Target of the present power shift.
+    to: Gear,
+    last: Command,
+    started: bool,
+    t_first_s: Option<f64>,
+    settle_s: f64,
+}
+
+impl AutoShift {
+    /// The shift manager.
+    pub fn manager(&self) -> &ShiftManager {
+        &self.manager
+    }
+
+    fn drive_demand(nm: f64, target: Option<Gear>) -> Demand {
+        Demand {
+            drive_torque_nm: nm,
+            target_gear: target,
+        }
+    }
+
+    fn shift_step(&mut self, m: &Measurement, d: &Demand, a_v: f64) -> (Command, Telemetry) {
+        match self.kind {
+            ShiftKind::Interrupted => match self.int.step(m, d.drive_torque_nm, &self.act, a_v) {
+                Step::Drive { gear, tracked_nm } => {
+                    if gear != self.paper.gear() {
+                        // Lock-up seen on this sample: the paper's controller takes the ramp
+                        // up from here, with the actuators where this shift left them.
+                        self.paper.resume(gear, &self.act, self.last);
+                    }
+                    let (cmd, mut tel) = self.paper.step(m, &Self::drive_demand(tracked_nm, None));
+                    tel.phase = self.int.phase();
+                    tel.gear = self.int.gear();
+                    (cmd, tel)
+                }
+                Step::Own(cmd) => {
+                    self.paper.observe(m);
+                    let tel = Telemetry {
+                        phase: self.int.phase(),
+                        gear: self.int.gear(),
+                        reason: Reason::None,
+                        accel_v_est_rad_s2: a_v,
+                        slip_rate_est_rad_s2: 0.0,
+                        demand_tracked_nm: 0.0,
+                        shift: ShiftInfo::NONE,
+                    };
+                    (cmd, tel)
+                }
+                Step::Done => {
+                    self.end_shift(m.t_s);
+                    self.paper
+                        .step(m, &Self::drive_demand(d.drive_torque_nm, None))
+                }
+            },
+            _ => {
+                let (cmd, tel) = self
+                    .paper
+                    .step(m, &Self::drive_demand(d.drive_torque_nm, Some(self.to)));
+                if self.paper.phase() == Phase::Drive {
+                    self.end_shift(m.t_s);
+                }
+                (cmd, tel)
+            }
+        }
+    }
+
+    fn end_shift(&mut self, t_s: f64) {
+        self.manager.shift_ended(t_s);
+        self.kind = ShiftKind::None;
+        self.kind_reason = KindReason::None;
+        self.decision = Decision::None;
+    }
+
+    fn start_interrupted(&mut self, m: &Measurement) {
+        self.int.start(m.t_s, self.paper.gear());
+        // The ramp-down's first sample: the sequencer computes it.
+    }
+}
+
+impl Controller for AutoShift {
+    fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
+        if !m.is_finite() || !d.drive_torque_nm.is_finite() {
+            // The paper's controller holds its last command and names the cause; the last
+            // command in force is ours, so answer with that.
+            let (_, mut tel) = self
+                .paper
+                .step(m, &Self::drive_demand(d.drive_torque_nm, None));
+            tel.phase = Phase::Safe;
+            return (self.last, tel);
+        }
+        let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
+        let in_shift = self.kind != ShiftKind::None;
+        let (cmd, mut tel) = if in_shift {
+            self.shift_step(m, d, a_v)
+        } else {
+            // The estimate starts once the acceleration estimate and the modelled motor torque
+            // have settled from the first command: five of the slower time constant.
+            let t0 = *self.t_first_s.get_or_insert(m.t_s);
+            let settled = m.t_s - t0 >= self.settle_s;
+            if settled && self.paper.phase() == Phase::Drive {
+                let motor = self.act.motor_nm(m.t_s);
+                self.manager
+                    .observe_drive(m.t_s, self.paper.gear(), motor, a_v);
+            }
+            let wish = self.manager.decide(
+                m.t_s,
+                self.paper.gear(),
+                m.omega_v_rad_s,
+                d.drive_torque_nm,
+                d.target_gear,
+            );
+            self.decision = wish.decision;
+            match wish.to {
+                None => self
+                    .paper
+                    .step(m, &Self::drive_demand(d.drive_torque_nm, None)),
+                Some(to) => {
+                    let (kind, why) = self.manager.kind(m.omega_v_rad_s, d.drive_torque_nm);
+                    self.kind = kind;
+                    self.kind_reason = why;
+                    self.to = to;
+                    if kind == ShiftKind::Interrupted {
+                        self.start_interrupted(m);
+                        self.shift_step(m, d, a_v)
+                    } else {
+                        let (cmd, tel) = self
+                            .paper
+                            .step(m, &Self::drive_demand(d.drive_torque_nm, Some(to)));
+                        if self.paper.phase() == Phase::Drive {
+                            // Refused (the telemetry's reason says why): wait a dwell time.
+                            self.end_shift(m.t_s);
+                            self.decision = Decision::Refused;
+                        }
+                        (cmd, tel)
+                    }
+                }
+            }
+        };
+        if self.started {
+            self.act
+                .command(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+        } else {
+            self.act.reset(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+            self.started = true;
+        }
+        self.last = cmd;
+        tel.shift = ShiftInfo {
+            kind: self.kind,
+            decision: self.decision,
+            kind_reason: self.kind_reason,
+            resistance_grade_percent: self.manager.resistance_grade_percent(),
+        };
+        (cmd, tel)
+    }
+}

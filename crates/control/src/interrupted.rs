@@ -1,0 +1,236 @@
+//! The interrupted shift: traction given up for a shift with almost no clutch friction.
+//!
+//! Xiang et al., section "Shift management": outside the uphill, low-speed case "we recommend
+//! to engage the upcoming gear after the ongoing gear was totally disengaged". The sequence:
+//!
+//! 1. `int-ramp-down`: the drive torque tracked in the off-going gear falls linearly from the
+//!    demand to zero over `ramp_s` (clutch still clamped; the paper's controller in drive
+//!    does the tracking);
+//! 2. `int-open`: the off-going clutch's capacity is commanded to zero and the motor to
+//!    `J_m R â_v`, the torque that leaves the still-stuck clutch carrying nothing; the phase
+//!    ends when the modelled capacity is below [`OPEN_NM`];
+//! 3. `int-sync`: no clutch carries torque, so the oncoming slip `s = w_m - R_on w_v` obeys
+//!    `s'' + s'/theta_m = u` with `T_m' = J_m R_on â_v + theta_m J_m u` (notes, section 3, with
+//!    `T_c = 0`). With `σ = sign(s_0) s` the motor runs at its bound toward `σ = 0` until
+//!    `σ + 2 theta_m σ' <= Ω0`, then follows the critically damped law
+//!    `u_σ = -(σ - Ω0)/(4 theta_m²)` with `Ω0 = Ω_e + 2 theta_m Γ_e`, which passes `σ = Ω_e` at
+//!    the rate `Γ_e` ([`ENGAGE_SLIP_RAD_S`], [`SYNC_RATE_RAD_S2`]);
+//! 4. `int-engage`: below `Ω_e` the oncoming clutch is brought to [`ENGAGE_FRACTION`] of its
+//!    clamp capacity while the motor keeps the same law, which drives the slip through zero at
+//!    `Γ_e`; the clutch locks with the motor carrying almost nothing, so the lock-up step is
+//!    `J_m R Γ_e`-sized, not the demand;
+//! 5. `int-ramp-up`: lock-up seen in the speeds, the oncoming gear's clutch is clamped and the
+//!    tracked drive torque rises linearly from zero to the demand over `ramp_s`.
+//!
+//! A watchdog ([`ENGAGE_WATCHDOG_S`]) clamps the oncoming clutch if the slip has not crossed
+//! zero in time.
+
+use crate::actuators::ActuatorModel;
+use crate::detect::lock_seen;
+use crate::estimate::RateEstimator;
+use crate::limits::MotorLimits;
+use crate::{Command, Gear, Measurement, Phase};
+use powershift_plant::MachineParams;
+
+/// Capacity below which the off-going clutch counts as open \[N·m\].
+pub const OPEN_NM: f64 = 5.0;
+/// Slip at which the oncoming clutch starts to engage, `Ω_e` \[rad/s\].
+pub const ENGAGE_SLIP_RAD_S: f64 = 3.0;
+/// Slip rate at which the synchronisation reaches `Ω_e`, `|Γ_e|` \[rad/s²\].
+pub const SYNC_RATE_RAD_S2: f64 = 20.0;
+/// Oncoming capacity during engagement, as a fraction of the clamp capacity \[-\].
+pub const ENGAGE_FRACTION: f64 = 0.05;
+/// Fraction of the motor's torque bound the synchronisation uses \[-\].
+pub const SYNC_TORQUE_FRACTION: f64 = 0.9;
+/// Longest engagement before the oncoming clutch is clamped regardless \[s\].
+pub const ENGAGE_WATCHDOG_S: f64 = 1.0;
+/// Default torque ramp time \[s\].
+pub const DEFAULT_RAMP_S: f64 = 0.2;
+/// Time constant of the slip-rate estimate \[s\].
+pub const SLIP_RATE_FILTER_S: f64 = 0.01;
+
+/// What the interrupted shift asks for at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Step {
+    /// Drive in `gear` tracking `tracked_nm` (the ramps): the caller's drive controller does it.
+    Drive {
+        /// The gear whose clutch is clamped.
+        gear: Gear,
+        /// The drive torque to track \[N·m\].
+        tracked_nm: f64,
+    },
+    /// This command, from the shift itself (open, sync, engage).
+    Own(Command),
+    /// The shift is over: drive on in the oncoming gear.
+    Done,
+}
+
+/// An interrupted shift in progress (or none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interrupted {
+    ratio: [f64; 2],
+    j_m: f64,
+    theta_m: f64,
+    clamp_nm: f64,
+    limits: MotorLimits,
+    period_s: f64,
+    ramp_s: f64,
+    phase: Phase,
+    from: Gear,
+    t_phase_s: f64,
+    /// Sign of the oncoming slip at the start of the synchronisation.
+    sign: f64,
+    fast: bool,
+    slip_rate: RateEstimator,
+    last_slip_rad_s: f64,
+    /// The gear has been handed over (the oncoming clutch locked).
+    engaged: bool,
+}
+
+impl Interrupted {
+    /// An idle sequencer for machine `p` at `period_s`, with torque ramps of `ramp_s`.
+    pub fn new(p: &MachineParams, period_s: f64, ramp_s: f64) -> Self {
+        Self {
+            ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
+            j_m: p.j_m_kg_m2,
+            theta_m: p.theta_m_s,
+            clamp_nm: p.clutch_capacity_max_nm,
+            limits: MotorLimits::of(p),
+            period_s,
+            ramp_s,
+            phase: Phase::Drive,
+            from: Gear::First,
+            t_phase_s: 0.0,
+            sign: 1.0,
+            fast: true,
+            slip_rate: RateEstimator::new(SLIP_RATE_FILTER_S),
+            last_slip_rad_s: 0.0,
+            engaged: false,
+        }
+    }
+
+    /// Whether a shift is in progress.
+    pub fn active(&self) -> bool {
+        self.phase != Phase::Drive
+    }
+
+    /// Present phase ([`Phase::Drive`] when idle).
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The gear whose clutch carries the drive: the off-going one until lock-up.
+    pub fn gear(&self) -> Gear {
+        if self.engaged {
+            self.from.other()
+        } else {
+            self.from
+        }
+    }
+
+    /// Starts a shift out of `from` at `t_s`.
+    pub fn start(&mut self, t_s: f64, from: Gear) {
+        self.from = from;
+        self.phase = Phase::InterruptRampDown;
+        self.t_phase_s = t_s;
+        self.engaged = false;
+        self.fast = true;
+        self.slip_rate = RateEstimator::new(SLIP_RATE_FILTER_S);
+    }
+
+    fn enter(&mut self, p: Phase, t_s: f64) {
+        self.phase = p;
+        self.t_phase_s = t_s;
+    }
+
+    /// One sample: measurement `m`, demand `demand_nm`, the actuators as modelled, the
+    /// estimated wheel acceleration.
+    pub fn step(
+        &mut self,
+        m: &Measurement,
+        demand_nm: f64,
+        act: &ActuatorModel,
+        accel_v_rad_s2: f64,
+    ) -> Step {
+        let on = self.from.other();
+        let r_on = self.ratio[on.index()];
+        let s_on = m.omega_m_rad_s - r_on * m.omega_v_rad_s;
+        let rate = self.slip_rate.update(m.t_s, s_on);
+        let elapsed = m.t_s - self.t_phase_s;
+        // Transitions, on this sample.
+        match self.phase {
+            Phase::InterruptRampDown if elapsed + self.period_s >= self.ramp_s => {
+                self.enter(Phase::InterruptOpen, m.t_s)
+            }
+            Phase::InterruptOpen if act.capacity_nm(self.from.index(), m.t_s) <= OPEN_NM => {
+                self.sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
+                self.fast = true;
+                self.enter(Phase::InterruptSync, m.t_s);
+            }
+            Phase::InterruptSync if self.sign * s_on <= ENGAGE_SLIP_RAD_S => {
+                self.enter(Phase::InterruptEngage, m.t_s)
+            }
+            Phase::InterruptEngage
+                if lock_seen(s_on, self.last_slip_rad_s, self.period_s * SYNC_RATE_RAD_S2)
+                    || elapsed >= ENGAGE_WATCHDOG_S =>
+            {
+                self.engaged = true;
+                self.enter(Phase::InterruptRampUp, m.t_s);
+            }
+            Phase::InterruptRampUp if elapsed >= self.ramp_s => {
+                self.phase = Phase::Drive;
+                self.last_slip_rad_s = s_on;
+                return Step::Done;
+            }
+            _ => {}
+        }
+        self.last_slip_rad_s = s_on;
+        let elapsed = m.t_s - self.t_phase_s;
+        match self.phase {
+            Phase::InterruptRampDown => Step::Drive {
+                gear: self.from,
+                tracked_nm: demand_nm * (1.0 - (elapsed + self.period_s) / self.ramp_s).max(0.0),
+            },
+            Phase::InterruptOpen => Step::Own(Command {
+                motor_torque_nm: self
+                    .bounded(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
+                capacity_nm: [0.0; 2],
+            }),
+            Phase::InterruptSync | Phase::InterruptEngage => {
+                let omega0 = ENGAGE_SLIP_RAD_S - 2.0 * self.theta_m * SYNC_RATE_RAD_S2;
+                let sigma = self.sign * s_on;
+                let sigma_rate = self.sign * rate;
+                if self.fast && sigma + 2.0 * self.theta_m * sigma_rate <= omega0 {
+                    self.fast = false;
+                }
+                let feed = self.j_m * r_on * accel_v_rad_s2;
+                let motor = if self.fast {
+                    feed - self.sign
+                        * SYNC_TORQUE_FRACTION
+                        * self.limits.torque_max_at(m.omega_m_rad_s)
+                } else {
+                    let u = -(sigma - omega0) / (4.0 * self.theta_m * self.theta_m);
+                    feed + self.sign * self.theta_m * self.j_m * u
+                };
+                let mut caps = [0.0; 2];
+                if self.phase == Phase::InterruptEngage {
+                    caps[on.index()] = ENGAGE_FRACTION * self.clamp_nm;
+                }
+                Step::Own(Command {
+                    motor_torque_nm: self.bounded(m, motor),
+                    capacity_nm: caps,
+                })
+            }
+            Phase::InterruptRampUp => Step::Drive {
+                gear: on,
+                tracked_nm: demand_nm * ((elapsed + self.period_s) / self.ramp_s).min(1.0),
+            },
+            _ => Step::Done,
+        }
+    }
+
+    fn bounded(&self, m: &Measurement, motor_nm: f64) -> f64 {
+        let t = self.limits.torque_max_at(m.omega_m_rad_s);
+        motor_nm.clamp(-t, t)
+    }
+}

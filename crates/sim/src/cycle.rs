@@ -1,0 +1,386 @@
+//! Work cycles: the inputs that vary along a run (demand or driver, grade) and the figures of a
+//! whole cycle.
+//!
+//! ## Inputs
+//!
+//! Without a driver the demand is the scenario's table against time. With `[driver]` the PI
+//! driver model ([`powershift_control::driver`]) reads the measured output speed (the same
+//! reading the transmission controller gets at that sample; at `t = 0` the start speed) and the
+//! target speed at that time or distance, and its anti-windup sees the drive torque the
+//! controller tracked at the sample before. A grade table sets the road for the period after
+//! each sample, at the distance driven so far.
+//!
+//! ## Cycle figures (`summary.json`, `"cycle"`)
+//!
+//! A shift is the span of samples whose telemetry names a shift kind. For each:
+//!
+//! * `traction_interruption_s`: the time within it during which the delivered drive torque is
+//!   below half the demand (`T_d < T_d*/2` for `T_d* > 0`; `T_d > T_d*/2` for `T_d* < 0`);
+//! * `lost_impulse_nms`: `∫ (T_d* - T_d) dt` over it (trapezoidal), the definition;
+//! * `friction_energy_j`: the clutch heat over it; `min_speed_m_s`: the lowest speed in it,
+//!   negative if the machine rolled back.
+//!
+//! Over the run: shifts counted by kind and direction, friction per clutch, motor work
+//! (`∫ T_m w_m dt`), `tracking_rms_rel` (RMS of `T_d - T_d*` over the mean `|T_d*|`, every
+//! sample), the refusals with their reasons, and `tie_up_moving_samples`: samples with both
+//! clutches stuck while the machine moves faster than [`TIE_UP_SPEED_M_S`].
+
+use crate::metrics::EnergyBooks;
+use crate::recorder::TraceRow;
+use crate::run::SimError;
+use crate::scenario::{Profile, Scenario};
+use powershift_control::driver::SpeedDriver;
+use powershift_control::{Demand, Measurement};
+use powershift_plant::Road;
+use serde::Serialize;
+
+/// Speed above which both clutches stuck count as a tie-up \[m/s\].
+pub const TIE_UP_SPEED_M_S: f64 = 0.01;
+
+/// The inputs of a run that vary along it.
+#[derive(Debug, Clone)]
+pub struct Inputs {
+    driver: Option<(SpeedDriver, Profile)>,
+    grade: Option<Profile>,
+    rolling: f64,
+    radius_m: f64,
+    /// The driver's present target speed \[m/s\].
+    pub target_m_s: Option<f64>,
+    started: bool,
+}
+
+impl Inputs {
+    /// The inputs of `sc`.
+    pub fn new(sc: &Scenario) -> Result<Self, SimError> {
+        let driver = match &sc.driver {
+            None => None,
+            Some(d) => {
+                let mut dr = d
+                    .config
+                    .build()
+                    .map_err(|e| SimError::Controller(format!("driver: {e}")))?;
+                let target = d.target_speed.value(0.0, 0.0);
+                dr.preset(sc.demand.value(0.0), target, sc.start_speed_m_s);
+                Some((dr, d.target_speed.clone()))
+            }
+        };
+        Ok(Self {
+            driver,
+            grade: sc.grade_profile.clone(),
+            rolling: sc.road.rolling_resistance,
+            radius_m: sc.machine.wheel_radius_m,
+            target_m_s: None,
+            started: false,
+        })
+    }
+
+    /// The demand at `t = 0`, from the start speed.
+    pub fn first(&mut self, sc: &Scenario) -> Demand {
+        let m = Measurement {
+            t_s: 0.0,
+            omega_m_rad_s: 0.0,
+            omega_v_rad_s: sc.start_speed_m_s / self.radius_m,
+        };
+        self.demand(sc, &m, sc.demand.value(0.0), 0.0)
+    }
+
+    /// The demand at the sample of `m`, with `tracked_nm` the torque the controller tracked
+    /// at the sample before and `x_m` the distance so far.
+    pub fn demand(&mut self, sc: &Scenario, m: &Measurement, tracked_nm: f64, x_m: f64) -> Demand {
+        let t = m.t_s;
+        let target_gear = sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear);
+        let drive_torque_nm = match self.driver.as_mut() {
+            None => sc.demand.value(t),
+            Some((dr, target)) => {
+                let v_star = target.value(t, x_m);
+                self.target_m_s = Some(v_star);
+                let tracked = self.started.then_some(tracked_nm);
+                self.started = true;
+                dr.step(t, v_star, m.omega_v_rad_s * self.radius_m, tracked)
+            }
+        };
+        Demand {
+            drive_torque_nm,
+            target_gear,
+        }
+    }
+
+    /// The road for the period after time `t_s` at distance `x_m`, if the grade varies.
+    pub fn road(&self, t_s: f64, x_m: f64) -> Option<Road> {
+        self.grade.as_ref().map(|g| Road {
+            grade_percent: g.value(t_s, x_m),
+            rolling_resistance: self.rolling,
+        })
+    }
+}
+
+/// Shifts counted by kind and direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct ShiftCounts {
+    /// All shifts that changed gear.
+    pub total: u32,
+    /// Power upshifts.
+    pub power_upshifts: u32,
+    /// Power downshifts.
+    pub power_downshifts: u32,
+    /// Interrupted upshifts.
+    pub interrupted_upshifts: u32,
+    /// Interrupted downshifts.
+    pub interrupted_downshifts: u32,
+    /// Shifts that ended in the gear they started in (aborted).
+    pub aborted: u32,
+}
+
+/// One shift of a cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShiftRecord {
+    /// First sample of the shift \[s\].
+    pub start_s: f64,
+    /// First sample back in drive \[s\].
+    pub end_s: f64,
+    /// `end_s - start_s` \[s\].
+    pub duration_s: f64,
+    /// Gear before.
+    pub from_gear: u8,
+    /// Gear after.
+    pub to_gear: u8,
+    /// `upshift`, `downshift`, or `aborted`.
+    pub direction: &'static str,
+    /// `power` or `interrupted`.
+    pub kind: &'static str,
+    /// Why the manager shifted.
+    pub decision: &'static str,
+    /// Why this kind.
+    pub kind_reason: &'static str,
+    /// Speed at the start \[m/s\].
+    pub speed_m_s: f64,
+    /// Road grade at the start \[%\].
+    pub grade_percent: f64,
+    /// The controller's resistance estimate at the start \[%\].
+    pub resistance_grade_est_percent: f64,
+    /// Demand at the start \[N·m\].
+    pub demand_nm: f64,
+    /// Clutch heat over the shift \[J\].
+    pub friction_energy_j: f64,
+    /// Time with less than half the demanded drive torque \[s\].
+    pub traction_interruption_s: f64,
+    /// `∫ (T_d* - T_d) dt` \[N·m·s\].
+    pub lost_impulse_nms: f64,
+    /// Lowest speed during the shift \[m/s\].
+    pub min_speed_m_s: f64,
+}
+
+/// One refusal reason and how often the manager met it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Refusal {
+    /// The controller's reason.
+    pub reason: &'static str,
+    /// Refusals.
+    pub count: u32,
+    /// First one \[s\].
+    pub first_t_s: f64,
+}
+
+/// Figures of a whole cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleMetrics {
+    /// Shift counts.
+    pub shifts: ShiftCounts,
+    /// Every shift, in order.
+    pub shift_log: Vec<ShiftRecord>,
+    /// Clutch 1 heat \[J\].
+    pub clutch1_friction_j: f64,
+    /// Clutch 2 heat \[J\].
+    pub clutch2_friction_j: f64,
+    /// Motor work `∫ T_m w_m dt` \[J\].
+    pub motor_energy_j: f64,
+    /// Traction interruption over all shifts \[s\].
+    pub traction_interruption_s: f64,
+    /// Lost impulse over all shifts \[N·m·s\].
+    pub lost_impulse_nms: f64,
+    /// RMS of `T_d - T_d*` over the run \[N·m\].
+    pub tracking_rms_nm: f64,
+    /// `tracking_rms_nm` over the mean `|T_d*|` \[-\].
+    pub tracking_rms_rel: f64,
+    /// Refused shift requests by reason.
+    pub refusals: Vec<Refusal>,
+    /// Samples with both clutches stuck while moving.
+    pub tie_up_moving_samples: u32,
+    /// Distance driven \[m\].
+    pub distance_m: f64,
+    /// Lowest and highest speed \[m/s\].
+    pub speed_range_m_s: [f64; 2],
+}
+
+/// Gathers [`CycleMetrics`] sample by sample.
+#[derive(Debug, Clone)]
+pub struct CycleTracker {
+    open: Option<ShiftRecord>,
+    friction_at_start_j: f64,
+    last: Option<TraceRow>,
+    gear: u8,
+    m: CycleMetrics,
+    sum_sq: f64,
+    sum_abs: f64,
+    samples: u64,
+}
+
+impl CycleTracker {
+    /// A tracker for a run starting in `gear`.
+    pub fn new(gear: u8) -> Self {
+        Self {
+            open: None,
+            friction_at_start_j: 0.0,
+            last: None,
+            gear,
+            m: CycleMetrics {
+                shifts: ShiftCounts::default(),
+                shift_log: Vec::new(),
+                clutch1_friction_j: 0.0,
+                clutch2_friction_j: 0.0,
+                motor_energy_j: 0.0,
+                traction_interruption_s: 0.0,
+                lost_impulse_nms: 0.0,
+                tracking_rms_nm: 0.0,
+                tracking_rms_rel: 0.0,
+                refusals: Vec::new(),
+                tie_up_moving_samples: 0,
+                distance_m: 0.0,
+                speed_range_m_s: [f64::INFINITY, f64::NEG_INFINITY],
+            },
+            sum_sq: 0.0,
+            sum_abs: 0.0,
+            samples: 0,
+        }
+    }
+
+    /// Takes one sample.
+    pub fn observe(&mut self, row: &TraceRow) {
+        let e = row.drive_torque_nm - row.drive_torque_demand_nm;
+        self.sum_sq += e * e;
+        self.sum_abs += row.drive_torque_demand_nm.abs();
+        self.samples += 1;
+        let v = row.vehicle_speed_m_s;
+        self.m.speed_range_m_s = [
+            self.m.speed_range_m_s[0].min(v),
+            self.m.speed_range_m_s[1].max(v),
+        ];
+        if row.locked[0] && row.locked[1] && v.abs() > TIE_UP_SPEED_M_S {
+            self.m.tie_up_moving_samples += 1;
+        }
+        if row.decision == powershift_control::Decision::Refused.name() {
+            match self.m.refusals.iter_mut().find(|r| r.reason == row.reason) {
+                Some(r) => r.count += 1,
+                None => self.m.refusals.push(Refusal {
+                    reason: row.reason,
+                    count: 1,
+                    first_t_s: row.t_s,
+                }),
+            }
+        }
+        let in_shift = !row.shift_kind.is_empty();
+        match (&mut self.open, in_shift) {
+            (None, true) => {
+                self.friction_at_start_j = self.last.map_or(0.0, |l| l.friction_energy_j);
+                self.open = Some(ShiftRecord {
+                    start_s: row.t_s,
+                    end_s: row.t_s,
+                    duration_s: 0.0,
+                    from_gear: self.gear,
+                    to_gear: self.gear,
+                    direction: "",
+                    kind: row.shift_kind,
+                    decision: row.decision,
+                    kind_reason: row.kind_reason,
+                    speed_m_s: v,
+                    grade_percent: row.grade_percent,
+                    resistance_grade_est_percent: row.resistance_grade_est_percent,
+                    demand_nm: row.drive_torque_demand_nm,
+                    friction_energy_j: 0.0,
+                    traction_interruption_s: 0.0,
+                    lost_impulse_nms: 0.0,
+                    min_speed_m_s: v,
+                });
+            }
+            (Some(rec), _) => {
+                if let Some(last) = &self.last {
+                    let dt = row.t_s - last.t_s;
+                    let lost = |r: &TraceRow| r.drive_torque_demand_nm - r.drive_torque_nm;
+                    rec.lost_impulse_nms += 0.5 * (lost(last) + lost(row)) * dt;
+                    let d = row.drive_torque_demand_nm;
+                    let t = row.drive_torque_nm;
+                    if (d > 0.0 && t < 0.5 * d) || (d < 0.0 && t > 0.5 * d) {
+                        rec.traction_interruption_s += dt;
+                    }
+                }
+                rec.min_speed_m_s = rec.min_speed_m_s.min(v);
+                if !in_shift {
+                    rec.end_s = row.t_s;
+                    rec.duration_s = row.t_s - rec.start_s;
+                    rec.to_gear = row.gear;
+                    rec.friction_energy_j = row.friction_energy_j - self.friction_at_start_j;
+                    self.close();
+                }
+            }
+            (None, false) => {}
+        }
+        if self.open.is_none() {
+            self.gear = row.gear;
+        }
+        self.last = Some(*row);
+    }
+
+    fn close(&mut self) {
+        let Some(mut rec) = self.open.take() else {
+            return;
+        };
+        let c = &mut self.m.shifts;
+        let power = rec.kind == powershift_control::ShiftKind::Power.name();
+        rec.direction = match rec.to_gear.cmp(&rec.from_gear) {
+            std::cmp::Ordering::Greater => "upshift",
+            std::cmp::Ordering::Less => "downshift",
+            std::cmp::Ordering::Equal => "aborted",
+        };
+        match (rec.direction, power) {
+            ("upshift", true) => c.power_upshifts += 1,
+            ("upshift", false) => c.interrupted_upshifts += 1,
+            ("downshift", true) => c.power_downshifts += 1,
+            ("downshift", false) => c.interrupted_downshifts += 1,
+            _ => c.aborted += 1,
+        }
+        if rec.direction != "aborted" {
+            c.total += 1;
+        }
+        self.m.traction_interruption_s += rec.traction_interruption_s;
+        self.m.lost_impulse_nms += rec.lost_impulse_nms;
+        self.m.shift_log.push(rec);
+    }
+
+    /// Closes the figures with the run's energy books; a shift still open at the end is
+    /// logged as it stands.
+    pub fn finish(mut self, books: &EnergyBooks) -> CycleMetrics {
+        if let (Some(rec), Some(last)) = (self.open.as_mut(), self.last) {
+            rec.end_s = last.t_s;
+            rec.duration_s = last.t_s - rec.start_s;
+            rec.to_gear = last.gear;
+            rec.friction_energy_j = last.friction_energy_j - self.friction_at_start_j;
+            self.close();
+        }
+        let n = self.samples.max(1) as f64;
+        self.m.tracking_rms_nm = (self.sum_sq / n).sqrt();
+        let mean = self.sum_abs / n;
+        self.m.tracking_rms_rel = if mean > 0.0 {
+            self.m.tracking_rms_nm / mean
+        } else {
+            0.0
+        };
+        self.m.clutch1_friction_j = books.clutch1_friction_j;
+        self.m.clutch2_friction_j = books.clutch2_friction_j;
+        self.m.motor_energy_j = books.motor_work_j;
+        self.m.distance_m = self.last.map_or(0.0, |l| l.distance_m);
+        if self.samples == 0 {
+            self.m.speed_range_m_s = [0.0, 0.0];
+        }
+        self.m
+    }
+}
