@@ -251,6 +251,9 @@ fn dispatch(cli: Cli) -> Result<()> {
                     powershift_report::SVG_FILE,
                     powershift_report::PNG_FILE,
                     powershift_report::PLOT_CSV_FILE,
+                    powershift_report::cycle::SVG_FILE,
+                    powershift_report::cycle::PNG_FILE,
+                    powershift_report::cycle::CSV_FILE,
                 ] {
                     let _ = std::fs::remove_file(dir.join(f));
                 }
@@ -262,6 +265,15 @@ fn dispatch(cli: Cli) -> Result<()> {
                     "        {} (the data the figure plots)",
                     dir.join(powershift_report::PLOT_CSV_FILE).display()
                 );
+                let cycle = dir.join(powershift_report::cycle::SVG_FILE);
+                if cycle.exists() {
+                    println!(
+                        "        {}, {} and {} (gear and shifts over the cycle)",
+                        cycle.display(),
+                        dir.join(powershift_report::cycle::PNG_FILE).display(),
+                        dir.join(powershift_report::cycle::CSV_FILE).display()
+                    );
+                }
             }
             Ok(())
         }
@@ -439,6 +451,43 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         r.energy.throughput_j / 1e3,
         r.energy.motor_work_j / 1e3
     );
+    if let Some(c) = &r.cycle {
+        let s = &c.shifts;
+        println!(
+            "  cycle: {} shifts (power up {}, down {}; interrupted up {}, down {}; aborted {}), {:.1} m; traction interrupted {:.2} s, lost impulse {:.0} N m s; tracking RMS {:.1} % of the demand, {:.1} % of what the gear could deliver; refused {}",
+            s.total,
+            s.power_upshifts,
+            s.power_downshifts,
+            s.interrupted_upshifts,
+            s.interrupted_downshifts,
+            s.aborted,
+            c.distance_m,
+            c.traction_interruption_s,
+            c.lost_impulse_nms,
+            100.0 * c.tracking_rms_rel,
+            100.0 * c.tracking_rms_tracked_rel,
+            c.refusals.iter().map(|r| r.count).sum::<u32>()
+        );
+        for x in &c.shift_log {
+            println!(
+                "    {:>8.3} s at {:>6.1} m, {:.2} m/s, grade {:.1} % (estimated {:.1} %): {} {} {} -> {} ({}; {}), {:.2} s, {:.0} J, traction interrupted {:.2} s",
+                x.start_s,
+                x.distance_m,
+                x.speed_m_s,
+                x.grade_percent,
+                x.resistance_grade_est_percent,
+                x.kind,
+                x.direction,
+                x.from_gear,
+                x.to_gear,
+                x.decision,
+                x.kind_reason,
+                x.duration_s,
+                x.friction_energy_j,
+                x.traction_interruption_s
+            );
+        }
+    }
     if let Some(m) = &r.shift {
         match m.lockup_s {
             Some(t) => println!(

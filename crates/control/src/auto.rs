@@ -74,6 +74,10 @@ impl AutoConfig {
             last: Command::default(),
             started: false,
             t_first_s: None,
+            ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
+            eta: p.eta,
+            j_m: p.j_m_kg_m2,
+            limits: crate::limits::MotorLimits::of(p),
             settle_s: 5.0 * p.theta_m_s.max(crate::paper::constants::ACCEL_FILTER_TAU_S),
         })
     }
@@ -95,6 +99,10 @@ pub struct AutoShift {
     last: Command,
     started: bool,
     t_first_s: Option<f64>,
+    ratio: [f64; 2],
+    eta: f64,
+    j_m: f64,
+    limits: crate::limits::MotorLimits,
     settle_s: f64,
 }
 
@@ -156,6 +164,30 @@ impl AutoShift {
         }
     }
 
+    /// In drive the paper's controller reports the demand as tracked and lets its motor
+    /// command saturate; report instead what the engaged gear can deliver, so that a driver's
+    /// anti-windup sees the limit: with the clutch stuck `T_d = K (T_m - J_m R â_v)`, `K` the
+    /// flow-dependent gain ([`crate::limits::wheel_gain`]), and
+    /// `|T_m|` is bounded by the torque and power limits at the measured speed.
+    fn bound_tracked(&self, m: &Measurement, a_v: f64, tel: &mut Telemetry) {
+        if tel.phase != Phase::Drive {
+            return;
+        }
+        let r = self.ratio[tel.gear.index()];
+        let t_max = self.limits.torque_max_at(m.omega_m_rad_s);
+        let inertia = self.j_m * r * a_v;
+        let w = m.omega_v_rad_s;
+        let hi = crate::limits::wheel_gain(self.eta, r, 1.0, w) * (t_max - inertia);
+        let lo = crate::limits::wheel_gain(self.eta, r, -1.0, w) * (-t_max - inertia);
+        let t = tel.demand_tracked_nm;
+        if t > hi || t < lo {
+            tel.demand_tracked_nm = t.clamp(lo.min(hi), hi.max(lo));
+            if tel.reason == Reason::None {
+                tel.reason = Reason::DemandBoundedByMotor;
+            }
+        }
+    }
+
     fn end_shift(&mut self, t_s: f64) {
         self.manager.shift_ended(t_s);
         self.kind = ShiftKind::None;
@@ -192,7 +224,7 @@ impl Controller for AutoShift {
             if settled && self.paper.phase() == Phase::Drive {
                 let motor = self.act.motor_nm(m.t_s);
                 self.manager
-                    .observe_drive(m.t_s, self.paper.gear(), motor, a_v);
+                    .observe_drive(m.t_s, self.paper.gear(), motor, a_v, m.omega_v_rad_s);
             }
             let wish = self.manager.decide(
                 m.t_s,
@@ -203,9 +235,13 @@ impl Controller for AutoShift {
             );
             self.decision = wish.decision;
             match wish.to {
-                None => self
-                    .paper
-                    .step(m, &Self::drive_demand(d.drive_torque_nm, None)),
+                None => {
+                    let (cmd, mut tel) = self
+                        .paper
+                        .step(m, &Self::drive_demand(d.drive_torque_nm, None));
+                    self.bound_tracked(m, a_v, &mut tel);
+                    (cmd, tel)
+                }
                 Some(to) => {
                     let (kind, why) = self.manager.kind(m.omega_v_rad_s, d.drive_torque_nm);
                     self.kind = kind;

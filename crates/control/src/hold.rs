@@ -5,7 +5,10 @@
 //! `T_d = eta R_k (T_m - J_m R_k dw_v)` (paper eq. cp4_tc1_desired times `eta i_f i_k`), so the
 //! motor command is
 //!
-//! `T_m' = T_d* / (eta R_k) + J_m R_k â_v`,
+//! `T_m' = T_d* / (eta R_k) + J_m R_k â_v`
+//!
+//! (`eta R_k` becomes `R_k / eta` when the demand brakes the moving machine: the power then
+//! flows back through the final drive, [`crate::limits::wheel_gain`]),
 //!
 //! where `â_v` is the controller's own estimate of the wheel acceleration from the output
 //! speed sensor ([`crate::estimate::RateEstimator`]), bounded to the motor torque limit. It
@@ -37,7 +40,7 @@ impl HoldConfig {
         Ok(HoldGear {
             gear: self.gear,
             ratio: r,
-            inv_gain: 1.0 / (self.model.eta * r),
+            eta: self.model.eta,
             j_m: if self.inertia_compensation {
                 self.model.j_m_kg_m2
             } else {
@@ -56,7 +59,7 @@ impl HoldConfig {
 pub struct HoldGear {
     gear: Gear,
     ratio: f64,
-    inv_gain: f64,
+    eta: f64,
     j_m: f64,
     t_max: f64,
     c_clamp: f64,
@@ -86,7 +89,9 @@ impl Controller for HoldGear {
         if d.target_gear.is_some_and(|g| g != self.gear) {
             tel.reason = Reason::ShiftNotSupported;
         }
-        let t_m = d.drive_torque_nm * self.inv_gain + self.j_m * self.ratio * a_v;
+        let gain =
+            crate::limits::wheel_gain(self.eta, self.ratio, d.drive_torque_nm, m.omega_v_rad_s);
+        let t_m = d.drive_torque_nm / gain + self.j_m * self.ratio * a_v;
         let mut cmd = Command {
             motor_torque_nm: t_m.clamp(-self.t_max, self.t_max),
             capacity_nm: [0.0; 2],

@@ -13,14 +13,17 @@
 //!    `s'' + s'/theta_m = u` with `T_m' = J_m R_on â_v + theta_m J_m u` (notes, section 3, with
 //!    `T_c = 0`). With `σ = sign(s_0) s` the motor runs at its bound toward `σ = 0` until
 //!    `σ + 2 theta_m σ' <= Ω0`, then follows the critically damped law
-//!    `u_σ = -(σ - Ω0)/(4 theta_m²)` with `Ω0 = Ω_e + 2 theta_m Γ_e`, which passes `σ = Ω_e` at
-//!    the rate `Γ_e` ([`ENGAGE_SLIP_RAD_S`], [`SYNC_RATE_RAD_S2`]);
+//!    `u_σ = -(σ - Ω0)/(4 theta_m²)` with `Ω0 = Ω_e + 2 theta_m Γ_s`, which passes `σ = Ω_e` at
+//!    the rate `Γ_s` ([`ENGAGE_SLIP_RAD_S`], [`SYNC_RATE_RAD_S2`]);
 //! 4. `int-engage`: below `Ω_e` the oncoming clutch is brought to [`ENGAGE_FRACTION`] of its
-//!    clamp capacity while the motor keeps the same law, which drives the slip through zero at
-//!    `Γ_e`; the clutch locks with the motor carrying almost nothing, so the lock-up step is
-//!    `J_m R Γ_e`-sized, not the demand;
+//!    clamp capacity, and the motor holds the slip rate at `Γ_e` ([`ENGAGE_RATE_RAD_S2`]; the
+//!    paper's forced phase, `u_σ = Γ_e / theta_m`), with the clutch's torque `T_c = c sign(s)`
+//!    and its rate paid for (`T_m' = T_c + J_m R â_v + theta_m (J_m u + T_c')`), which drives
+//!    the slip through zero at `Γ_e`; the clutch locks with the motor carrying
+//!    almost nothing, so the lock-up step is eq. TorqueDrop at `Γ_e`, not the demand;
 //! 5. `int-ramp-up`: lock-up seen in the speeds, the oncoming gear's clutch is clamped and the
-//!    tracked drive torque rises linearly from zero to the demand over `ramp_s`.
+//!    tracked drive torque goes linearly over `ramp_s` from what the engaging clutch delivered
+//!    just before lock-up (`c K sign(s)`, [`crate::limits::wheel_gain`]) to the demand.
 //!
 //! A watchdog ([`ENGAGE_WATCHDOG_S`]) clamps the oncoming clutch if the slip has not crossed
 //! zero in time.
@@ -35,9 +38,12 @@ use powershift_plant::MachineParams;
 /// Capacity below which the off-going clutch counts as open \[N·m\].
 pub const OPEN_NM: f64 = 5.0;
 /// Slip at which the oncoming clutch starts to engage, `Ω_e` \[rad/s\].
-pub const ENGAGE_SLIP_RAD_S: f64 = 3.0;
-/// Slip rate at which the synchronisation reaches `Ω_e`, `|Γ_e|` \[rad/s²\].
-pub const SYNC_RATE_RAD_S2: f64 = 20.0;
+pub const ENGAGE_SLIP_RAD_S: f64 = 10.0;
+/// Slip rate at which the synchronisation reaches `Ω_e`, `|Γ_s|` \[rad/s²\].
+pub const SYNC_RATE_RAD_S2: f64 = 60.0;
+/// Slip rate held through zero slip while the oncoming clutch engages, `|Γ_e|` \[rad/s²\]:
+/// the lock-up step is eq. TorqueDrop at this rate.
+pub const ENGAGE_RATE_RAD_S2: f64 = 20.0;
 /// Oncoming capacity during engagement, as a fraction of the clamp capacity \[-\].
 pub const ENGAGE_FRACTION: f64 = 0.05;
 /// Fraction of the motor's torque bound the synchronisation uses \[-\].
@@ -85,6 +91,12 @@ pub struct Interrupted {
     last_slip_rad_s: f64,
     /// The gear has been handed over (the oncoming clutch locked).
     engaged: bool,
+    eta: f64,
+    j_v: f64,
+    /// Estimated wheel acceleration when the engagement started \[rad/s²\].
+    accel_at_engage: f64,
+    /// Drive torque at the start of the ramp up \[N·m\].
+    ramp_from_nm: f64,
 }
 
 impl Interrupted {
@@ -106,6 +118,10 @@ impl Interrupted {
             slip_rate: RateEstimator::new(SLIP_RATE_FILTER_S),
             last_slip_rad_s: 0.0,
             engaged: false,
+            eta: p.eta,
+            j_v: p.j_v_kg_m2(),
+            accel_at_engage: 0.0,
+            ramp_from_nm: 0.0,
         }
     }
 
@@ -168,13 +184,23 @@ impl Interrupted {
                 self.enter(Phase::InterruptSync, m.t_s);
             }
             Phase::InterruptSync if self.sign * s_on <= ENGAGE_SLIP_RAD_S => {
+                self.accel_at_engage = accel_v_rad_s2;
                 self.enter(Phase::InterruptEngage, m.t_s)
             }
             Phase::InterruptEngage
-                if lock_seen(s_on, self.last_slip_rad_s, self.period_s * SYNC_RATE_RAD_S2)
-                    || elapsed >= ENGAGE_WATCHDOG_S =>
+                if lock_seen(
+                    s_on,
+                    self.last_slip_rad_s,
+                    self.period_s * ENGAGE_RATE_RAD_S2,
+                ) || elapsed >= ENGAGE_WATCHDOG_S =>
             {
                 self.engaged = true;
+                // The ramp up starts from the drive torque the engaging clutch delivered just
+                // before it locked, `c K sign(s)`, so that it adds no step of its own.
+                let c = act.capacity_nm(on.index(), m.t_s);
+                let t_c = if self.last_slip_rad_s >= 0.0 { c } else { -c };
+                self.ramp_from_nm =
+                    t_c * crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
                 self.enter(Phase::InterruptRampUp, m.t_s);
             }
             Phase::InterruptRampUp if elapsed >= self.ramp_s => {
@@ -203,28 +229,55 @@ impl Interrupted {
                 if self.fast && sigma + 2.0 * self.theta_m * sigma_rate <= omega0 {
                     self.fast = false;
                 }
-                let feed = self.j_m * r_on * accel_v_rad_s2;
+                let mut caps = [0.0; 2];
+                if self.phase == Phase::InterruptEngage {
+                    caps[on.index()] = ENGAGE_FRACTION * self.clamp_nm;
+                }
+                // The engaging clutch transmits its capacity against the slip, `T_c = c sign(s)`;
+                // the motor pays for it and its rate (eq. ddws with `T_c`), so that the slip
+                // keeps its designed rate into lock-up.
+                let c_sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
+                let t_c = c_sign * act.capacity_nm(on.index(), m.t_s);
+                let t_c_rate = c_sign * act.capacity_rate(on.index(), m.t_s, caps[on.index()]);
+                // The clutch also pushes the vehicle, `J_v Δdw_v = K T_c`, faster than the
+                // acceleration estimate follows: while it engages, the clutch output's
+                // acceleration and jerk come from the acceleration before the engagement and
+                // the modelled clutch torque (eq. ddws keeps `w_p''`).
+                let (w_p_dot, w_p_ddot) = if self.phase == Phase::InterruptEngage {
+                    let k = crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
+                    (
+                        r_on * (self.accel_at_engage + k * t_c / self.j_v),
+                        r_on * k * t_c_rate / self.j_v,
+                    )
+                } else {
+                    (r_on * accel_v_rad_s2, 0.0)
+                };
+                let feed = self.j_m * w_p_dot + t_c;
+                let u = if self.phase == Phase::InterruptEngage {
+                    // Forced: `σ'' + σ'/theta_m = -Γ_e/theta_m` holds `σ' = -Γ_e` through zero.
+                    -ENGAGE_RATE_RAD_S2 / self.theta_m
+                } else {
+                    -(sigma - omega0) / (4.0 * self.theta_m * self.theta_m)
+                };
                 let motor = if self.fast {
                     feed - self.sign
                         * SYNC_TORQUE_FRACTION
                         * self.limits.torque_max_at(m.omega_m_rad_s)
                 } else {
-                    let u = -(sigma - omega0) / (4.0 * self.theta_m * self.theta_m);
-                    feed + self.sign * self.theta_m * self.j_m * u
+                    feed + self.theta_m * (self.j_m * (self.sign * u + w_p_ddot) + t_c_rate)
                 };
-                let mut caps = [0.0; 2];
-                if self.phase == Phase::InterruptEngage {
-                    caps[on.index()] = ENGAGE_FRACTION * self.clamp_nm;
-                }
                 Step::Own(Command {
                     motor_torque_nm: self.bounded(m, motor),
                     capacity_nm: caps,
                 })
             }
-            Phase::InterruptRampUp => Step::Drive {
-                gear: on,
-                tracked_nm: demand_nm * ((elapsed + self.period_s) / self.ramp_s).min(1.0),
-            },
+            Phase::InterruptRampUp => {
+                let x = ((elapsed + self.period_s) / self.ramp_s).min(1.0);
+                Step::Drive {
+                    gear: on,
+                    tracked_nm: self.ramp_from_nm + (demand_nm - self.ramp_from_nm) * x,
+                }
+            }
             _ => Step::Done,
         }
     }

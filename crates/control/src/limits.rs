@@ -40,6 +40,19 @@ impl MotorLimits {
     }
 }
 
+/// Torque gain from the engaged clutch to the wheels through total ratio `r`, for a drive
+/// torque `drive_nm` at wheel speed `omega_v`: `eta r` while the gearbox drives the wheels,
+/// `r / eta` while the wheels drive the gearbox (braking while moving, or a forward torque
+/// while rolling back), as the plant's final drive has it, so that it always dissipates.
+#[inline]
+pub fn wheel_gain(eta: f64, r: f64, drive_nm: f64, omega_v_rad_s: f64) -> f64 {
+    if drive_nm * omega_v_rad_s < 0.0 {
+        r / eta
+    } else {
+        eta * r
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,8 +24,9 @@
 //! ## Kind of shift
 //!
 //! The resistance is estimated in drive, where the engaged clutch sticks and
-//! `(J_v + eta R² J_m) dw_v = eta R T_m - T_v` (notes, section 1): with the controller's
-//! modelled motor torque and its estimated acceleration, `T̂_v = eta R T_m - (J_v + eta R² J_m) â_v`,
+//! `(J_v + K R J_m) dw_v = K T_m - T_v` (notes, section 1; `K = eta R`, or `R / eta` when
+//! the wheels drive the gearbox, [`crate::limits::wheel_gain`]): with the controller's
+//! modelled motor torque and its estimated acceleration, `T̂_v = K T_m - (J_v + K R J_m) â_v`,
 //! low-passed over [`RESISTANCE_FILTER_S`], and reported as an equivalent grade
 //! `ĝ = T̂_v / (m g r)` (rolling resistance included). Then, in this order:
 //!
@@ -323,10 +324,19 @@ impl ShiftManager {
     /// Updates the resistance estimate from a sample in drive in `gear` (engaged clutch
     /// stuck): `motor_nm` is the modelled motor torque, `accel_v` the estimated wheel
     /// acceleration.
-    pub fn observe_drive(&mut self, t_s: f64, gear: Gear, motor_nm: f64, accel_v_rad_s2: f64) {
+    pub fn observe_drive(
+        &mut self,
+        t_s: f64,
+        gear: Gear,
+        motor_nm: f64,
+        accel_v_rad_s2: f64,
+        omega_v_rad_s: f64,
+    ) {
         let p = &self.cfg.model;
         let r = self.ratio[gear.index()];
-        let t_v = p.eta * r * motor_nm - (self.j_v + p.eta * r * r * p.j_m_kg_m2) * accel_v_rad_s2;
+        // `K = eta R` forward, `R / eta` when the wheels drive the gearbox.
+        let k = crate::limits::wheel_gain(p.eta, r, motor_nm, omega_v_rad_s);
+        let t_v = k * motor_nm - (self.j_v + k * r * p.j_m_kg_m2) * accel_v_rad_s2;
         if !t_v.is_finite() {
             return;
         }
@@ -430,7 +440,7 @@ mod tests {
         let mut m = mgr();
         let t_m = t_v / (p.eta * p.total_ratio(Gear::First));
         for k in 0..5000 {
-            m.observe_drive(k as f64 * 1e-3, Gear::First, t_m, 0.0);
+            m.observe_drive(k as f64 * 1e-3, Gear::First, t_m, 0.0, 1.0);
         }
         let expected = 100.0 * (libm::sin(a) + 0.02 * libm::cos(a));
         assert!((m.resistance_grade_percent() - expected).abs() < 1e-9);
@@ -439,7 +449,7 @@ mod tests {
         let r = p.total_ratio(Gear::First);
         let accel = 0.5;
         let j = p.j_v_kg_m2() + p.eta * r * r * p.j_m_kg_m2;
-        m.observe_drive(0.0, Gear::First, j * accel / (p.eta * r), accel);
+        m.observe_drive(0.0, Gear::First, j * accel / (p.eta * r), accel, 1.0);
         assert!(m.resistance_grade_percent().abs() < 1e-9);
     }
 
@@ -452,7 +462,7 @@ mod tests {
                 / (p.eta * p.total_ratio(Gear::First))
         };
         let mut uphill = mgr();
-        uphill.observe_drive(0.0, Gear::First, grade_motor(20.0), 0.0);
+        uphill.observe_drive(0.0, Gear::First, grade_motor(20.0), 0.0, 1.0);
         assert_eq!(
             uphill.kind(1.5 / R, 10e3),
             (ShiftKind::Power, KindReason::UphillLowSpeed)
@@ -466,14 +476,14 @@ mod tests {
             (ShiftKind::Interrupted, KindReason::NoTraction)
         );
         let mut flat = mgr();
-        flat.observe_drive(0.0, Gear::First, grade_motor(2.0), 0.0);
+        flat.observe_drive(0.0, Gear::First, grade_motor(2.0), 0.0, 1.0);
         assert_eq!(
             flat.kind(2.0 / R, 5e3),
             (ShiftKind::Interrupted, KindReason::Flat)
         );
         // 4 % at 0.5 m/s: an interruption of 1 s would lose 0.39 m/s.
         let mut slow = mgr();
-        slow.observe_drive(0.0, Gear::First, grade_motor(4.0), 0.0);
+        slow.observe_drive(0.0, Gear::First, grade_motor(4.0), 0.0, 1.0);
         assert_eq!(
             slow.kind(0.5 / R, 5e3),
             (ShiftKind::Power, KindReason::WouldStop)

@@ -332,7 +332,7 @@ pub unsafe extern "C" fn ps_controller_free(c: *mut PsController) {
     }
 }
 
-static PHASE_NAMES: [&std::ffi::CStr; 16] = [
+static PHASE_NAMES: [&std::ffi::CStr; 21] = [
     c"drive",
     c"torque-release",
     c"torque-slip",
@@ -349,6 +349,11 @@ static PHASE_NAMES: [&std::ffi::CStr; 16] = [
     c"overlap",
     c"sync",
     c"safe",
+    c"int-ramp-down",
+    c"int-open",
+    c"int-sync",
+    c"int-engage",
+    c"int-ramp-up",
 ];
 
 /// Name of a phase code, as a static NUL-terminated string (`"?"` for an unknown code).

@@ -4,6 +4,7 @@
 //! pairs ([`figure`]), written as SVG and PNG beside the trace, and the self-contained HTML
 //! report that compares runs ([`report`]). Text uses an embedded font ([`font`]).
 
+pub mod cycle;
 pub mod figure;
 pub mod font;
 pub mod histogram;
@@ -92,5 +93,41 @@ pub fn write_figures(dir: &Path) -> Result<(PathBuf, PathBuf), ReportError> {
         .map_err(|e| io_err(&dir.join(PLOT_CSV_FILE), e))?;
     std::fs::rename(&svg_tmp, &svg_path).map_err(|e| io_err(&svg_path, e))?;
     std::fs::rename(&png_tmp, &png_path).map_err(|e| io_err(&png_path, e))?;
+    write_cycle_figures(dir, &table)?;
     Ok((svg_path, png_path))
+}
+
+/// Draws `cycle.svg`, `cycle.png` and `cycle.csv` ([`cycle`]) for a run with shift management,
+/// each through a temporary name; for any other run, removes those of an earlier run so that
+/// they cannot be taken for this one's.
+fn write_cycle_figures(dir: &Path, table: &TraceTable) -> Result<(), ReportError> {
+    let summary = read_summary(dir)?;
+    let files = [cycle::SVG_FILE, cycle::PNG_FILE, cycle::CSV_FILE];
+    if !cycle::has_cycle(&summary) {
+        for f in files {
+            let _ = std::fs::remove_file(dir.join(f));
+        }
+        return Ok(());
+    }
+    let draw_err = |p: &Path, e: Box<dyn std::error::Error>| ReportError::Draw {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    let svg_path = dir.join(cycle::SVG_FILE);
+    let svg = cycle::to_svg(table, &summary).map_err(|e| draw_err(&svg_path, e))?;
+    let svg_tmp = dir.join(".cycle.svg.tmp");
+    std::fs::write(&svg_tmp, svg).map_err(|e| io_err(&svg_tmp, e))?;
+    let png_path = dir.join(cycle::PNG_FILE);
+    let png_tmp = dir.join(".cycle.tmp.png");
+    cycle::to_png(table, &summary, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
+    let csv_tmp = dir.join(".cycle.csv.tmp");
+    std::fs::write(&csv_tmp, cycle::to_csv(table)).map_err(|e| io_err(&csv_tmp, e))?;
+    for (tmp, name) in [
+        (csv_tmp, cycle::CSV_FILE),
+        (svg_tmp, cycle::SVG_FILE),
+        (png_tmp, cycle::PNG_FILE),
+    ] {
+        std::fs::rename(&tmp, dir.join(name)).map_err(|e| io_err(&dir.join(name), e))?;
+    }
+    Ok(())
 }

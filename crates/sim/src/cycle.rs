@@ -22,7 +22,8 @@
 //!
 //! Over the run: shifts counted by kind and direction, friction per clutch, motor work
 //! (`∫ T_m w_m dt`), `tracking_rms_rel` (RMS of `T_d - T_d*` over the mean `|T_d*|`, every
-//! sample), the refusals with their reasons, and `tie_up_moving_samples`: samples with both
+//! sample) and `tracking_rms_tracked_rel` (the same against the torque the controller tracked,
+//! which leaves out what the motor cannot deliver and the interrupted shift's ramps), the refusals with their reasons, and `tie_up_moving_samples`: samples with both
 //! clutches stuck while the machine moves faster than [`TIE_UP_SPEED_M_S`].
 
 use crate::metrics::EnergyBooks;
@@ -154,6 +155,8 @@ pub struct ShiftRecord {
     pub kind_reason: &'static str,
     /// Speed at the start \[m/s\].
     pub speed_m_s: f64,
+    /// Distance driven at the start \[m\].
+    pub distance_m: f64,
     /// Road grade at the start \[%\].
     pub grade_percent: f64,
     /// The controller's resistance estimate at the start \[%\].
@@ -202,6 +205,10 @@ pub struct CycleMetrics {
     pub tracking_rms_nm: f64,
     /// `tracking_rms_nm` over the mean `|T_d*|` \[-\].
     pub tracking_rms_rel: f64,
+    /// RMS of `T_d` against the torque the controller tracked after the motor's limits and
+    /// the shift ramps, over the mean `|T_d*|` \[-\]: the transmission's own error, without
+    /// what the machine cannot deliver.
+    pub tracking_rms_tracked_rel: f64,
     /// Refused shift requests by reason.
     pub refusals: Vec<Refusal>,
     /// Samples with both clutches stuck while moving.
@@ -221,6 +228,7 @@ pub struct CycleTracker {
     gear: u8,
     m: CycleMetrics,
     sum_sq: f64,
+    sum_sq_tracked: f64,
     sum_abs: f64,
     samples: u64,
 }
@@ -243,12 +251,14 @@ impl CycleTracker {
                 lost_impulse_nms: 0.0,
                 tracking_rms_nm: 0.0,
                 tracking_rms_rel: 0.0,
+                tracking_rms_tracked_rel: 0.0,
                 refusals: Vec::new(),
                 tie_up_moving_samples: 0,
                 distance_m: 0.0,
                 speed_range_m_s: [f64::INFINITY, f64::NEG_INFINITY],
             },
             sum_sq: 0.0,
+            sum_sq_tracked: 0.0,
             sum_abs: 0.0,
             samples: 0,
         }
@@ -258,6 +268,8 @@ impl CycleTracker {
     pub fn observe(&mut self, row: &TraceRow) {
         let e = row.drive_torque_nm - row.drive_torque_demand_nm;
         self.sum_sq += e * e;
+        let et = row.drive_torque_nm - row.demand_tracked_nm;
+        self.sum_sq_tracked += et * et;
         self.sum_abs += row.drive_torque_demand_nm.abs();
         self.samples += 1;
         let v = row.vehicle_speed_m_s;
@@ -293,6 +305,7 @@ impl CycleTracker {
                     decision: row.decision,
                     kind_reason: row.kind_reason,
                     speed_m_s: v,
+                    distance_m: row.distance_m,
                     grade_percent: row.grade_percent,
                     resistance_grade_est_percent: row.resistance_grade_est_percent,
                     demand_nm: row.drive_torque_demand_nm,
@@ -369,11 +382,15 @@ impl CycleTracker {
         let n = self.samples.max(1) as f64;
         self.m.tracking_rms_nm = (self.sum_sq / n).sqrt();
         let mean = self.sum_abs / n;
-        self.m.tracking_rms_rel = if mean > 0.0 {
-            self.m.tracking_rms_nm / mean
-        } else {
-            0.0
+        let rel = |sum_sq: f64| {
+            if mean > 0.0 {
+                (sum_sq / n).sqrt() / mean
+            } else {
+                0.0
+            }
         };
+        self.m.tracking_rms_rel = rel(self.sum_sq);
+        self.m.tracking_rms_tracked_rel = rel(self.sum_sq_tracked);
         self.m.clutch1_friction_j = books.clutch1_friction_j;
         self.m.clutch2_friction_j = books.clutch2_friction_j;
         self.m.motor_energy_j = books.motor_work_j;

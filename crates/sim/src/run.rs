@@ -171,10 +171,6 @@ pub fn simulate_sensed(
     let mut inputs = Inputs::new(sc)?;
     let (mut session, mut row) = Session::start(sc, ctrl, &inputs.first(sc), sense)?;
     row.target_speed_m_s = inputs.target_m_s;
-    if let Some(road) = inputs.road(0.0, 0.0) {
-        session.set_road(road);
-        row.grade_percent = road.grade_percent;
-    }
     let mut metrics = Metrics::new(session.plant(), session.state());
     let mut tracker = sc
         .shift
@@ -185,6 +181,11 @@ pub fn simulate_sensed(
         if k > 0 {
             let t = k as f64 * sc.controller.period_s;
             session.integrate()?;
+            // The road of the coming period, at where the machine is now (the row of this
+            // sample then shows the resistance of that road).
+            if let Some(road) = inputs.road(t, session.distance_m()) {
+                session.set_road(road);
+            }
             // The sensors are read once per sample; the driver and the controller see the
             // same reading.
             let m = sense(t, session.state());
@@ -192,10 +193,6 @@ pub fn simulate_sensed(
             let d = inputs.demand(sc, &m, tracked, session.distance_m());
             row = session.control(&d, &mut |_, _| m)?;
             row.target_speed_m_s = inputs.target_m_s;
-            if let Some(road) = inputs.road(t, session.distance_m()) {
-                session.set_road(road);
-                row.grade_percent = road.grade_percent;
-            }
         }
         metrics.observe(&row);
         if let Some(tr) = tracker.as_mut() {

@@ -83,7 +83,8 @@ pub(super) fn tracking_capacity(k: &Constants, g: Gear, drive_nm: f64) -> f64 {
 /// Drive law in gear `g`: `T_d*/(eta R_g) + J_m R_g â_v`, bounded by the motor.
 pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
     let r = k.ratio[g.index()];
-    (drive_nm / (k.eta * r) + k.j_m * r * s.accel_v).clamp(s.motor_min_nm, s.motor_max_nm)
+    let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, s.omega_v);
+    (drive_nm / gain + k.j_m * r * s.accel_v).clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
 /// The drive law with the motor lag compensated: the command leads the target by
