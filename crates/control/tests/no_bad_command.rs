@@ -1,5 +1,7 @@
 //! Whatever it is fed, a controller's commands are finite and within the actuators' limits,
 //! and implausible inputs are answered with a safe output and a reason.
+use powershift_control::auto::AutoConfig;
+use powershift_control::driver::DriverConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Command, Controller, Demand, Gear, Measurement, Phase, Reason};
@@ -50,6 +52,30 @@ proptest! {
             }
             if wm.abs() > 1e6 && wm.is_finite() && wv.is_finite() {
                 prop_assert_eq!(tel.reason, Reason::MeasurementImplausible);
+            }
+        }
+    }
+
+    #[test]
+    fn automatic_controller_commands_stay_finite_and_bounded(
+        steps in proptest::collection::vec((any_f64(), any_f64(), any_f64(), 0u8..3), 1..400)
+    ) {
+        let p = MachineParams::wheel_loader_10t();
+        let mut c = AutoConfig::new(PaperConfig::new(p, Gear::First, 1e-3)).build().unwrap();
+        let mut driver = DriverConfig::new(p).build().unwrap();
+        for (k, (wm, wv, td, g)) in steps.iter().enumerate() {
+            let t = k as f64 * 1e-3;
+            let m = Measurement { t_s: t, omega_m_rad_s: *wm, omega_v_rad_s: *wv };
+            // The driver model on the same inputs: its demand is finite and within its bounds
+            // whatever it reads.
+            let demand = driver.step(t, td.abs() * 1e-2, *wv * p.wheel_radius_m, Some(*td));
+            prop_assert!(demand.is_finite() && demand.abs() <= 0.9 * 57.71 * 1000.0);
+            let d = Demand { drive_torque_nm: *td * 40.0, target_gear: Gear::from_number(*g as i64) };
+            let (cmd, tel) = c.step(&m, &d);
+            check(&cmd, &p);
+            prop_assert!(tel.shift.resistance_grade_percent.is_finite());
+            if !(wm.is_finite() && wv.is_finite()) {
+                prop_assert_eq!(tel.phase, Phase::Safe);
             }
         }
     }

@@ -1,4 +1,5 @@
-//! A `#![no_std]` static library that links the plant and the paper's controller and has its
+//! A `#![no_std]` static library that links the plant, the paper's controller, the automatic
+//! controller and the driver model, and has its
 //! own panic handler. It fails to build if any dependency pulls in `std` (E0152, a second
 //! `panic_impl`), and fails to link if anything allocates (no global allocator is defined,
 //! and `alloc` is not linked). It is a workspace of its own, built with `panic = "abort"` by
@@ -7,6 +8,8 @@
 //! `cargo clippy --manifest-path crates/nostd-check/Cargo.toml --release -- -D warnings`
 #![no_std]
 
+use powershift_control::auto::AutoConfig;
+use powershift_control::driver::DriverConfig;
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Controller, Demand, Gear, Measurement};
 use powershift_plant::{MachineParams, Plant, Road};
@@ -37,9 +40,21 @@ pub fn powershift_nostd_step(omega_m: f64, omega_v: f64, demand: f64) -> f64 {
         target_gear: Some(Gear::Second),
     };
     let (cmd, _) = c.step(&m, &d);
+    // The automatic controller (shift manager, interrupted shift) and the driver model too.
+    let Ok(mut a) = AutoConfig::new(PaperConfig::new(p, Gear::First, 1e-3)).build() else {
+        return f64::NAN;
+    };
+    let Ok(mut driver) = DriverConfig::new(p).build() else {
+        return f64::NAN;
+    };
+    let d_auto = Demand {
+        drive_torque_nm: driver.step(0.0, 2.0, omega_v * p.wheel_radius_m, None),
+        target_gear: None,
+    };
+    let (cmd_auto, _) = a.step(&m, &d_auto);
     let plant = Plant::new(p, &Road::default());
     match plant {
-        Ok(pl) => cmd.motor_torque_nm + pl.params().eta,
+        Ok(pl) => cmd.motor_torque_nm + cmd_auto.motor_torque_nm + pl.params().eta,
         Err(_) => f64::NAN,
     }
 }

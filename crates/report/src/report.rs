@@ -2,7 +2,8 @@
 //!
 //! It holds, in order: a table of each run's shift and energy metrics with the best value of
 //! each column marked; an overlay figure of the drive torque against its demand for all runs;
-//! each run's figure (its `plot.svg`, inline); and the resolved parameters of every run, with
+//! each run's figure (its `plot.svg`, inline), and for a run with shift management its cycle
+//! figure and shift log (where and why each shift happened); and the resolved parameters of every run, with
 //! the rows where runs differ highlighted. Every figure names the trace it was drawn from, so
 //! that a reader can re-plot it.
 
@@ -366,6 +367,9 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
             )
         };
         let _ = writeln!(h, "</div>\n<p>Data: {data}.</p>");
+        if crate::cycle::has_cycle(&r.summary) {
+            cycle_section(&mut h, r).map_err(draw_err)?;
+        }
     }
     // Parameters.
     h.push_str("<h2>Resolved parameters</h2>\n<p>Rows where the runs differ are highlighted.</p>\n<table id=\"params\"><thead><tr><th>key</th>");
@@ -413,6 +417,83 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
     }
     h.push_str("</tbody></table>\n</body></html>\n");
     Ok(h)
+}
+
+/// A run's shifts: the cycle figure and the shift log, where and why each shift happened.
+fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::Error>> {
+    let _ = write!(h, "<h3>{}: shifts</h3>\n<div class=\"fig\">", esc(&r.label));
+    h.push_str(&crate::cycle::to_svg(&r.trace, &r.summary)?);
+    h.push_str("</div>\n<table class=\"shifts\"><thead><tr>");
+    for c in [
+        "start [s]",
+        "distance [m]",
+        "speed [m/s]",
+        "grade [%]",
+        "estimated grade [%]",
+        "shift",
+        "kind",
+        "why (decision)",
+        "why (kind)",
+        "duration [s]",
+        "clutch heat [J]",
+        "traction interrupted [s]",
+        "lost impulse [N m s]",
+        "lowest speed [m/s]",
+    ] {
+        let _ = write!(h, "<th>{c}</th>");
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    let num = |v: &serde_json::Value, d: usize| {
+        v.as_f64()
+            .map_or_else(|| "-".to_string(), |x| format!("{x:.d$}"))
+    };
+    for x in r.summary["cycle"]["shift_log"]
+        .as_array()
+        .into_iter()
+        .flatten()
+    {
+        let text = |k: &str| esc(x[k].as_str().unwrap_or(""));
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"name\">{} {} -> {}</td><td class=\"name\">{}</td><td class=\"name\">{}</td><td class=\"name\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            num(&x["start_s"], 3),
+            num(&x["distance_m"], 1),
+            num(&x["speed_m_s"], 2),
+            num(&x["grade_percent"], 1),
+            num(&x["resistance_grade_est_percent"], 1),
+            text("direction"),
+            x["from_gear"],
+            x["to_gear"],
+            text("kind"),
+            text("decision"),
+            text("kind_reason"),
+            num(&x["duration_s"], 3),
+            num(&x["friction_energy_j"], 0),
+            num(&x["traction_interruption_s"], 3),
+            num(&x["lost_impulse_nms"], 0),
+            num(&x["min_speed_m_s"], 2),
+        );
+    }
+    h.push_str("</tbody></table>\n");
+    let c = &r.summary["cycle"];
+    let _ = writeln!(
+        h,
+        "<p>Over the run: clutch heat {} J (clutch 1) and {} J (clutch 2), motor work {} J, traction interrupted {} s, lost impulse {} N m s, tracking RMS {} of the demand ({} of what the gear could deliver), {} refused shift requests, {} samples with both clutches stuck while moving. Data: <code>{}</code>.</p>",
+        num(&c["clutch1_friction_j"], 0),
+        num(&c["clutch2_friction_j"], 0),
+        num(&c["motor_energy_j"], 0),
+        num(&c["traction_interruption_s"], 2),
+        num(&c["lost_impulse_nms"], 0),
+        num(&c["tracking_rms_rel"], 3),
+        num(&c["tracking_rms_tracked_rel"], 3),
+        c["refusals"].as_array().map_or(0, |a| a
+            .iter()
+            .filter_map(|r| r["count"].as_u64())
+            .sum::<u64>()),
+        c["tie_up_moving_samples"],
+        esc(&abs(&r.dir.join(crate::cycle::CSV_FILE)))
+    );
+    Ok(())
 }
 
 /// Writes the report of the run folders `dirs` to `out` (through a temporary file); an

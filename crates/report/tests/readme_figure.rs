@@ -4,7 +4,8 @@
 //!
 //! To refresh them after a change that is meant to change them:
 //! `cargo run --release -- run scenarios/upshift.toml --out out/upshift --force` then copy
-//! `out/upshift/plot.png` to `docs/figures/upshift.png` (likewise for the downshift).
+//! `out/upshift/plot.png` to `docs/figures/upshift.png` (likewise for the downshift; for the
+//! load-and-carry cycle, `out/load-and-carry/cycle.png` to `docs/figures/load-and-carry.png`).
 use std::path::Path;
 
 fn pixels(path: &Path) -> (u32, u32, Vec<u8>) {
@@ -17,11 +18,16 @@ fn pixels(path: &Path) -> (u32, u32, Vec<u8>) {
 }
 
 fn check(scenario: &str, committed: &str) {
+    check_file(scenario, committed, powershift_report::PNG_FILE);
+}
+
+fn check_file(scenario: &str, committed: &str, made: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let sc = powershift_sim::Scenario::load(&root.join(scenario), &[]).unwrap();
     let dir = tempfile::tempdir().unwrap();
     powershift_sim::output::run_to_dir(&sc, dir.path(), false).unwrap();
-    let (_, png) = powershift_report::write_figures(dir.path()).unwrap();
+    powershift_report::write_figures(dir.path()).unwrap();
+    let png = dir.path().join(made);
     let (w0, h0, a) = pixels(&root.join(committed));
     let (w1, h1, b) = pixels(&png);
     assert_eq!((w0, h0), (w1, h1), "{committed}: size");
@@ -46,4 +52,13 @@ fn the_committed_upshift_figure_is_current() {
 #[test]
 fn the_committed_downshift_figure_is_current() {
     check("scenarios/downshift.toml", "docs/figures/downshift.png");
+}
+
+#[test]
+fn the_committed_load_and_carry_figure_is_current() {
+    check_file(
+        "scenarios/load-and-carry.toml",
+        "docs/figures/load-and-carry.png",
+        powershift_report::cycle::PNG_FILE,
+    );
 }
