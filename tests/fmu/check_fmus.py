@@ -12,7 +12,7 @@ Usage: check_fmus.py CLOSED.fmu CONTROLLER.fmu TRACE.csv REPLAY.csv
 4. The FMI boundary: an out-of-range parameter is refused in fmi2EnterInitializationMode with
    a logged message naming it; calls in the wrong state and a NaN demand are refused with
    fmi2Error and change nothing; outputs can be read in initialization mode; a NaN measured
-   speed reaches the controller, which answers with reason measurement-not-finite.
+   speed reaches the controller, which latches a motor speed sensor fault and says so.
 Exit status 0 when everything holds.
 """
 import csv
@@ -111,6 +111,7 @@ def main(closed, controller, trace_csv, replay_csv):
     rep = list(csv.DictReader(open(replay_csv)))
     md2 = read_model_description(controller)
     vr = {v.name: v.valueReference for v in md2.modelVariables}
+    names_c = {v.name: v for v in md2.modelVariables}
     unzipped = extract(controller)
     fmu = FMU2Slave(guid=md2.guid, unzipDirectory=unzipped,
                     modelIdentifier=md2.coSimulation.modelIdentifier, instanceName="replay")
@@ -182,11 +183,16 @@ def main(closed, controller, trace_csv, replay_csv):
         pass
     # Outputs may be read before the first step (they are InitialUnknowns).
     check(all(math.isfinite(v) for v in fmu.getReal(reals_out)), "initial outputs")
-    # A NaN measured speed reaches the controller, which reacts as documented: reason
-    # measurement-not-finite, commands finite.
+    # A NaN measured speed reaches the controller, which reacts as documented: it latches a
+    # motor speed sensor fault (reason fault-motor-speed-sensor) and its commands stay finite.
+    reasons = {}
+    for pair in names_c["reason"].description.split(": ", 1)[1].split(", "):
+        code, name = pair.split("=", 1)
+        reasons[name] = int(code)
     fmu.setReal([vr["omega_m_rad_s"]], [math.nan])
     reason = fmu.getInteger([vr["reason"]])[0]
-    check(reason == 2, f"reason {reason} on a NaN motor speed, not 2 (measurement-not-finite)")
+    want = reasons["fault-motor-speed-sensor"]
+    check(reason == want, f"reason {reason} on a NaN motor speed, not {want} (fault-motor-speed-sensor)")
     check(all(math.isfinite(v) for v in fmu.getReal(reals_out)), "commands on a NaN speed")
     fmu.setReal([vr["omega_m_rad_s"]], [150.0])
     try:
@@ -202,7 +208,7 @@ def main(closed, controller, trace_csv, replay_csv):
     print("logged: " + " | ".join(logged))
     print("boundary: wrong-state call, out-of-range parameter, NaN demand and late parameter "
           "refused; outputs read in initialization mode; a NaN speed met the controller's "
-          "measurement-not-finite reaction")
+          "fault-motor-speed-sensor reaction")
 
     if failures:
         print(f"{len(failures)} failures:")

@@ -454,13 +454,14 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
     if let Some(c) = &r.cycle {
         let s = &c.shifts;
         println!(
-            "  cycle: {} shifts (power up {}, down {}; interrupted up {}, down {}; aborted {}), {:.1} m; traction interrupted {:.2} s, lost impulse {:.0} N m s; tracking RMS {:.1} % of the demand, {:.1} % of what the gear could deliver; refused {}",
+            "  cycle: {} shifts (power up {}, down {}; interrupted up {}, down {}; aborted {}, unfinished {}), {:.1} m; traction interrupted {:.2} s, lost impulse {:.0} N m s; tracking RMS {:.1} % of the demand, {:.1} % of what the gear could deliver; refused {}",
             s.total,
             s.power_upshifts,
             s.power_downshifts,
             s.interrupted_upshifts,
             s.interrupted_downshifts,
             s.aborted,
+            s.unfinished,
             c.distance_m,
             c.traction_interruption_s,
             c.lost_impulse_nms,

@@ -52,7 +52,8 @@ impl AutoConfig {
     /// Validates the settings into a runnable controller.
     pub fn build(&self) -> Result<AutoShift, ConfigError> {
         let paper = self.paper.build()?;
-        let manager = self.manager.build(self.paper.gear)?;
+        let mut manager = self.manager.build(self.paper.gear)?;
+        manager.set_ramp_s(self.ramp_s);
         if !RAMP_RANGE.contains(self.ramp_s) {
             return Err(ConfigError::OutOfRange {
                 field: "ramp_s",
@@ -74,6 +75,8 @@ impl AutoConfig {
             last: Command::default(),
             started: false,
             t_first_s: None,
+            t_end_s: f64::NEG_INFINITY,
+            neutral: None,
             ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
             eta: p.eta,
             j_m: p.j_m_kg_m2,
@@ -99,6 +102,10 @@ pub struct AutoShift {
     last: Command,
     started: bool,
     t_first_s: Option<f64>,
+    /// End of the last shift \[s\].
+    t_end_s: f64,
+    /// The controlled neutral after a fault: the fault, its time, the command then.
+    neutral: Option<(crate::monitor::Fault, f64, Command)>,
     ratio: [f64; 2],
     eta: f64,
     j_m: f64,
@@ -129,12 +136,23 @@ impl AutoShift {
                         self.paper.resume(gear, &self.act, self.last);
                     }
                     let (cmd, mut tel) = self.paper.step(m, &Self::drive_demand(tracked_nm, None));
+                    if self.paper.fault().is_some() {
+                        // A fault in a ramp, with a clutch clamped: the paper's controller's
+                        // reaction in that gear takes over.
+                        self.end_shift(m.t_s);
+                        return (cmd, tel);
+                    }
                     tel.phase = self.int.phase();
                     tel.gear = self.int.gear();
                     (cmd, tel)
                 }
                 Step::Own(cmd) => {
-                    self.paper.observe(m);
+                    if let Some(f) = self.paper.observe(m) {
+                        // No clutch carries the drive: the controlled neutral it is.
+                        self.neutral = Some((f, m.t_s, self.last));
+                        self.end_shift(m.t_s);
+                        return self.neutral_step(m);
+                    }
                     let tel = Telemetry {
                         phase: self.int.phase(),
                         gear: self.int.gear(),
@@ -156,7 +174,7 @@ impl AutoShift {
                 let (cmd, tel) = self
                     .paper
                     .step(m, &Self::drive_demand(d.drive_torque_nm, Some(self.to)));
-                if self.paper.phase() == Phase::Drive {
+                if self.paper.phase() == Phase::Drive || self.paper.fault().is_some() {
                     self.end_shift(m.t_s);
                 }
                 (cmd, tel)
@@ -188,8 +206,35 @@ impl AutoShift {
         }
     }
 
+    /// The controlled neutral after a fault with no clutch clamped: motor torque to zero and
+    /// the capacities ramped to zero ([`crate::paper::fault`]).
+    fn neutral_step(&mut self, m: &Measurement) -> (Command, Telemetry) {
+        let Some((f, t0, from)) = self.neutral else {
+            return (self.last, Telemetry::drive(self.paper.gear()));
+        };
+        let x = ((m.t_s - t0) / crate::paper::fault::FAULT_RAMP_S).clamp(0.0, 1.0);
+        let cmd = Command {
+            motor_torque_nm: 0.0,
+            capacity_nm: [
+                from.capacity_nm[0] * (1.0 - x),
+                from.capacity_nm[1] * (1.0 - x),
+            ],
+        };
+        let tel = Telemetry {
+            phase: Phase::FaultNeutral,
+            gear: self.paper.gear(),
+            reason: crate::paper::fault::reason(f),
+            accel_v_est_rad_s2: self.accel.rate(),
+            slip_rate_est_rad_s2: 0.0,
+            demand_tracked_nm: 0.0,
+            shift: ShiftInfo::NONE,
+        };
+        (cmd, tel)
+    }
+
     fn end_shift(&mut self, t_s: f64) {
         self.manager.shift_ended(t_s);
+        self.t_end_s = t_s;
         self.kind = ShiftKind::None;
         self.kind_reason = KindReason::None;
         self.decision = Decision::None;
@@ -203,24 +248,27 @@ impl AutoShift {
 
 impl Controller for AutoShift {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
-        if !m.is_finite() || !d.drive_torque_nm.is_finite() {
-            // The paper's controller holds its last command and names the cause; the last
-            // command in force is ours, so answer with that.
-            let (_, mut tel) = self
-                .paper
-                .step(m, &Self::drive_demand(d.drive_torque_nm, None));
-            tel.phase = Phase::Safe;
-            return (self.last, tel);
-        }
-        let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
+        // A NaN would stay in the estimate for good: the monitor deals with the reading.
+        let a_v = if m.t_s.is_finite() && m.omega_v_rad_s.is_finite() {
+            self.accel.update(m.t_s, m.omega_v_rad_s)
+        } else {
+            self.accel.rate()
+        };
         let in_shift = self.kind != ShiftKind::None;
-        let (cmd, mut tel) = if in_shift {
+        let (cmd, mut tel) = if self.neutral.is_some() {
+            self.neutral_step(m)
+        } else if in_shift {
             self.shift_step(m, d, a_v)
+        } else if self.paper.fault().is_some() || !d.drive_torque_nm.is_finite() {
+            // After a fault no more shifts: the paper's controller runs its reaction.
+            self.paper
+                .step(m, &Self::drive_demand(d.drive_torque_nm, None))
         } else {
             // The estimate starts once the acceleration estimate and the modelled motor torque
             // have settled from the first command: five of the slower time constant.
             let t0 = *self.t_first_s.get_or_insert(m.t_s);
-            let settled = m.t_s - t0 >= self.settle_s;
+            // ...and again after each shift, whose transients it would otherwise take in.
+            let settled = m.t_s - t0 >= self.settle_s && m.t_s - self.t_end_s >= self.settle_s;
             if settled && self.paper.phase() == Phase::Drive {
                 let motor = self.act.motor_nm(m.t_s);
                 self.manager
@@ -229,6 +277,7 @@ impl Controller for AutoShift {
             let wish = self.manager.decide(
                 m.t_s,
                 self.paper.gear(),
+                m.omega_m_rad_s,
                 m.omega_v_rad_s,
                 d.drive_torque_nm,
                 d.target_gear,
@@ -243,7 +292,9 @@ impl Controller for AutoShift {
                     (cmd, tel)
                 }
                 Some(to) => {
-                    let (kind, why) = self.manager.kind(m.omega_v_rad_s, d.drive_torque_nm);
+                    let (kind, why) =
+                        self.manager
+                            .kind(m.omega_m_rad_s, m.omega_v_rad_s, to, d.drive_torque_nm);
                     self.kind = kind;
                     self.kind_reason = why;
                     self.to = to;

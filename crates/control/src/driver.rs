@@ -14,7 +14,8 @@
 //! demand is bounded to `[T_min, T_max]`, and `T_applied` is the smaller of that bound and
 //! the drive torque the transmission controller reported it tracks (its telemetry's
 //! `demand_tracked_nm` one sample before), so the integrator stops winding up while a shift
-//! or a motor limit holds the torque back.
+//! or a motor limit holds the torque back. The model drives forward only: while the machine
+//! rolls back, its demand is not below zero (it never pushes the machine further back).
 
 use crate::ConfigError;
 use powershift_plant::{Gear, MachineParams, Range};
@@ -146,7 +147,10 @@ impl SpeedDriver {
         self.last_error = e;
         let unsat = self.kp * e_p + self.integral;
         self.last_unsat = unsat;
-        self.last_out = unsat.clamp(self.min, self.max);
+        // The machine drives forward only: rolling back, the driver never pushes it further
+        // back (a real one would brake); the back-calculation sees this bound too.
+        let min = if speed_m_s < 0.0 { 0.0 } else { self.min };
+        self.last_out = unsat.clamp(min, self.max);
         self.last_out
     }
 }

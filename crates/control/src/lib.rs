@@ -31,6 +31,7 @@ pub mod hold;
 pub mod interrupted;
 pub mod limits;
 pub mod manager;
+pub mod monitor;
 pub mod openloop;
 pub mod paper;
 
@@ -179,6 +180,13 @@ named_enum! {
         InterruptEngage => "int-engage",
         /// Interrupted shift: the drive torque is ramped back up in the oncoming gear.
         InterruptRampUp => "int-ramp-up",
+        /// Fault reaction: one speed sensor lost; driving on in gear on the other, no shifts.
+        FaultLimp => "fault-limp",
+        /// Fault reaction: the speeds disagree with the clamped gear; the torque ramped to zero
+        /// in gear.
+        FaultTorqueOff => "fault-torque-off",
+        /// Fault reaction: a controlled neutral, motor torque and both clutches to zero.
+        FaultNeutral => "fault-neutral",
     }
 }
 
@@ -216,6 +224,13 @@ named_enum! {
         /// A shift was refused by the controller that was to make it; the manager waits a
         /// dwell time before it asks again.
         Refused => "refused",
+        /// The machine rolls back: no upshift.
+        HeldRollingBack => "held-rolling-back",
+        /// Gear 1 at its speed limit, but gear 2 could not hold the speed against the
+        /// resistance: gear 1 is held at its governed top speed.
+        HeldGearTwoTooWeak => "held-gear-2-too-weak",
+        /// Braking downhill: an interruption would take the only brake away.
+        HeldBrakingDownhill => "held-braking-downhill",
     }
 }
 
@@ -302,6 +317,17 @@ named_enum! {
         ShiftDemandHeldAtZero => "demand-negative-held-at-zero",
         /// The shift did not lock up in time and the watchdog ended it.
         ShiftWatchdog => "shift-watchdog",
+        /// Fault: the motor speed sensor is out of range, not finite, or jumps.
+        FaultMotorSensor => "fault-motor-speed-sensor",
+        /// Fault: the output speed sensor is out of range, not finite, or jumps.
+        FaultOutputSensor => "fault-output-speed-sensor",
+        /// Fault: the speeds disagree with the clamped gear (a stuck sensor, or the clutch slips).
+        FaultSpeedMismatch => "fault-speeds-disagree-in-gear",
+        /// A shift was aborted: the gear is held a while before it is tried again.
+        ShiftRetryWait => "shift-retry-wait",
+        /// Fault: in a shift the motor speed does not follow the modelled torques (the motor
+        /// speed sensor, or an actuator that does not do what it is told).
+        FaultMotorResponse => "fault-motor-response",
     }
 }
 

@@ -15,6 +15,11 @@
 //! * **downshift 2 → 1** when `v <= v_down`, or on kick-down: `T_d* > f_kd A_2(v)` while
 //!   gear 1 delivers more (`A_1 > 1.05 A_2`, below the motor's corner speed) and `v < v_up`;
 //! * never into a gear that would turn the motor above `f_w w_max` (the downshift is held);
+//! * at the speed limit in gear 1, gear 2 only if it can hold the speed against the estimated
+//!   resistance (`A_2 >= 1.05 T̂_v`); otherwise gear 1 is held at its governed top speed;
+//! * never the upshift while rolling back (`v < -0.05 m/s`);
+//! * braking (`T_d* <= 0`) downhill, no shift while the interruption would speed the machine
+//!   up by more than 0.5 m/s (`g |ĝ| t_int`): the gear's motor braking is the only brake;
 //! * not before `dwell_s` has passed since the last shift ended, nor within `dwell_s` of a
 //!   refusal.
 //!
@@ -35,9 +40,10 @@
 //! 1. no resistance estimate yet (the first `5 theta_m` of a run): **power**, the choice that
 //!    cannot roll the machine back;
 //! 1. `ĝ >= g_power` and `v <= v_power`: **power** (the paper's rule, uphill at low speed);
-//! 1. `ĝ > 0` and the speed lost during an interruption, `g ĝ t_int` with
-//!    `t_int` = [`INTERRUPTION_ESTIMATE_S`], would leave less than [`STOP_MARGIN_M_S`]:
-//!    **power** (the machine would stop or roll back);
+//! 1. `ĝ > 0` and the speed lost during an interruption, `g ĝ t_int`, would leave less than
+//!    [`STOP_MARGIN_M_S`]: **power** (the machine would stop or roll back). `t_int` is
+//!    [`ShiftManager::interruption_s`]: the interrupted shift's own phases, with the
+//!    synchronisation's length from the slip it must remove, and a margin;
 //! 1. otherwise **interrupted**, because the grade is below `g_power` or the speed above
 //!    `v_power`.
 //!
@@ -48,9 +54,12 @@ use powershift_plant::{MachineParams, Range};
 
 /// Time constant of the resistance estimate's low-pass filter \[s\].
 pub const RESISTANCE_FILTER_S: f64 = 0.5;
-/// The interruption of traction the kind rule assumes for an interrupted shift \[s\]: two
-/// torque ramps of the default 0.2 s, the clutch opening and the synchronisation.
-pub const INTERRUPTION_ESTIMATE_S: f64 = 1.0;
+/// Margin on the estimated length of an interrupted shift \[-\].
+pub const INTERRUPTION_MARGIN: f64 = 1.25;
+/// Speed below which the machine counts as rolling back \[m/s\].
+pub const ROLLBACK_SPEED_M_S: f64 = 0.05;
+/// Largest speed gain an interrupted shift may cause while braking downhill \[m/s\].
+pub const BRAKE_SPEED_GAIN_MAX_M_S: f64 = 0.5;
 /// Speed an interrupted shift must leave the machine at least with \[m/s\].
 pub const STOP_MARGIN_M_S: f64 = 0.3;
 /// Kick-down needs gear 1 to deliver this much more than gear 2 \[-\].
@@ -183,6 +192,7 @@ impl ManagerConfig {
             j_v: p.j_v_kg_m2(),
             weight_nm: p.mass_kg * p.gravity_m_s2 * p.wheel_radius_m,
             gear,
+            ramp_s: crate::interrupted::DEFAULT_RAMP_S,
             t_free_s: f64::NEG_INFINITY,
             resistance_nm: 0.0,
             resistance_samples: 0,
@@ -213,6 +223,8 @@ pub struct ShiftManager {
     j_v: f64,
     weight_nm: f64,
     gear: Gear,
+    /// Torque ramp time of the interrupted shift \[s\].
+    ramp_s: f64,
     /// No shift starts before this time (the dwell after a shift or a refusal).
     t_free_s: f64,
     resistance_nm: f64,
@@ -240,6 +252,7 @@ impl ShiftManager {
         &mut self,
         t_s: f64,
         gear: Gear,
+        omega_m_rad_s: f64,
         omega_v_rad_s: f64,
         demand_nm: f64,
         requested: Option<Gear>,
@@ -251,8 +264,20 @@ impl ShiftManager {
         let w1 = self.ratio[0] * libm::fabs(omega_v_rad_s);
         let a1 = self.available_nm(Gear::First, omega_v_rad_s);
         let a2 = self.available_nm(Gear::Second, omega_v_rad_s);
+        let held = |decision| Wish { to: None, decision };
         let wanted = match (requested.filter(|g| *g != gear), gear) {
             (Some(to), _) => Some((to, Decision::Requested)),
+            // Rolling back: never the weaker gear.
+            (None, Gear::First) if v < -ROLLBACK_SPEED_M_S => {
+                return held(Decision::HeldRollingBack);
+            }
+            // At the speed limit in gear 1, gear 2 only if it can hold the speed against the
+            // resistance; otherwise the governor holds gear 1 at its top speed.
+            (None, Gear::First)
+                if w1 >= w_limit && a2 < KICKDOWN_GAIN * self.resistance_nm.max(0.0) =>
+            {
+                return held(Decision::HeldGearTwoTooWeak);
+            }
             (None, Gear::First) if w1 >= w_limit => {
                 Some((Gear::Second, Decision::UpshiftMotorSpeed))
             }
@@ -274,18 +299,21 @@ impl ShiftManager {
             _ => None,
         };
         match wanted {
-            None => Wish {
-                to: None,
-                decision: Decision::None,
-            },
-            Some((Gear::First, _)) if w1 > w_limit => Wish {
-                to: None,
-                decision: Decision::HeldOverspeed,
-            },
-            Some(_) if t_s < self.t_free_s => Wish {
-                to: None,
-                decision: Decision::HeldDwell,
-            },
+            None => held(Decision::None),
+            Some((Gear::First, _)) if w1 > w_limit => held(Decision::HeldOverspeed),
+            Some(_) if t_s < self.t_free_s => held(Decision::HeldDwell),
+            // Braking downhill, a shift would take the only brake away (a power shift needs
+            // positive torque): the gear is held while the interruption would speed the
+            // machine up by more than `BRAKE_SPEED_GAIN_MAX_M_S`.
+            Some((to, _))
+                if demand_nm <= 0.0
+                    && -self.resistance_grade_percent() / 100.0
+                        * c.model.gravity_m_s2
+                        * self.interruption_s(omega_m_rad_s, omega_v_rad_s, to)
+                        > BRAKE_SPEED_GAIN_MAX_M_S =>
+            {
+                held(Decision::HeldBrakingDownhill)
+            }
             Some((to, decision)) => Wish {
                 to: Some(to),
                 decision,
@@ -293,16 +321,46 @@ impl ShiftManager {
         }
     }
 
-    /// The kind of a shift to `to` starting now, at wheel speed `omega_v` with demand
-    /// `demand_nm`.
-    pub fn kind(&self, omega_v_rad_s: f64, demand_nm: f64) -> (ShiftKind, KindReason) {
+    /// How long an interrupted shift into `to` would take the traction away at these speeds
+    /// \[s\], on the safe side: both torque ramps, the clutch opening (`5 theta_c`), the
+    /// synchronisation of the oncoming slip at 80 % of the motor's torque over its inertia, and
+    /// the engagement (`Ω_e/Γ_e + theta_m`), times [`INTERRUPTION_MARGIN`].
+    pub fn interruption_s(&self, omega_m_rad_s: f64, omega_v_rad_s: f64, to: Gear) -> f64 {
+        use crate::interrupted::{ENGAGE_RATE_RAD_S2, ENGAGE_SLIP_RAD_S};
+        let p = &self.cfg.model;
+        let slip = libm::fabs(omega_m_rad_s - self.ratio[to.index()] * omega_v_rad_s);
+        let w = libm::fabs(omega_m_rad_s);
+        let t_max = if w * p.motor_torque_max_nm > p.motor_power_max_w {
+            p.motor_power_max_w / w
+        } else {
+            p.motor_torque_max_nm
+        };
+        // The synchronisation runs at `SYNC_TORQUE_FRACTION` of the bound, less its tail.
+        let sync = slip * p.j_m_kg_m2 / (0.8 * t_max);
+        let fixed = 2.0 * self.ramp_s
+            + 5.0 * p.theta_c1_s.max(p.theta_c2_s)
+            + ENGAGE_SLIP_RAD_S / ENGAGE_RATE_RAD_S2
+            + p.theta_m_s;
+        INTERRUPTION_MARGIN * (fixed + sync)
+    }
+
+    /// The kind of a shift to `to` starting now, at motor speed `omega_m` and wheel speed
+    /// `omega_v` with demand `demand_nm`.
+    pub fn kind(
+        &self,
+        omega_m_rad_s: f64,
+        omega_v_rad_s: f64,
+        to: Gear,
+        demand_nm: f64,
+    ) -> (ShiftKind, KindReason) {
         let c = &self.cfg;
         match c.kind_rule {
             KindRule::Power => return (ShiftKind::Power, KindReason::Configured),
             KindRule::Interrupted => return (ShiftKind::Interrupted, KindReason::Configured),
             KindRule::Auto => {}
         }
-        let v = omega_v_rad_s * c.model.wheel_radius_m;
+        let v = libm::fabs(omega_v_rad_s * c.model.wheel_radius_m);
+        let t_int = self.interruption_s(omega_m_rad_s, omega_v_rad_s, to);
         let g = self.resistance_grade_percent();
         if demand_nm <= 0.0 {
             (ShiftKind::Interrupted, KindReason::NoTraction)
@@ -310,9 +368,7 @@ impl ShiftManager {
             (ShiftKind::Power, KindReason::NoEstimate)
         } else if g >= c.power_grade_min_percent && v <= c.power_speed_max_m_s {
             (ShiftKind::Power, KindReason::UphillLowSpeed)
-        } else if g > 0.0
-            && v - c.model.gravity_m_s2 * g / 100.0 * INTERRUPTION_ESTIMATE_S < STOP_MARGIN_M_S
-        {
+        } else if g > 0.0 && v - c.model.gravity_m_s2 * g / 100.0 * t_int < STOP_MARGIN_M_S {
             (ShiftKind::Power, KindReason::WouldStop)
         } else if g < c.power_grade_min_percent {
             (ShiftKind::Interrupted, KindReason::Flat)
@@ -357,6 +413,12 @@ impl ShiftManager {
         100.0 * self.resistance_nm / self.weight_nm
     }
 
+    /// Sets the interrupted shift's torque ramp time \[s\], which the kind rule's interruption
+    /// estimate uses.
+    pub fn set_ramp_s(&mut self, ramp_s: f64) {
+        self.ramp_s = ramp_s;
+    }
+
     /// A shift ended (or was aborted) at `t_s`: the dwell starts.
     pub fn shift_ended(&mut self, t_s: f64) {
         self.t_free_s = t_s + self.cfg.dwell_s;
@@ -385,16 +447,39 @@ mod tests {
         let v_up = m.config().upshift_speed_m_s;
         let w = |v: f64| v / R;
         assert_eq!(
-            m.decide(0.0, Gear::First, w(0.9 * v_up), 5e3, None).to,
+            m.decide(
+                0.0,
+                Gear::First,
+                57.7 * w(0.9 * v_up),
+                w(0.9 * v_up),
+                5e3,
+                None
+            )
+            .to,
             None
         );
-        let up = m.decide(0.0, Gear::First, w(1.01 * v_up), 5e3, None);
+        let up = m.decide(
+            0.0,
+            Gear::First,
+            57.7 * w(1.01 * v_up),
+            w(1.01 * v_up),
+            5e3,
+            None,
+        );
         assert_eq!(up.to, Some(Gear::Second));
         assert_eq!(up.decision, Decision::UpshiftSpeed);
         // Gear 2 is torque limited at eta R2 T_max = 0.9 * 23.14 * 1000 N m below its corner
         // speed: a demand of 20 kN m is above 80 % of that.
         assert_eq!(
-            m.decide(0.0, Gear::First, w(1.01 * v_up), 20e3, None).to,
+            m.decide(
+                0.0,
+                Gear::First,
+                57.7 * w(1.01 * v_up),
+                w(1.01 * v_up),
+                20e3,
+                None
+            )
+            .to,
             None
         );
     }
@@ -404,7 +489,7 @@ mod tests {
         let mut m = mgr();
         let p = MachineParams::wheel_loader_10t();
         let w_v = 0.91 * p.motor_speed_max_rad_s / p.total_ratio(Gear::First);
-        let wish = m.decide(0.0, Gear::First, w_v, 1e9, None);
+        let wish = m.decide(0.0, Gear::First, 400.0, w_v, 1e9, None);
         assert_eq!(wish.decision, Decision::UpshiftMotorSpeed);
     }
 
@@ -413,7 +498,7 @@ mod tests {
         let mut m = mgr();
         let p = MachineParams::wheel_loader_10t();
         let w_v = 0.95 * p.motor_speed_max_rad_s / p.total_ratio(Gear::First);
-        let wish = m.decide(0.0, Gear::Second, w_v, 1e9, Some(Gear::First));
+        let wish = m.decide(0.0, Gear::Second, 400.0 / 2.49, w_v, 1e9, Some(Gear::First));
         assert_eq!(wish.to, None);
         assert_eq!(wish.decision, Decision::HeldOverspeed);
     }
@@ -423,9 +508,9 @@ mod tests {
         let mut m = mgr();
         m.shift_ended(10.0);
         let w = 0.5 / R;
-        let held = m.decide(11.0, Gear::Second, w, 1e3, None);
+        let held = m.decide(11.0, Gear::Second, 20.0, w, 1e3, None);
         assert_eq!((held.to, held.decision), (None, Decision::HeldDwell));
-        let down = m.decide(12.0, Gear::Second, w, 1e3, None);
+        let down = m.decide(12.0, Gear::Second, 20.0, w, 1e3, None);
         assert_eq!(down.to, Some(Gear::First));
     }
 
@@ -464,29 +549,64 @@ mod tests {
         let mut uphill = mgr();
         uphill.observe_drive(0.0, Gear::First, grade_motor(20.0), 0.0, 1.0);
         assert_eq!(
-            uphill.kind(1.5 / R, 10e3),
+            uphill.kind(57.7 * 1.5 / R, 1.5 / R, Gear::Second, 10e3),
             (ShiftKind::Power, KindReason::UphillLowSpeed)
         );
+        // At 4 m/s on 20 % an interrupted upshift (about 3 s without traction, most of it the
+        // motor slowing by 224 rad/s) would still stop the machine: power.
         assert_eq!(
-            uphill.kind(4.0 / R, 10e3),
+            uphill.kind(57.7 * 4.0 / R, 4.0 / R, Gear::Second, 10e3),
+            (ShiftKind::Power, KindReason::WouldStop)
+        );
+        // On 10 % it loses about 3 m/s of its 4: interrupted, being above the low-speed band.
+        let mut ten = mgr();
+        ten.observe_drive(0.0, Gear::First, grade_motor(10.0), 0.0, 1.0);
+        let t_int = ten.interruption_s(57.7 * 4.0 / R, 4.0 / R, Gear::Second);
+        assert!(4.0 - 9.81 * 0.10 * t_int > STOP_MARGIN_M_S, "{t_int}");
+        assert_eq!(
+            ten.kind(57.7 * 4.0 / R, 4.0 / R, Gear::Second, 10e3),
             (ShiftKind::Interrupted, KindReason::Fast)
         );
         assert_eq!(
-            uphill.kind(1.5 / R, 0.0),
+            uphill.kind(57.7 * 1.5 / R, 1.5 / R, Gear::Second, 0.0),
             (ShiftKind::Interrupted, KindReason::NoTraction)
         );
         let mut flat = mgr();
         flat.observe_drive(0.0, Gear::First, grade_motor(2.0), 0.0, 1.0);
         assert_eq!(
-            flat.kind(2.0 / R, 5e3),
+            flat.kind(57.7 * 2.0 / R, 2.0 / R, Gear::Second, 5e3),
             (ShiftKind::Interrupted, KindReason::Flat)
         );
         // 4 % at 0.5 m/s: an interruption of 1 s would lose 0.39 m/s.
         let mut slow = mgr();
         slow.observe_drive(0.0, Gear::First, grade_motor(4.0), 0.0, 1.0);
         assert_eq!(
-            slow.kind(0.5 / R, 5e3),
+            slow.kind(57.7 * 0.5 / R, 0.5 / R, Gear::Second, 5e3),
             (ShiftKind::Power, KindReason::WouldStop)
+        );
+    }
+
+    #[test]
+    fn rolling_back_or_braking_downhill_the_gear_is_held() {
+        let p = MachineParams::wheel_loader_10t();
+        let r1 = p.total_ratio(Gear::First);
+        // Rolling back at 4.1 m/s in gear 1: the motor is at its speed limit, but the weaker
+        // gear would only let it roll faster.
+        let mut m = mgr();
+        let w_v = -4.1 / R;
+        let wish = m.decide(0.0, Gear::First, r1 * w_v, w_v, 10e3, None);
+        assert_eq!((wish.to, wish.decision), (None, Decision::HeldRollingBack));
+        // Braking (negative demand) at 1 m/s in gear 2 down a 20 % grade: an interrupted
+        // downshift would take the braking away for about 2 s and add 9.81 * 0.2 * 2 = 4 m/s.
+        let mut m = mgr();
+        let brake = -p.mass_kg * p.gravity_m_s2 * p.wheel_radius_m * 0.2
+            / (p.total_ratio(Gear::Second) / p.eta);
+        m.observe_drive(0.0, Gear::Second, brake, 0.0, 1.0 / R);
+        let w_v = 1.0 / R;
+        let wish = m.decide(0.0, Gear::Second, 23.14 * w_v, w_v, -10e3, None);
+        assert_eq!(
+            (wish.to, wish.decision),
+            (None, Decision::HeldBrakingDownhill)
         );
     }
 

@@ -19,6 +19,23 @@ fn any_f64() -> impl Strategy<Value = f64> {
     ]
 }
 
+fn is_fault_phase(p: Phase) -> bool {
+    matches!(
+        p,
+        Phase::FaultLimp | Phase::FaultTorqueOff | Phase::FaultNeutral
+    )
+}
+
+fn is_fault_reason(r: Reason) -> bool {
+    matches!(
+        r,
+        Reason::FaultMotorSensor
+            | Reason::FaultOutputSensor
+            | Reason::FaultSpeedMismatch
+            | Reason::FaultMotorResponse
+    )
+}
+
 fn check(cmd: &Command, p: &MachineParams) {
     assert!(cmd.motor_torque_nm.is_finite());
     assert!(cmd.motor_torque_nm.abs() <= p.motor_torque_max_nm);
@@ -41,17 +58,20 @@ proptest! {
             let d = Demand { drive_torque_nm: *td * 40.0, target_gear: Gear::from_number(*g as i64) };
             let (cmd, tel) = c.step(&m, &d);
             check(&cmd, &p);
-            // Within the torque and power limits at the measured speed, when it is plausible.
-            if tel.phase != Phase::Safe {
+            // Within the torque and power limits at the measured speed, when it is plausible
+            // (after a fault the controller drives on the speed it substitutes).
+            if tel.phase != Phase::Safe && c.fault().is_none() {
                 let limit = powershift_control::limits::MotorLimits::of(&p).torque_max_at(*wm);
                 prop_assert!(cmd.motor_torque_nm.abs() <= limit * (1.0 + 1e-12), "{} > {limit} at {wm}", cmd.motor_torque_nm);
             }
-            if !(wm.is_finite() && wv.is_finite()) {
-                prop_assert_eq!(tel.phase, Phase::Safe);
-                prop_assert_eq!(tel.reason, Reason::MeasurementNotFinite);
+            // A reading that is not finite or beyond what the motor can reach latches a sensor
+            // fault, and from then on every sample is a fault reaction that names it.
+            if !(wm.is_finite() && wv.is_finite()) || (wm.abs() > 1e6 && wm.is_finite()) {
+                prop_assert!(c.fault().is_some());
             }
-            if wm.abs() > 1e6 && wm.is_finite() && wv.is_finite() {
-                prop_assert_eq!(tel.reason, Reason::MeasurementImplausible);
+            if c.fault().is_some() {
+                prop_assert!(is_fault_phase(tel.phase), "{:?}", tel.phase);
+                prop_assert!(is_fault_reason(tel.reason), "{:?}", tel.reason);
             }
         }
     }
@@ -75,7 +95,7 @@ proptest! {
             check(&cmd, &p);
             prop_assert!(tel.shift.resistance_grade_percent.is_finite());
             if !(wm.is_finite() && wv.is_finite()) {
-                prop_assert_eq!(tel.phase, Phase::Safe);
+                prop_assert!(is_fault_phase(tel.phase), "{:?}", tel.phase);
             }
         }
     }
@@ -96,38 +116,43 @@ proptest! {
 }
 
 #[test]
-fn a_nan_speed_mid_shift_holds_the_last_command() {
+fn a_nan_motor_speed_before_the_handover_returns_to_the_off_going_gear_on_one_sensor() {
     let p = MachineParams::wheel_loader_10t();
     let mut c = PaperConfig::new(p, Gear::First, 1e-3).build().unwrap();
     let d = Demand {
         drive_torque_nm: 10_000.0,
         target_gear: Some(Gear::Second),
     };
-    let mut last = Command::default();
+    let speed = |t: f64| 3.25 + 0.9 * t;
     for k in 0..50 {
         let t = k as f64 * 1e-3;
-        let wv = 3.25 + 0.9 * t;
-        let (cmd, _) = c.step(
+        let (_, tel) = c.step(
             &Measurement {
                 t_s: t,
-                omega_m_rad_s: 57.7 * wv,
-                omega_v_rad_s: wv,
+                omega_m_rad_s: 57.7 * speed(t),
+                omega_v_rad_s: speed(t),
             },
             &d,
         );
-        last = cmd;
+        assert_ne!(tel.phase, Phase::Drive, "the upshift is under way at {t} s");
     }
-    let (cmd, tel) = c.step(
-        &Measurement {
-            t_s: 0.05,
-            omega_m_rad_s: f64::NAN,
-            omega_v_rad_s: 3.3,
-        },
-        &d,
-    );
-    assert_eq!(cmd, last);
-    assert_eq!(
-        (tel.phase, tel.reason),
-        (Phase::Safe, Reason::MeasurementNotFinite)
-    );
+    for k in 50..200 {
+        let t = k as f64 * 1e-3;
+        let (cmd, tel) = c.step(
+            &Measurement {
+                t_s: t,
+                omega_m_rad_s: f64::NAN,
+                omega_v_rad_s: speed(t),
+            },
+            &d,
+        );
+        // Back in gear 1, its clutch clamped and clutch 2 open; the shift request is not taken
+        // up again; the motor tracks the demand through gear 1 on the substituted speed.
+        assert_eq!(
+            (tel.phase, tel.reason, tel.gear),
+            (Phase::FaultLimp, Reason::FaultMotorSensor, Gear::First)
+        );
+        assert_eq!(cmd.capacity_nm, [p.clutch_capacity_max_nm, 0.0]);
+        assert!(cmd.motor_torque_nm.is_finite() && cmd.motor_torque_nm > 0.0);
+    }
 }

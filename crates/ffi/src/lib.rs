@@ -332,7 +332,7 @@ pub unsafe extern "C" fn ps_controller_free(c: *mut PsController) {
     }
 }
 
-static PHASE_NAMES: [&std::ffi::CStr; 21] = [
+static PHASE_NAMES: [&std::ffi::CStr; 24] = [
     c"drive",
     c"torque-release",
     c"torque-slip",
@@ -354,6 +354,9 @@ static PHASE_NAMES: [&std::ffi::CStr; 21] = [
     c"int-sync",
     c"int-engage",
     c"int-ramp-up",
+    c"fault-limp",
+    c"fault-torque-off",
+    c"fault-neutral",
 ];
 
 /// Name of a phase code, as a static NUL-terminated string (`"?"` for an unknown code).

@@ -133,6 +133,7 @@ impl Stepper for ControllerOnly {
             grade_percent: 0.0,
             distance_m: 0.0,
             target_speed_m_s: None,
+            fault_injected: "",
         })
     }
 
@@ -241,7 +242,8 @@ impl Instance {
         }
         // A measured speed of the controller alone goes to the controller as it is, NaN
         // included: the controller's own plausibility checks are the documented reaction
-        // (reason `measurement-not-finite`), and a sensor fault can be injected this way.
+        // (a latched sensor fault, `fault-motor-speed-sensor`), and a sensor fault can be
+        // injected this way.
         let measured = matches!(v.role, Role::OmegaM | Role::OmegaV);
         if measured && !value.is_finite() {
             self.values[i] = value;

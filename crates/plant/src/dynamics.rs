@@ -25,6 +25,14 @@ use crate::road::Resistance;
 /// Relative tolerance on torque bounds (stick/hold tests). It absorbs rounding when a
 /// controller commands exactly the torque a clutch must carry.
 pub const TORQUE_TOL_REL: f64 = 1e-9;
+/// Band of gearbox torque (motor side) around zero within which either direction of the
+/// power flow through the final drive is consistent \[N·m\]. The final drive's efficiency
+/// changes from `eta` to `1/eta` at zero torque, and near zero the two directions can each
+/// imply the other: the band stops the mode selection from switching at every step
+/// ("more than 64 events within one step" near standstill with the demand crossing zero).
+/// Inside it the loss term may have the wrong sign by at most `(1/eta - eta) FLOW_TOL_NM |w|`
+/// of power, which the energy books account for exactly.
+pub const FLOW_TOL_NM: f64 = 0.5;
 /// Absolute tolerance on torque bounds \[N·m\].
 pub const TORQUE_TOL_ABS_NM: f64 = 1e-6;
 

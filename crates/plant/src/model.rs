@@ -205,6 +205,23 @@ impl Plant {
         Ok(())
     }
 
+    /// Changes the actuators' time constants from `t_s` on, `[theta_m, theta_c1, theta_c2]`
+    /// \[s\] (fault injection: a slower actuator). Each lag keeps its value at `t_s` and goes on
+    /// toward its command with the new time constant; non-positive or non-finite values are
+    /// ignored.
+    pub fn set_actuator_lags(&mut self, t_s: f64, theta_s: [f64; 3]) {
+        let ok = |t: f64| t.is_finite() && t > 0.0;
+        let [c1, c2] = &mut self.clutch;
+        let lags = [&mut self.motor, c1, c2];
+        for (lag, theta) in lags.into_iter().zip(theta_s) {
+            if ok(theta) && theta != lag.theta_s {
+                let target = lag.target;
+                lag.command(t_s, target);
+                lag.theta_s = theta;
+            }
+        }
+    }
+
     fn clamp_command(&self, cmd: &ActuatorCommand) -> Result<ActuatorCommand, PlantError> {
         let finite = |v: f64, field| {
             if v.is_finite() {
@@ -362,13 +379,20 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
             // In a tie-up the transmission holds the vehicle; the clutch indicators watch it.
             VehicleMode::Held if self.modes.tie_up() => 1.0,
             VehicleMode::Held => {
-                dynamics::with_tolerance(self.resistance.rolling_nm) - libm::fabs(s.hold_nm)
+                let inp = self.inputs(t_s, x);
+                crate::select::held_margin(self, &self.modes, x, &inp)
             }
         };
         // The power into the final drive keeps the sign of the flow direction.
         let gearbox_nm = self.driveline.ratio[0] * s.clutch_torque_nm[0]
             + self.driveline.ratio[1] * s.clutch_torque_nm[1];
-        g[3] = self.modes.flow.sign() * gearbox_nm * x[IDX_OMEGA_V];
+        // With the band of `FLOW_TOL_NM` the selection allows (see there).
+        // Near standstill the tolerance is held at its value at `ZERO_SPEED_TOL_RAD_S`, so
+        // that a speed passing through zero (the vehicle indicator's event) does not also flip
+        // this one at the same instant.
+        let w = x[IDX_OMEGA_V];
+        g[3] = self.modes.flow.sign() * gearbox_nm * w
+            + dynamics::FLOW_TOL_NM * libm::fabs(w).max(ZERO_SPEED_TOL_RAD_S);
     }
 
     fn event_update(&mut self, t_s: f64, x: &mut State) {

@@ -178,8 +178,7 @@ fn violation(
     match m.vehicle {
         VehicleMode::Held if m.tie_up() => {}
         VehicleMode::Held => {
-            let bound = with_tolerance(plant.resistance().rolling_nm);
-            viol += (libm::fabs(s.hold_nm) - bound).max(0.0);
+            viol += (-held_margin(plant, m, x, inp)).max(0.0);
         }
         VehicleMode::Rolling(dir) if zero_v => {
             viol += (-dir.sign() * s.accel_v).max(0.0) * d.j_v;
@@ -188,14 +187,48 @@ fn violation(
     }
     // The final drive's efficiency must match the direction the power really flows: the sign
     // of the gearbox torque times the wheel speed (at standstill, times the direction the
-    // torque pushes, so that a held machine pushed forward counts as forward flow).
+    // machine starts to move).
     let gearbox_nm = d.ratio[0] * s.clutch_torque_nm[0] + d.ratio[1] * s.clutch_torque_nm[1];
     let w = x[IDX_OMEGA_V];
-    let along = if w == 0.0 {
-        gearbox_nm
-    } else {
+    let along = if w != 0.0 {
         gearbox_nm * w.signum()
+    } else if s.accel_v != 0.0 {
+        // At standstill the power flows the way the machine is about to move: with the
+        // gearbox torque (forward flow, whichever its sign) or against it.
+        gearbox_nm * s.accel_v.signum()
+    } else {
+        // Held: nothing moves, no power flows, and the static torque ratio may be anything
+        // between the two efficiencies: either direction is consistent.
+        libm::fabs(gearbox_nm)
     };
-    viol += (-m.flow.sign() * along).max(0.0) * d.eta;
+    // Within `FLOW_TOL_NM` of zero either direction is taken as consistent: near a reversal of
+    // the gearbox torque the two flow directions can each imply the other (their gains differ
+    // by `1/eta - eta`), and a strict test would switch back and forth at every step.
+    viol += (-m.flow.sign() * along - crate::dynamics::FLOW_TOL_NM).max(0.0) * d.eta;
     viol
+}
+
+/// How much more the rolling contact could hold in mode `m` (Held) \[N·m\]; negative when it
+/// cannot hold.
+///
+/// At standstill nothing moves and no power flows, so the final drive's torque ratio is not
+/// fixed by a direction of flow: like the static friction of its gear mesh, it can take any
+/// value between the two efficiencies' (`eta` and `1/eta`). The machine is held if some ratio
+/// in that range leaves a reaction within the rolling resistance: without this a machine held
+/// on a downhill by a braking motor torque finds neither flow direction consistent (forward flow
+/// lets it roll forward, where the power would flow back; backward flow brakes it backward,
+/// where the power would flow forward) and the mode selection switches at every step.
+pub(crate) fn held_margin(plant: &Plant, m: &Modes, x: &State, inp: &Inputs) -> f64 {
+    let bound = with_tolerance(plant.resistance().rolling_nm);
+    let hold = |flow| {
+        let mm = Modes { flow, ..*m };
+        plant.solve_mode(&mm, x, inp).hold_nm
+    };
+    let (a, b) = (hold(crate::modes::Dir::Pos), hold(crate::modes::Dir::Neg));
+    let nearest = if a.min(b) <= 0.0 && a.max(b) >= 0.0 {
+        0.0
+    } else {
+        libm::fabs(a).min(libm::fabs(b))
+    };
+    bound - nearest
 }

@@ -14,6 +14,11 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Longest trace drawn inline: longer ones are thinned to every k-th sample (the figures
+/// beside each run keep every sample; a work cycle of 50,000 samples would otherwise make the
+/// report tens of megabytes).
+pub const MAX_INLINE_ROWS: usize = 6000;
+
 /// One run folder as the report sees it.
 #[derive(Debug, Clone)]
 pub struct RunData {
@@ -303,10 +308,14 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         })
         .collect();
     for (r, row) in runs.iter().zip(&values) {
-        let completed = match r.summary["shift"]["completed"].as_bool() {
-            Some(true) => "yes",
-            Some(false) => "NO",
-            None => "no shift",
+        let cycle_note = r.summary["cycle"]["shifts"]["total"]
+            .as_u64()
+            .map(|n| format!("cycle: {n} shifts (below)"));
+        let completed = match (r.summary["shift"]["completed"].as_bool(), &cycle_note) {
+            (Some(true), _) => "yes",
+            (Some(false), _) => "NO",
+            (None, Some(note)) => note.as_str(),
+            (None, None) => "no shift",
         };
         let _ = write!(
             h,
@@ -353,7 +362,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
     for r in runs {
         let _ = write!(h, "<h2>{}</h2>\n<div class=\"fig\">", esc(&r.label));
         let info = FigureInfo::from_summary(&r.summary);
-        h.push_str(&to_svg(&r.trace, &info).map_err(draw_err)?);
+        h.push_str(&to_svg(&r.trace.decimated(MAX_INLINE_ROWS), &info).map_err(draw_err)?);
         let csv = r.dir.join(crate::PLOT_CSV_FILE);
         let data = if csv.exists() {
             format!(
@@ -422,7 +431,10 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
 /// A run's shifts: the cycle figure and the shift log, where and why each shift happened.
 fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::Error>> {
     let _ = write!(h, "<h3>{}: shifts</h3>\n<div class=\"fig\">", esc(&r.label));
-    h.push_str(&crate::cycle::to_svg(&r.trace, &r.summary)?);
+    h.push_str(&crate::cycle::to_svg(
+        &r.trace.decimated(MAX_INLINE_ROWS),
+        &r.summary,
+    )?);
     h.push_str("</div>\n<table class=\"shifts\"><thead><tr>");
     for c in [
         "start [s]",

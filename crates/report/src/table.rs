@@ -109,6 +109,27 @@ impl TraceTable {
         t
     }
 
+    /// The table thinned to at most about `max_rows` rows: every k-th row, the last one kept.
+    pub fn decimated(&self, max_rows: usize) -> TraceTable {
+        let n = self.len();
+        if n <= max_rows || max_rows < 2 {
+            return self.clone();
+        }
+        let k = n.div_ceil(max_rows - 1);
+        let keep: Vec<usize> = (0..n).step_by(k).chain(std::iter::once(n - 1)).collect();
+        let mut keep = keep;
+        keep.dedup();
+        TraceTable {
+            names: self.names.clone(),
+            numeric: self
+                .numeric
+                .iter()
+                .map(|c| keep.iter().map(|&i| c[i]).collect())
+                .collect(),
+            phase: keep.iter().map(|&i| self.phase[i].clone()).collect(),
+        }
+    }
+
     /// A numeric column by name.
     pub fn col(&self, name: &str) -> Option<&[f64]> {
         self.names

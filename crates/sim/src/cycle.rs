@@ -15,10 +15,13 @@
 //! A shift is the span of samples whose telemetry names a shift kind. For each:
 //!
 //! * `traction_interruption_s`: the time within it during which the delivered drive torque is
-//!   below half the demand (`T_d < T_d*/2` for `T_d* > 0`; `T_d > T_d*/2` for `T_d* < 0`);
+//!   below half the reference `T_ref` (`T_d < T_ref/2` for `T_ref > 0`; `T_d > T_ref/2` for
+//!   `T_ref < 0`), with `T_ref` the demand bounded in magnitude by the drive torque delivered
+//!   when the shift began: a demand the motor could not meet before the shift is no loss of
+//!   the shift's;
 //! * `lost_impulse_nms`: `∫ (T_d* - T_d) dt` over it (trapezoidal), the definition;
 //! * `friction_energy_j`: the clutch heat over it; `min_speed_m_s`: the lowest speed in it,
-//!   negative if the machine rolled back.
+//!   negative if the machine rolled back; `max_speed_m_s`: the highest.
 //!
 //! Over the run: shifts counted by kind and direction, friction per clutch, motor work
 //! (`∫ T_m w_m dt`), `tracking_rms_rel` (RMS of `T_d - T_d*` over the mean `|T_d*|`, every
@@ -35,8 +38,7 @@ use powershift_control::{Demand, Measurement};
 use powershift_plant::Road;
 use serde::Serialize;
 
-/// Speed above which both clutches stuck count as a tie-up \[m/s\].
-pub const TIE_UP_SPEED_M_S: f64 = 0.01;
+pub use crate::metrics::TIE_UP_SPEED_M_S;
 
 /// The inputs of a run that vary along it.
 #[derive(Debug, Clone)]
@@ -130,6 +132,8 @@ pub struct ShiftCounts {
     pub interrupted_downshifts: u32,
     /// Shifts that ended in the gear they started in (aborted).
     pub aborted: u32,
+    /// Shifts still under way when the run ended.
+    pub unfinished: u32,
 }
 
 /// One shift of a cycle.
@@ -145,7 +149,7 @@ pub struct ShiftRecord {
     pub from_gear: u8,
     /// Gear after.
     pub to_gear: u8,
-    /// `upshift`, `downshift`, or `aborted`.
+    /// `upshift`, `downshift`, `aborted`, or `unfinished` (still under way at the end).
     pub direction: &'static str,
     /// `power` or `interrupted`.
     pub kind: &'static str,
@@ -165,8 +169,10 @@ pub struct ShiftRecord {
     pub demand_nm: f64,
     /// Clutch heat over the shift \[J\].
     pub friction_energy_j: f64,
-    /// Time with less than half the demanded drive torque \[s\].
+    /// Time with less than half the reference drive torque \[s\] (see the module docs).
     pub traction_interruption_s: f64,
+    /// Highest speed during the shift \[m/s\].
+    pub max_speed_m_s: f64,
     /// `∫ (T_d* - T_d) dt` \[N·m·s\].
     pub lost_impulse_nms: f64,
     /// Lowest speed during the shift \[m/s\].
@@ -224,6 +230,7 @@ pub struct CycleMetrics {
 pub struct CycleTracker {
     open: Option<ShiftRecord>,
     friction_at_start_j: f64,
+    drive_at_start_nm: f64,
     last: Option<TraceRow>,
     gear: u8,
     m: CycleMetrics,
@@ -239,6 +246,7 @@ impl CycleTracker {
         Self {
             open: None,
             friction_at_start_j: 0.0,
+            drive_at_start_nm: 0.0,
             last: None,
             gear,
             m: CycleMetrics {
@@ -313,26 +321,33 @@ impl CycleTracker {
                     traction_interruption_s: 0.0,
                     lost_impulse_nms: 0.0,
                     min_speed_m_s: v,
+                    max_speed_m_s: v,
                 });
+                self.drive_at_start_nm =
+                    self.last.map_or(row.drive_torque_nm, |l| l.drive_torque_nm);
             }
             (Some(rec), _) => {
                 if let Some(last) = &self.last {
                     let dt = row.t_s - last.t_s;
                     let lost = |r: &TraceRow| r.drive_torque_demand_nm - r.drive_torque_nm;
                     rec.lost_impulse_nms += 0.5 * (lost(last) + lost(row)) * dt;
+                    // The reference: the demand, but no more than the machine delivered when
+                    // the shift began (a demand the motor could not meet is no shift's loss).
                     let d = row.drive_torque_demand_nm;
+                    let d = d.signum() * d.abs().min(self.drive_at_start_nm.abs());
                     let t = row.drive_torque_nm;
                     if (d > 0.0 && t < 0.5 * d) || (d < 0.0 && t > 0.5 * d) {
                         rec.traction_interruption_s += dt;
                     }
                 }
                 rec.min_speed_m_s = rec.min_speed_m_s.min(v);
+                rec.max_speed_m_s = rec.max_speed_m_s.max(v);
                 if !in_shift {
                     rec.end_s = row.t_s;
                     rec.duration_s = row.t_s - rec.start_s;
                     rec.to_gear = row.gear;
                     rec.friction_energy_j = row.friction_energy_j - self.friction_at_start_j;
-                    self.close();
+                    self.close(true);
                 }
             }
             (None, false) => {}
@@ -343,13 +358,14 @@ impl CycleTracker {
         self.last = Some(*row);
     }
 
-    fn close(&mut self) {
+    fn close(&mut self, finished: bool) {
         let Some(mut rec) = self.open.take() else {
             return;
         };
         let c = &mut self.m.shifts;
         let power = rec.kind == powershift_control::ShiftKind::Power.name();
         rec.direction = match rec.to_gear.cmp(&rec.from_gear) {
+            _ if !finished => "unfinished",
             std::cmp::Ordering::Greater => "upshift",
             std::cmp::Ordering::Less => "downshift",
             std::cmp::Ordering::Equal => "aborted",
@@ -359,9 +375,10 @@ impl CycleTracker {
             ("upshift", false) => c.interrupted_upshifts += 1,
             ("downshift", true) => c.power_downshifts += 1,
             ("downshift", false) => c.interrupted_downshifts += 1,
+            ("unfinished", _) => c.unfinished += 1,
             _ => c.aborted += 1,
         }
-        if rec.direction != "aborted" {
+        if matches!(rec.direction, "upshift" | "downshift") {
             c.total += 1;
         }
         self.m.traction_interruption_s += rec.traction_interruption_s;
@@ -377,7 +394,7 @@ impl CycleTracker {
             rec.duration_s = last.t_s - rec.start_s;
             rec.to_gear = last.gear;
             rec.friction_energy_j = last.friction_energy_j - self.friction_at_start_j;
-            self.close();
+            self.close(false);
         }
         let n = self.samples.max(1) as f64;
         self.m.tracking_rms_nm = (self.sum_sq / n).sqrt();

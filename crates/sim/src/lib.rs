@@ -17,6 +17,7 @@
 pub mod baseline;
 pub mod cycle;
 pub mod events;
+pub mod faults;
 pub mod front;
 pub mod integrator;
 pub mod metrics;

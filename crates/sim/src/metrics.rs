@@ -28,6 +28,8 @@ pub struct Metrics {
     motor_speed_limit: f64,
     max_motor_power_w: f64,
     tie_up_samples: usize,
+    inv: Invariants,
+    torque_max_nm: f64,
     last_t_s: f64,
     last_gear: u8,
     last_speed_m_s: f64,
@@ -97,12 +99,54 @@ pub struct RunSummary {
     pub max_motor_power_w: f64,
     /// Samples with both clutches stuck.
     pub tie_up_samples: usize,
+    /// The invariants every run is checked against.
+    pub invariants: Invariants,
     /// What the controller said, reason by reason: refusals, bounds, implausible inputs.
     pub reasons: Vec<ReasonEntry>,
     /// Shift-quality figures, if the scenario requests a shift ([`crate::shift`]).
     pub shift: Option<crate::shift::ShiftMetrics>,
     /// Work-cycle figures, for runs with a driver or automatic shifting ([`crate::cycle`]).
     pub cycle: Option<crate::cycle::CycleMetrics>,
+}
+
+/// Speed above which both clutches stuck count as a tie-up \[m/s\].
+pub const TIE_UP_SPEED_M_S: f64 = 0.01;
+
+/// The invariants every run is checked against (`summary.json`, `"invariants"`), whatever the
+/// scenario, its faults included:
+///
+/// * no tie-up: never both clutches stuck, and never both *commanded* closed (each command
+///   above the motor's torque limit, enough to carry the whole motor torque), while the machine
+///   moves faster than [`TIE_UP_SPEED_M_S`];
+/// * no motor overspeed;
+/// * no NaN or infinity in any number of the trace;
+/// * the drive torque within what the clutches can transmit at their clamp capacity through
+///   the final drive, `c_max (R_1 + R_2) / eta`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Invariants {
+    /// Samples with both clutches stuck while moving.
+    pub tie_up_moving_samples: usize,
+    /// Samples with both clutches commanded closed while moving.
+    pub both_commanded_closed_moving_samples: usize,
+    /// Samples with the motor above its speed limit.
+    pub overspeed_samples: usize,
+    /// Samples with a non-finite number.
+    pub non_finite_samples: usize,
+    /// The drive-torque bound \[N·m\].
+    pub drive_torque_bound_nm: f64,
+    /// Samples with `|T_d|` above the bound.
+    pub drive_torque_out_of_bound_samples: usize,
+}
+
+impl Invariants {
+    /// Whether every invariant held.
+    pub fn hold(&self) -> bool {
+        self.tie_up_moving_samples == 0
+            && self.both_commanded_closed_moving_samples == 0
+            && self.overspeed_samples == 0
+            && self.non_finite_samples == 0
+            && self.drive_torque_out_of_bound_samples == 0
+    }
 }
 
 /// One reason the controller gave, with when it first gave it and how often.
@@ -126,6 +170,17 @@ impl Metrics {
             motor_speed_limit: plant.params().motor_speed_max_rad_s,
             max_motor_power_w: 0.0,
             tie_up_samples: 0,
+            inv: Invariants {
+                tie_up_moving_samples: 0,
+                both_commanded_closed_moving_samples: 0,
+                overspeed_samples: 0,
+                non_finite_samples: 0,
+                drive_torque_bound_nm: plant.params().clutch_capacity_max_nm
+                    * (plant.driveline().ratio[0] + plant.driveline().ratio[1])
+                    / plant.params().eta,
+                drive_torque_out_of_bound_samples: 0,
+            },
+            torque_max_nm: plant.params().motor_torque_max_nm,
             last_t_s: 0.0,
             last_gear: 0,
             last_speed_m_s: 0.0,
@@ -145,6 +200,24 @@ impl Metrics {
             .max((row.motor_torque_nm * row.omega_m_rad_s).abs());
         if row.locked[0] && row.locked[1] {
             self.tie_up_samples += 1;
+        }
+        let moving = row.vehicle_speed_m_s.abs() > TIE_UP_SPEED_M_S;
+        let inv = &mut self.inv;
+        if moving && row.locked[0] && row.locked[1] {
+            inv.tie_up_moving_samples += 1;
+        }
+        // A clutch is closed when its command could carry the motor's whole torque.
+        if moving && row.capacity_cmd_nm.iter().all(|c| *c >= self.torque_max_nm) {
+            inv.both_commanded_closed_moving_samples += 1;
+        }
+        if w > self.motor_speed_limit {
+            inv.overspeed_samples += 1;
+        }
+        if !row.numbers().iter().all(|v| v.is_finite()) {
+            inv.non_finite_samples += 1;
+        }
+        if row.drive_torque_nm.abs() > inv.drive_torque_bound_nm {
+            inv.drive_torque_out_of_bound_samples += 1;
         }
         if !row.reason.is_empty() {
             match self.reasons.iter_mut().find(|r| r.reason == row.reason) {
@@ -195,6 +268,7 @@ impl Metrics {
             overspeed_samples: self.overspeed_samples,
             max_motor_power_w: self.max_motor_power_w,
             tie_up_samples: self.tie_up_samples,
+            invariants: self.inv,
             reasons: self.reasons.clone(),
             shift: None,
             cycle: None,

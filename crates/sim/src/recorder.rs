@@ -8,7 +8,8 @@
 //! telemetry ([`powershift_control::ShiftInfo`], empty for controllers without one),
 //! `resistance_grade_est_percent` its resistance estimate, `grade_percent` the road grade at
 //! the machine, `distance_m` the distance driven and `target_speed_m_s` the driver model's
-//! target (empty without a driver). Numbers are written in
+//! target (empty without a driver), `fault_injected` the kind of the injected fault active
+//! ([`crate::faults`], empty when none). Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
 
 use powershift_control::{Command, Telemetry};
@@ -17,7 +18,7 @@ use powershift_plant::{Plant, State};
 use std::io::Write;
 
 /// The trace's column names, in order.
-pub const COLUMNS: [&str; 32] = [
+pub const COLUMNS: [&str; 33] = [
     "t_s",
     "gear",
     "phase",
@@ -50,6 +51,7 @@ pub const COLUMNS: [&str; 32] = [
     "grade_percent",
     "distance_m",
     "target_speed_m_s",
+    "fault_injected",
 ];
 
 /// The signals at one controller sample.
@@ -109,6 +111,8 @@ pub struct TraceRow {
     pub distance_m: f64,
     /// The driver model's target speed \[m/s\], if the scenario has a driver.
     pub target_speed_m_s: Option<f64>,
+    /// The injected fault active at this sample (its kind), or empty.
+    pub fault_injected: &'static str,
 }
 
 impl TraceRow {
@@ -153,11 +157,42 @@ impl TraceRow {
             grade_percent: 0.0,
             distance_m: 0.0,
             target_speed_m_s: None,
+            fault_injected: "",
         }
     }
 
+    /// Every number of the row (the text columns left out).
+    pub fn numbers(&self) -> [f64; 24] {
+        [
+            self.t_s,
+            self.omega_m_rad_s,
+            self.omega_v_rad_s,
+            self.slip_rad_s[0],
+            self.slip_rad_s[1],
+            self.motor_torque_cmd_nm,
+            self.motor_torque_nm,
+            self.capacity_cmd_nm[0],
+            self.capacity_cmd_nm[1],
+            self.capacity_nm[0],
+            self.capacity_nm[1],
+            self.clutch_torque_nm[0],
+            self.clutch_torque_nm[1],
+            self.drive_torque_nm,
+            self.drive_torque_demand_nm,
+            self.resistance_torque_nm,
+            self.vehicle_speed_m_s,
+            self.vehicle_accel_m_s2,
+            self.friction_energy_j,
+            self.demand_tracked_nm,
+            self.resistance_grade_est_percent,
+            self.grade_percent,
+            self.distance_m,
+            self.target_speed_m_s.unwrap_or(0.0),
+        ]
+    }
+
     /// The row's CSV fields, in the order of [`COLUMNS`].
-    pub fn fields(&self) -> [String; 32] {
+    pub fn fields(&self) -> [String; 33] {
         let f = fmt_f64;
         [
             f(self.t_s),
@@ -192,6 +227,7 @@ impl TraceRow {
             f(self.grade_percent),
             f(self.distance_m),
             self.target_speed_m_s.map(f).unwrap_or_default(),
+            self.fault_injected.to_string(),
         ]
     }
 }

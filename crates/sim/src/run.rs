@@ -14,6 +14,7 @@
 //! measurements, never the plant's state.
 
 use crate::cycle::{CycleTracker, Inputs};
+use crate::faults::{ActuatorFaults, SensorFaults};
 use crate::integrator::IntegrationError;
 use crate::metrics::{Metrics, RunSummary};
 use crate::recorder::Recorder;
@@ -169,8 +170,13 @@ pub fn simulate_sensed(
 ) -> Result<RunSummary, SimError> {
     let n = sample_count(sc);
     let mut inputs = Inputs::new(sc)?;
-    let (mut session, mut row) = Session::start(sc, ctrl, &inputs.first(sc), sense)?;
+    let mut sensor_faults = SensorFaults::new(&sc.faults);
+    let mut sense = |t: f64, x: &State| sensor_faults.apply(t, sense(t, x));
+    let (mut session, mut row) = Session::start(sc, ctrl, &inputs.first(sc), &mut sense)?;
+    let faults = ActuatorFaults::new(&sc.faults, session.plant());
+    session.set_actuator_faults(faults);
     row.target_speed_m_s = inputs.target_m_s;
+    row.fault_injected = crate::faults::active_name(&sc.faults, 0.0);
     let mut metrics = Metrics::new(session.plant(), session.state());
     let mut tracker = sc
         .shift
@@ -193,6 +199,7 @@ pub fn simulate_sensed(
             let d = inputs.demand(sc, &m, tracked, session.distance_m());
             row = session.control(&d, &mut |_, _| m)?;
             row.target_speed_m_s = inputs.target_m_s;
+            row.fault_injected = crate::faults::active_name(&sc.faults, t);
         }
         metrics.observe(&row);
         if let Some(tr) = tracker.as_mut() {

@@ -157,6 +157,8 @@ pub struct Scenario {
     pub driver: Option<DriverSpec>,
     /// The shift manager (used by controller kind `auto`).
     pub manager: ManagerSpec,
+    /// Injected faults ([`crate::faults`]).
+    pub faults: Vec<crate::faults::FaultSpec>,
     /// Shift request, if any.
     pub shift: Option<ShiftRequest>,
     /// Controller and its settings.
@@ -221,6 +223,8 @@ struct File {
     controller: ControllerSection,
     manager: Option<cycle::ManagerSection>,
     driver: Option<cycle::DriverSection>,
+    #[serde(default)]
+    faults: Vec<crate::faults::FaultSection>,
     sim: Option<SimSection>,
 }
 
@@ -523,6 +527,12 @@ impl File {
                 })
             }
         };
+        let faults = self
+            .faults
+            .into_iter()
+            .enumerate()
+            .map(|(i, f)| f.resolve(i, sim.duration_s))
+            .collect::<Result<Vec<_>>>()?;
         Ok(Scenario {
             name: self.name.unwrap_or_else(|| default_name.to_string()),
             description: self.description.unwrap_or_default(),
@@ -535,6 +545,7 @@ impl File {
             demand,
             driver,
             manager,
+            faults,
             shift,
             controller: ControllerSpec {
                 kind,
@@ -758,8 +769,13 @@ impl Scenario {
                 "rolling_resistance": self.road.rolling_resistance,
             },
             "driver": self.driver.as_ref().map(|d| d.to_json()),
+            "faults": self.faults.iter().map(crate::faults::FaultSpec::to_json).collect::<Vec<_>>(),
             "start": { "speed_m_s": self.start_speed_m_s, "gear": self.start_gear.number() },
-            "demand": { "drive_torque_nm": self.demand.to_json() },
+            "demand": match &self.driver {
+                None => serde_json::json!({ "drive_torque_nm": self.demand.to_json() }),
+                // The driver model makes the demand; this is its value at the start.
+                Some(_) => serde_json::json!({ "from_driver": true, "initial_drive_torque_nm": self.demand.to_json() }),
+            },
             "shift": shift,
             "controller": self.controller_json(),
             "sim": { "duration_s": self.duration_s, "max_step_s": self.max_step_s },

@@ -9,6 +9,7 @@
 //! rows, bit for bit.
 
 use crate::events::EventLog;
+use crate::faults::ActuatorFaults;
 use crate::integrator::{self, Stats};
 use crate::recorder::TraceRow;
 use crate::run::{SimError, settle};
@@ -34,6 +35,7 @@ pub struct Session<C> {
     k: usize,
     demand_nm: f64,
     distance_m: f64,
+    faults: Option<ActuatorFaults>,
 }
 
 impl<C: Controller> Session<C> {
@@ -69,6 +71,7 @@ impl<C: Controller> Session<C> {
             k: 0,
             demand_nm: d0.drive_torque_nm,
             distance_m: 0.0,
+            faults: None,
         };
         let row = s.row();
         Ok((s, row))
@@ -118,9 +121,25 @@ impl<C: Controller> Session<C> {
     ) -> Result<TraceRow, SimError> {
         let t = self.t_s();
         (self.cmd, self.tel) = self.ctrl.step(&sense(t, &self.x), d);
-        self.plant.apply_command(t, &self.cmd)?;
+        let applied = match self.faults.as_mut() {
+            None => self.cmd,
+            Some(f) => {
+                let (cmd, lags) = f.apply(t, &self.cmd, &self.plant, &self.x);
+                if f.lags_changed(lags) {
+                    self.plant.set_actuator_lags(t, lags);
+                }
+                cmd
+            }
+        };
+        self.plant.apply_command(t, &applied)?;
         self.demand_nm = d.drive_torque_nm;
         Ok(self.row())
+    }
+
+    /// Injects `faults` between the controller and the plant from the next command on
+    /// ([`crate::faults`]); the trace keeps the controller's commands in its `*_cmd_*` columns.
+    pub fn set_actuator_faults(&mut self, faults: ActuatorFaults) {
+        self.faults = (!faults.is_empty()).then_some(faults);
     }
 
     /// Changes the road from now on (grade and rolling resistance), if it differs: the caller

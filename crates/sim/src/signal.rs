@@ -46,26 +46,39 @@ impl Signal {
     /// Checks that every value lies in `range` and that the table's times are finite, at least
     /// zero and strictly increasing.
     pub fn validate(&self, field: &str, range: Range) -> Result<(), ScenarioError> {
+        self.validate_against(field, range, "t_s")
+    }
+
+    /// [`Signal::validate`] for a table whose first column is `axis` (`t_s`, `x_m`).
+    pub fn validate_against(
+        &self,
+        field: &str,
+        range: Range,
+        axis: &str,
+    ) -> Result<(), ScenarioError> {
         match self {
             Signal::Constant(v) => crate::scenario::check(field, *v, range),
             Signal::Table(pts) => {
                 if pts.is_empty() {
                     return Err(ScenarioError::Form {
                         path: field.into(),
-                        message: "a table needs at least one [t_s, value] point".into(),
+                        message: format!("a table needs at least one [{axis}, value] point"),
                     });
                 }
                 let mut last_t = f64::NEG_INFINITY;
                 for (i, (t, v)) in pts.iter().enumerate() {
                     crate::scenario::check(
-                        &format!("{field}[{i}].t_s"),
+                        &format!("{field}[{i}].{axis}"),
                         *t,
                         Range::closed(0.0, 1e9),
                     )?;
                     if *t <= last_t {
                         return Err(ScenarioError::Form {
-                            path: format!("{field}[{i}].t_s"),
-                            message: format!("times must increase strictly: {t} follows {last_t}"),
+                            path: format!("{field}[{i}].{axis}"),
+                            message: format!(
+                                "{} must increase strictly: {t} follows {last_t}",
+                                if axis == "t_s" { "times" } else { "distances" }
+                            ),
                         });
                     }
                     last_t = *t;

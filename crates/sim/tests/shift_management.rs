@@ -203,11 +203,12 @@ fn uphill_the_rule_weighs_the_speed_an_interruption_would_cost() {
         (s.kind, s.kind_reason),
         ("power", "would-stop-during-interruption")
     );
-    // At 3 m/s an interruption leaves 0.9 m/s: the rule interrupts, the speed being above the
-    // band.
+    // On 6 % at 3 m/s an interruption (about 2.4 s, estimated) leaves 1.1 m/s: the rule
+    // interrupts, the speed being above the band. (On 20 % it would stop the machine.)
     let (r, rows) = run(&scenario_with(
         HILL,
         &[
+            "road.grade_percent=6.0",
             "manager.power_speed_max_m_s=1.0",
             "manager.upshift_speed_m_s=3.0",
             "driver.target_speed_m_s=[[0.0, 0.0], [4.0, 3.6]]",
@@ -417,4 +418,28 @@ fn bad_cycle_sections_are_refused_naming_the_field() {
             .to_string();
         assert!(e.contains(field), "{sets:?}: {e}");
     }
+}
+
+#[test]
+fn a_grade_gear_two_cannot_hold_keeps_gear_one_at_its_governed_top_speed() {
+    // 25 % with a target above gear 1's top speed: at gear 1's speed limit gear 2 could not
+    // hold the speed (and the interruption would stop the machine), so the manager keeps
+    // gear 1, or shifts once with power; no kick-down loop.
+    let (r, rows) = run(&scenario_with(
+        HILL,
+        &[
+            "road.grade_percent=25.0",
+            "driver.target_speed_m_s=[[0.0, 0.0], [4.0, 6.0]]",
+            "sim.duration_s=30.0",
+        ],
+    ));
+    let c = cycle(&r);
+    assert!(c.shifts.total <= 1, "{:?}", c.shift_log);
+    assert!(
+        c.shift_log.iter().all(|s| s.kind == "power"),
+        "{:?}",
+        c.shift_log
+    );
+    assert!(rows.iter().all(|x| x.vehicle_speed_m_s >= 0.0));
+    assert!(r.invariants.hold());
 }

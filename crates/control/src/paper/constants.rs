@@ -106,3 +106,8 @@ pub const BOUND_RECOVERY_PER_S: f64 = 5.0;
 /// before the handover it goes back to the off-going gear; after it, the oncoming clutch is
 /// clamped \[s\].
 pub const SHIFT_WATCHDOG_S: f64 = 3.0;
+
+/// After a shift the watchdog or the overspeed guard aborted, the time the gear is held before
+/// the shift is tried again \[s\]: long enough for the speed cross-check in gear
+/// ([`crate::monitor::CROSS_HOLD_S`]) to see a sensor that misled the shift.
+pub const RETRY_HOLD_S: f64 = 0.5;

@@ -34,12 +34,17 @@ impl Sample {
         m: &crate::Measurement,
         accel_v: f64,
         slip_rate_meas: [f64; 2],
+        guard_ratio: f64,
     ) -> Self {
         let (omega_m, omega_v) = (m.omega_m_rad_s, m.omega_v_rad_s);
         let limit = k.limits.torque_max_at(omega_m);
         let w_max = k.limits.speed_max_rad_s;
         let band = constants::GOVERNOR_BAND * w_max;
-        let fade = ((w_max - libm::fabs(omega_m)) / band).clamp(0.0, 1.0);
+        // The governor watches the larger of the measured motor speed and the speed the
+        // output sensor implies through `guard_ratio` (the gear that carries, or is taking,
+        // the drive): a motor speed sensor stuck low cannot blind it.
+        let w_gov = libm::fabs(omega_m).max(guard_ratio * libm::fabs(omega_v));
+        let fade = ((w_max - w_gov) / band).clamp(0.0, 1.0);
         // The governor cuts the torque that would speed the motor up further.
         let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
             (limit * fade, -limit)

@@ -66,12 +66,14 @@
 //! torque and power limits at the measured speed and a speed governor.
 
 pub mod constants;
+pub mod fault;
 mod generator;
 mod selector;
 
 use crate::actuators::ActuatorModel;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
+use crate::monitor::{Fault, Monitor};
 use crate::{
     Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
 };
@@ -161,6 +163,9 @@ impl PaperConfig {
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
             started: false,
+            monitor: Monitor::new(p),
+            fault_from: Command::default(),
+            retry_after_s: f64::NEG_INFINITY,
         })
     }
 }
@@ -215,6 +220,11 @@ pub struct PaperController {
     last_slip_rad_s: [f64; 2],
     last: Command,
     started: bool,
+    monitor: Monitor,
+    /// The command in force when the fault reaction started.
+    fault_from: Command,
+    /// No new shift before this time (after an aborted one).
+    retry_after_s: f64,
 }
 
 impl PaperController {
@@ -233,17 +243,21 @@ impl PaperController {
         &self.act
     }
 
-    /// Feeds a sample to the estimators only, while another controller commands the machine
-    /// (the interrupted shift of [`crate::auto::AutoShift`]), so that they are converged when
-    /// this controller takes over again.
-    pub fn observe(&mut self, m: &Measurement) {
-        if m.is_finite() {
+    /// Feeds a sample to the monitor and the estimators only, while another controller
+    /// commands the machine (the interrupted shift of [`crate::auto::AutoShift`]), so that they
+    /// are converged when this controller takes over again; returns the latched fault.
+    pub fn observe(&mut self, m: &Measurement) -> Option<Fault> {
+        let f = self
+            .monitor
+            .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, None);
+        if f.is_none() {
             self.accel.update(m.t_s, m.omega_v_rad_s);
             for k in 0..2 {
                 self.slip_rates[k]
                     .update(m.t_s, m.omega_m_rad_s - self.k.ratio[k] * m.omega_v_rad_s);
             }
         }
+        f
     }
 
     /// Takes over again in drive in `gear`, with the actuators where `act` says they are and
@@ -274,10 +288,20 @@ impl Controller for PaperController {
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
         };
-        if let Some(reason) = self.implausible(m) {
-            tel.phase = Phase::Safe;
-            tel.reason = reason;
-            return (self.last, tel);
+        // The sensors' plausibility; a latched fault takes over with its reaction.
+        let clamped = (self.phase == Phase::Drive).then_some(self.gear);
+        let was = self.monitor.fault();
+        let accel = self.free_motor_accel(m);
+        self.monitor.check_response(m.t_s, m.omega_m_rad_s, accel);
+        if let Some(f) = self
+            .monitor
+            .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped)
+        {
+            if was.is_none() {
+                fault::enter(self, f, m.t_s);
+            }
+            let cmd = fault::step(self, f, m, d, &mut tel);
+            return self.finish(m, cmd, tel);
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
@@ -291,6 +315,18 @@ impl Controller for PaperController {
             self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
         ];
         let cmd = selector::step(self, m, d, a_v, slip_rates, &mut tel);
+        self.finish(m, cmd, tel)
+    }
+}
+
+impl PaperController {
+    /// Bounds the command, records it in the actuator model, fills the telemetry.
+    fn finish(
+        &mut self,
+        m: &Measurement,
+        cmd: Command,
+        mut tel: Telemetry,
+    ) -> (Command, Telemetry) {
         let cmd = Command {
             motor_torque_nm: finite_or(cmd.motor_torque_nm, self.last.motor_torque_nm)
                 .clamp(-self.k.limits.torque_max_nm, self.k.limits.torque_max_nm),
@@ -312,22 +348,37 @@ impl Controller for PaperController {
         tel.gear = self.gear;
         (cmd, tel)
     }
-}
 
-impl PaperController {
-    /// Plausibility of the measurements: finite, and speeds within three times what the
-    /// motor can reach.
-    fn implausible(&self, m: &Measurement) -> Option<Reason> {
-        if !m.is_finite() {
-            return Some(Reason::MeasurementNotFinite);
+    /// The motor's acceleration the actuator model predicts, `(T_m - T_c)/J_m` with each
+    /// clutch at its modelled capacity in the direction of its measured slip, in the phases
+    /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
+    fn free_motor_accel(&self, m: &Measurement) -> Option<f64> {
+        let slipping = matches!(
+            self.phase,
+            Phase::TorqueHandover
+                | Phase::InertiaFast
+                | Phase::InertiaSmooth
+                | Phase::InertiaForced
+                | Phase::P1FirstSmooth
+                | Phase::P2SecondFast
+                | Phase::P3SecondSmooth
+                | Phase::P4Forced
+        ) || (self.phase == Phase::P0FirstFast && self.substep_done);
+        if !slipping || !m.is_finite() {
+            return None;
         }
-        let w_max = 3.0 * self.k.limits.speed_max_rad_s;
-        if libm::fabs(m.omega_m_rad_s) > w_max
-            || libm::fabs(m.omega_v_rad_s * self.k.ratio[1]) > w_max
-        {
-            return Some(Reason::MeasurementImplausible);
+        let mut t_c = 0.0;
+        for k in 0..2 {
+            let s = m.omega_m_rad_s - self.k.ratio[k] * m.omega_v_rad_s;
+            let c = self.act.capacity_nm(k, m.t_s);
+            t_c += if s < 0.0 { -c } else { c };
         }
-        None
+        Some((self.act.motor_nm(m.t_s) - t_c) / self.k.j_m)
+    }
+
+    /// The sensor fault latched, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.monitor.fault()
     }
 }
 

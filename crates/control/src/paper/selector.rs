@@ -20,14 +20,28 @@ pub(super) fn step(
     tel: &mut Telemetry,
 ) -> Command {
     let k = ctl.k;
-    let s = Sample::new(&k, &ctl.act, m, accel_v, slip_rates);
+    // The gear whose speed the governor also watches: in a downshift after the handover the
+    // low gear the motor is being brought to, otherwise the gear that carries the drive.
+    let downshift_late = ctl.gear == Gear::Second
+        && (matches!(ctl.phase, Phase::P3SecondSmooth | Phase::P4Forced)
+            || (ctl.phase == Phase::P2SecondFast && ctl.substep_done));
+    let guard = if downshift_late {
+        k.ratio[0]
+    } else {
+        k.ratio[ctl.gear.index()]
+    };
+    let s = Sample::new(&k, &ctl.act, m, accel_v, slip_rates, guard);
     let two_theta = 2.0 * k.theta_m;
 
     // A shift request, or a refusal.
     if matches!(ctl.phase, Phase::Drive | Phase::Safe) {
         ctl.phase = Phase::Drive;
         if let Some(to) = d.target_gear.filter(|g| *g != ctl.gear) {
-            if d.drive_torque_nm <= 0.0 {
+            if m.t_s < ctl.retry_after_s {
+                // After an aborted shift the gear is held a while, so that the speeds can be
+                // cross-checked in it before the shift is tried again.
+                tel.reason = Reason::ShiftRetryWait;
+            } else if d.drive_torque_nm <= 0.0 {
                 tel.reason = Reason::ShiftNeedsPositiveDemand;
             } else if to == Gear::First && downshift_overspeeds(&k, &s) {
                 tel.reason = Reason::DownshiftWouldOverspeed;
@@ -158,6 +172,7 @@ pub(super) fn step(
         // The watchdog: before the handover, back to the off-going gear; after it, clamp.
         p if in_shift && p != Phase::Clamp && m.t_s - ctl.t_shift_s > c::SHIFT_WATCHDOG_S => {
             tel.reason = Reason::ShiftWatchdog;
+            ctl.retry_after_s = m.t_s + c::RETRY_HOLD_S;
             if ctl.handed_over {
                 Some(Phase::Clamp)
             } else {
@@ -166,6 +181,7 @@ pub(super) fn step(
         }
         Phase::P0FirstFast | Phase::P1FirstSmooth if downshift_overspeeds(&k, &s) => {
             tel.reason = Reason::DownshiftAbortedOverspeed;
+            ctl.retry_after_s = m.t_s + c::RETRY_HOLD_S;
             Some(Phase::Drive)
         }
         Phase::TorqueRelease if released(off, c_off) => Some(Phase::TorqueSlip),
@@ -291,9 +307,12 @@ pub(super) fn step(
         | Phase::InterruptOpen
         | Phase::InterruptSync
         | Phase::InterruptEngage
-        | Phase::InterruptRampUp => {
-            // Phases of the open-loop baseline and of the interrupted shift; never entered
-            // here.
+        | Phase::InterruptRampUp
+        | Phase::FaultLimp
+        | Phase::FaultTorqueOff
+        | Phase::FaultNeutral => {
+            // Phases of the open-loop baseline, of the interrupted shift and of the fault
+            // reactions; never entered here.
             caps[ctl.gear.index()] = k.clamp_nm;
             drive_motor(&k, &s, ctl.gear, d.drive_torque_nm)
         }

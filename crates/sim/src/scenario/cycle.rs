@@ -28,6 +28,14 @@ impl Axis {
         }
     }
 
+    /// The name of a table's first column on this axis, for error messages.
+    pub const fn column(self) -> &'static str {
+        match self {
+            Axis::Time => "t_s",
+            Axis::Distance => "x_m",
+        }
+    }
+
     fn parse(field: &str, s: &Option<String>) -> Result<Axis> {
         match s.as_deref() {
             None | Some("time") => Ok(Axis::Time),
@@ -172,9 +180,10 @@ impl ManagerSection {
 impl DriverSection {
     pub(super) fn resolve(self, model: MachineParams) -> Result<DriverSpec> {
         let against = Axis::parse("driver.against", &self.against)?;
-        self.target_speed_m_s.validate(
+        self.target_speed_m_s.validate_against(
             "driver.target_speed_m_s",
             powershift_plant::Range::closed(0.0, 60.0),
+            against.column(),
         )?;
         let d = DriverConfig::new(model);
         let config = DriverConfig {
@@ -200,7 +209,11 @@ pub(super) fn grade_profile(
     against: &Option<String>,
 ) -> Result<(f64, Option<Profile>)> {
     let against = Axis::parse("road.grade_against", against)?;
-    grade.validate("road.grade_percent", powershift_plant::road::GRADE_RANGE)?;
+    grade.validate_against(
+        "road.grade_percent",
+        powershift_plant::road::GRADE_RANGE,
+        against.column(),
+    )?;
     match grade {
         Signal::Constant(g) => Ok((g, None)),
         table => Ok((

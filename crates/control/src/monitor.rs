@@ -1,0 +1,263 @@
+//! Plausibility of the two speed sensors, and the fault it latches.
+//!
+//! Three checks at every sample, on what the machine measures only:
+//!
+//! * **range**: each speed finite and within three times what the motor can reach (the output
+//!   speed referred to the motor through gear 2);
+//! * **rate**: each speed's change since the last sample within what the drivetrain can do.
+//!   The motor cannot accelerate faster than `(T_max + 2 c_max) / J_m` (its torque limit and
+//!   both clutches at their clamp, all pulling one way), the wheels not faster than
+//!   `2 c_max R_1 / eta / J_v` plus the weight on a 45° slope; [`RATE_MARGIN`] times that, plus
+//!   the reading's own resolution [`RATE_FLOOR_RAD_S`] per sample. A dropout to zero, an offset
+//!   or scale that sets in, and a noise burst show here, and name their sensor;
+//! * **cross-check**: while a clutch is clamped in drive, `w_m = R_k w_v` within
+//!   [`CROSS_TOL_RAD_S`] or [`CROSS_TOL_REL`] of `w_m`, whichever is larger, for at most
+//!   [`CROSS_HOLD_S`]. A sensor stuck at a value, or a clamped clutch that slips (pressure
+//!   loss), shows here; which one it is cannot be told from two speeds.
+//!
+//! * **response**: while no clutch is clamped (in a shift), the measured motor speed must move
+//!   the way the motor's modelled torque and the clutches' modelled torques make it move,
+//!   `J_m w_m' = T_m - T_c`. Over each window of [`RESPONSE_WINDOW_S`] the measured change may
+//!   differ from the predicted one by [`RESPONSE_TOL_REL`] of it plus [`RESPONSE_TOL_RAD_S`];
+//!   two windows in a row outside that latch a response fault. A motor speed sensor stuck in a
+//!   shift shows here, before the motor it no longer watches can run away; so does an actuator
+//!   that does not do what the model says (a slow, weak or stuck clutch, a derated motor).
+//!
+//! A fault latches for the rest of the run: a real transmission controller clears it at the next
+//! key cycle, after a service check, not on its own.
+
+use powershift_plant::{Gear, MachineParams};
+
+/// Margin on the physical rate bounds \[-\].
+pub const RATE_MARGIN: f64 = 1.5;
+/// Change per sample always allowed, whatever the rate bound \[rad/s\].
+pub const RATE_FLOOR_RAD_S: f64 = 0.05;
+/// Cross-check tolerance, absolute \[rad/s\].
+pub const CROSS_TOL_RAD_S: f64 = 3.0;
+/// Cross-check tolerance, relative to the motor speed \[-\].
+pub const CROSS_TOL_REL: f64 = 0.03;
+/// How long the cross-check may fail before it latches a fault \[s\].
+pub const CROSS_HOLD_S: f64 = 0.03;
+
+/// Window of the response check \[s\].
+pub const RESPONSE_WINDOW_S: f64 = 0.05;
+/// Response check tolerance, relative to the predicted change \[-\].
+pub const RESPONSE_TOL_REL: f64 = 0.5;
+/// Response check tolerance, absolute \[rad/s\].
+pub const RESPONSE_TOL_RAD_S: f64 = 2.0;
+
+/// A sensor fault the monitor has latched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// The motor speed sensor is out of range, not finite, or jumps.
+    MotorSensor,
+    /// The output speed sensor is out of range, not finite, or jumps.
+    OutputSensor,
+    /// The two speeds disagree with the clamped gear: a sensor stuck, or the clutch slipping.
+    Mismatch,
+    /// In a shift, the motor speed does not move as the modelled torques make it move: the
+    /// motor speed sensor (stuck), or an actuator that does not do what it is told (a clutch
+    /// slower, weaker or stuck, a derated motor). Two speeds cannot tell which.
+    Response,
+}
+
+/// The monitor's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Monitor {
+    ratio: [f64; 2],
+    w_max: f64,
+    motor_rate_max: f64,
+    output_rate_max: f64,
+    last: Option<(f64, f64, f64)>,
+    mismatch_since_s: Option<f64>,
+    fault: Option<Fault>,
+    /// Response check: window start (time, measured speed), predicted speed, windows failed.
+    anchor: Option<(f64, f64)>,
+    predicted_rad_s: f64,
+    response_misses: u8,
+}
+
+impl Monitor {
+    /// A monitor for machine `p`.
+    pub fn new(p: &MachineParams) -> Self {
+        let r1 = p.total_ratio(Gear::First);
+        let c2 = 2.0 * p.clutch_capacity_max_nm;
+        let weight = p.mass_kg * p.gravity_m_s2 * p.wheel_radius_m;
+        Self {
+            ratio: [r1, p.total_ratio(Gear::Second)],
+            w_max: 3.0 * p.motor_speed_max_rad_s,
+            motor_rate_max: RATE_MARGIN * (p.motor_torque_max_nm + c2) / p.j_m_kg_m2,
+            output_rate_max: RATE_MARGIN * (c2 * r1 / p.eta + weight) / p.j_v_kg_m2(),
+            last: None,
+            mismatch_since_s: None,
+            fault: None,
+            anchor: None,
+            predicted_rad_s: 0.0,
+            response_misses: 0,
+        }
+    }
+
+    /// The response check at one sample: `accel` is the motor acceleration the model predicts
+    /// from the commands in force (`(T_m - T_c)/J_m`), `Some` while no clutch is clamped;
+    /// `None` re-anchors the check. Returns the latched fault.
+    pub fn check_response(&mut self, t_s: f64, omega_m: f64, accel: Option<f64>) -> Option<Fault> {
+        if self.fault.is_some() || !(t_s.is_finite() && omega_m.is_finite()) {
+            return self.fault;
+        }
+        let Some(a) = accel.filter(|a| a.is_finite()) else {
+            self.anchor = Some((t_s, omega_m));
+            self.predicted_rad_s = omega_m;
+            self.response_misses = 0;
+            return None;
+        };
+        let Some((t0, w0)) = self.anchor else {
+            self.anchor = Some((t_s, omega_m));
+            self.predicted_rad_s = omega_m;
+            return None;
+        };
+        // The prediction advances with the acceleration of the sample before (zero-order hold).
+        self.predicted_rad_s += a * (t_s - self.last.map_or(t_s, |l| l.0)).max(0.0);
+        if t_s - t0 >= RESPONSE_WINDOW_S {
+            let predicted = self.predicted_rad_s - w0;
+            let measured = omega_m - w0;
+            let tol = RESPONSE_TOL_REL * libm::fabs(predicted) + RESPONSE_TOL_RAD_S;
+            if libm::fabs(measured - predicted) > tol {
+                self.response_misses += 1;
+            } else {
+                self.response_misses = 0;
+            }
+            if self.response_misses >= 2 {
+                self.fault = Some(Fault::Response);
+            }
+            self.anchor = Some((t_s, omega_m));
+            self.predicted_rad_s = omega_m;
+        }
+        self.fault
+    }
+
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Checks one sample; `clamped` is the gear whose clutch is clamped in drive, if one is.
+    /// Returns the latched fault (a new one, or the one latched before).
+    pub fn check(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        clamped: Option<Gear>,
+    ) -> Option<Fault> {
+        if self.fault.is_some() {
+            return self.fault;
+        }
+        let motor_ok = omega_m.is_finite() && libm::fabs(omega_m) <= self.w_max;
+        let output_ok = omega_v.is_finite() && libm::fabs(omega_v * self.ratio[1]) <= self.w_max;
+        let mut fault = match (motor_ok, output_ok) {
+            (false, _) => Some(Fault::MotorSensor),
+            (true, false) => Some(Fault::OutputSensor),
+            _ => None,
+        };
+        if fault.is_none() && t_s.is_finite() {
+            if let Some((t0, wm0, wv0)) = self.last {
+                let dt = t_s - t0;
+                if dt > 0.0 {
+                    if libm::fabs(omega_m - wm0) > self.motor_rate_max * dt + RATE_FLOOR_RAD_S {
+                        fault = Some(Fault::MotorSensor);
+                    } else if libm::fabs(omega_v - wv0)
+                        > self.output_rate_max * dt + RATE_FLOOR_RAD_S / self.ratio[1]
+                    {
+                        fault = Some(Fault::OutputSensor);
+                    }
+                }
+            }
+            if fault.is_none() {
+                self.last = Some((t_s, omega_m, omega_v));
+            }
+        }
+        if fault.is_none() {
+            match clamped {
+                Some(g) => {
+                    let err = libm::fabs(omega_m - self.ratio[g.index()] * omega_v);
+                    let tol = CROSS_TOL_RAD_S.max(CROSS_TOL_REL * libm::fabs(omega_m));
+                    if err > tol {
+                        let since = *self.mismatch_since_s.get_or_insert(t_s);
+                        if t_s - since >= CROSS_HOLD_S {
+                            fault = Some(Fault::Mismatch);
+                        }
+                    } else {
+                        self.mismatch_since_s = None;
+                    }
+                }
+                None => self.mismatch_since_s = None,
+            }
+        }
+        self.fault = fault;
+        fault
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mon() -> Monitor {
+        Monitor::new(&MachineParams::wheel_loader_10t())
+    }
+
+    #[test]
+    fn a_physically_possible_motion_passes() {
+        // The motor at its fastest: full torque and both clutches pulling, 1 kHz.
+        let p = MachineParams::wheel_loader_10t();
+        let a_m = (p.motor_torque_max_nm + 2.0 * p.clutch_capacity_max_nm) / p.j_m_kg_m2;
+        let mut m = mon();
+        for k in 0..100 {
+            let t = k as f64 * 1e-3;
+            assert_eq!(m.check(t, 100.0 + a_m * t, 2.0, None), None, "k = {k}");
+        }
+    }
+
+    #[test]
+    fn a_dropout_names_its_sensor() {
+        let mut m = mon();
+        m.check(0.0, 150.0, 2.6, None);
+        assert_eq!(m.check(0.001, 150.1, 0.0, None), Some(Fault::OutputSensor));
+        let mut m = mon();
+        m.check(0.0, 150.0, 2.6, None);
+        assert_eq!(
+            m.check(0.001, f64::NAN, 2.6, None),
+            Some(Fault::MotorSensor)
+        );
+        // Latched.
+        assert_eq!(m.check(0.002, 150.0, 2.6, None), Some(Fault::MotorSensor));
+    }
+
+    #[test]
+    fn a_stuck_sensor_shows_in_the_cross_check_after_its_hold_time() {
+        let p = MachineParams::wheel_loader_10t();
+        let r1 = p.total_ratio(Gear::First);
+        let mut m = mon();
+        let mut latched_at = None;
+        // The output speed rises at 1 rad/s^2; its sensor is stuck at 2.0 rad/s.
+        for k in 0..2000 {
+            let t = k as f64 * 1e-3;
+            let wv = 2.0 + 1.0 * t;
+            if m.check(t, r1 * wv, 2.0, Some(Gear::First)).is_some() {
+                latched_at = Some(t);
+                break;
+            }
+        }
+        // |w_m - R1 * 2.0| = R1 t exceeds max(3, 0.03 w_m) at t = 3/R1 + ..., then 30 ms.
+        let t = latched_at.expect("the stuck sensor is caught");
+        let w = |t: f64| r1 * (2.0 + t);
+        let first = (0..2000)
+            .map(|k| k as f64 * 1e-3)
+            .find(|&t| r1 * t > CROSS_TOL_RAD_S.max(CROSS_TOL_REL * w(t)))
+            .unwrap();
+        assert!(
+            (t - (first + CROSS_HOLD_S)).abs() < 1.5e-3,
+            "{t} vs {first}"
+        );
+    }
+}

@@ -1,0 +1,135 @@
+//! The controller's reaction to a latched sensor fault ([`crate::monitor`]).
+//!
+//! | fault | when detected | reaction (phase) |
+//! | --- | --- | --- |
+//! | one speed sensor lost (range, rate) | in drive, or in a shift before the torque handover | `fault-limp`: back to (or stay in) the off-going gear, its clutch clamped, the other open; the lost speed is substituted from the other through that gear's ratio; the demand is tracked; no more shifts |
+//! | one speed sensor lost | in a shift after the handover | `fault-neutral`: motor torque to zero, both clutch capacities ramped to zero over [`FAULT_RAMP_S`]: a controlled neutral |
+//! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: stay in gear, clutch clamped, the motor torque ramped to zero over [`FAULT_RAMP_S`]; no more shifts |
+//! | the motor does not respond as modelled | in a shift before the handover | `fault-limp`, the motor speed taken from the output speed through the off-going gear |
+//! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
+//!
+//! None of them closes the second clutch, reverses the motor torque against the demand, or
+//! lifts the speed governor.
+
+use super::PaperController;
+use crate::monitor::Fault;
+use crate::{Command, Demand, Measurement, Phase, Reason, Telemetry};
+
+/// Ramp time of the fault reactions that take the torque away \[s\].
+pub const FAULT_RAMP_S: f64 = 0.5;
+
+/// The reason that names a fault.
+pub fn reason(f: Fault) -> Reason {
+    match f {
+        Fault::MotorSensor => Reason::FaultMotorSensor,
+        Fault::OutputSensor => Reason::FaultOutputSensor,
+        Fault::Mismatch => Reason::FaultSpeedMismatch,
+        Fault::Response => Reason::FaultMotorResponse,
+    }
+}
+
+/// Whether the present shift has handed the torque over to the oncoming clutch.
+fn after_handover(ctl: &PaperController) -> bool {
+    matches!(
+        ctl.phase,
+        Phase::InertiaFast
+            | Phase::InertiaSmooth
+            | Phase::InertiaForced
+            | Phase::P3SecondSmooth
+            | Phase::P4Forced
+            | Phase::Clamp
+    ) || (ctl.phase == Phase::P2SecondFast && ctl.substep_done)
+}
+
+/// Chooses the reaction to `f`, newly latched at `t_s`.
+pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
+    let phase = match f {
+        Fault::Mismatch => Phase::FaultTorqueOff,
+        _ if after_handover(ctl) => Phase::FaultNeutral,
+        _ => Phase::FaultLimp,
+    };
+    ctl.phase = phase;
+    ctl.t_phase_s = t_s;
+    ctl.fault_from = ctl.last;
+    ctl.recovering = false;
+}
+
+/// One sample of the reaction in progress.
+pub(super) fn step(
+    ctl: &mut PaperController,
+    f: Fault,
+    m: &Measurement,
+    d: &Demand,
+    tel: &mut Telemetry,
+) -> Command {
+    tel.reason = reason(f);
+    let x = ((m.t_s - ctl.t_phase_s) / FAULT_RAMP_S).clamp(0.0, 1.0);
+    let from = ctl.fault_from;
+    match ctl.phase {
+        Phase::FaultNeutral => Command {
+            motor_torque_nm: 0.0,
+            capacity_nm: [
+                from.capacity_nm[0] * (1.0 - x),
+                from.capacity_nm[1] * (1.0 - x),
+            ],
+        },
+        Phase::FaultTorqueOff => {
+            let mut caps = [0.0; 2];
+            caps[ctl.gear.index()] = ctl.k.clamp_nm;
+            Command {
+                motor_torque_nm: from.motor_torque_nm * (1.0 - x),
+                capacity_nm: caps,
+            }
+        }
+        _ => limp(ctl, f, m, d, tel),
+    }
+}
+
+/// Drive in the engaged gear on one sensor: the other speed follows from the clamped gear.
+fn limp(
+    ctl: &mut PaperController,
+    f: Fault,
+    m: &Measurement,
+    d: &Demand,
+    tel: &mut Telemetry,
+) -> Command {
+    let r = ctl.k.ratio[ctl.gear.index()];
+    let sub = match f {
+        // The motor's reading is doubted: it follows from the output through the clamped gear.
+        Fault::MotorSensor | Fault::Response => Measurement {
+            omega_m_rad_s: r * m.omega_v_rad_s,
+            ..*m
+        },
+        _ => Measurement {
+            omega_v_rad_s: m.omega_m_rad_s / r,
+            ..*m
+        },
+    };
+    if !sub.is_finite() || !d.drive_torque_nm.is_finite() {
+        // Both readings gone: nothing to drive on; hold the torque off in gear.
+        let mut caps = [0.0; 2];
+        caps[ctl.gear.index()] = ctl.k.clamp_nm;
+        return Command {
+            motor_torque_nm: 0.0,
+            capacity_nm: caps,
+        };
+    }
+    let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
+    let rates = [0.0; 2];
+    // The drive law of the selector's drive phase, on the substituted reading, with no shift.
+    ctl.phase = Phase::Drive;
+    let demand = Demand {
+        drive_torque_nm: d.drive_torque_nm,
+        target_gear: None,
+    };
+    let cmd = super::selector::step(ctl, &sub, &demand, a_v, rates, tel);
+    ctl.phase = Phase::FaultLimp;
+    // The fault is what the telemetry names, over any bound the drive law reported.
+    tel.reason = reason(f);
+    let mut caps = [0.0; 2];
+    caps[ctl.gear.index()] = ctl.k.clamp_nm;
+    Command {
+        motor_torque_nm: cmd.motor_torque_nm,
+        capacity_nm: caps,
+    }
+}
