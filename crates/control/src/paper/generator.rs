@@ -44,7 +44,10 @@ impl Sample {
         // output sensor implies through `guard_ratio` (the gear that carries, or is taking,
         // the drive): a motor speed sensor stuck low cannot blind it.
         let w_gov = libm::fabs(omega_m).max(guard_ratio * libm::fabs(omega_v));
-        let fade = ((w_max - w_gov) / band).clamp(0.0, 1.0);
+        // Full torque below `w_max - band`, none at `w_max - band/2`, and full braking at
+        // `w_max` and above: a governor that only cut the driving torque would let a downhill
+        // grade push the motor past its limit.
+        let fade = ((w_max - 0.5 * band - w_gov) / (0.5 * band)).clamp(-1.0, 1.0);
         // The governor cuts the torque that would speed the motor up further.
         let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
             (limit * fade, -limit)
@@ -98,7 +101,7 @@ pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> 
 pub(super) fn drive_motor_led(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
     let target = drive_motor(k, s, g, drive_nm);
     (target + constants::DRIVE_LEAD_GAIN * (target - s.motor_nm))
-        .clamp(-s.motor_max_nm, s.motor_max_nm)
+        .clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
 /// Critically damped slip law toward `omega0`: `u = -(s - Ω0)/(4 theta_m²)`.

@@ -456,7 +456,7 @@ fn handover(
     let motor_next = ctl
         .act
         .predict_motor(s.t_s, motor)
-        .clamp(-s.motor_max_nm, s.motor_max_nm);
+        .clamp(s.motor_min_nm, s.motor_max_nm);
     let tau = 2.0 * k.theta_m / c::TORQUE_PHASE_BANDWIDTH_FACTOR;
     // The motor cannot carry the oncoming clutch's torque at all at this speed.
     let saturated = goal >= s.motor_max_nm;

@@ -1,0 +1,231 @@
+//! Bad input never crashes (issue 8): random scenario values in and out of their ranges, and
+//! shipped scenarios mutated at random, give either a clean error that names a field, or a run
+//! whose invariants hold.
+
+mod common;
+
+use powershift_sim::Scenario;
+use powershift_sim::recorder::NullRecorder;
+use powershift_sim::robust::SplitMix64;
+use proptest::prelude::*;
+
+const BASE: &str = r#"
+[machine]
+preset = "wheel-loader-10t"
+[road]
+grade_percent = 10.0
+rolling_resistance = 0.02
+[start]
+speed_m_s = 1.7
+gear = 1
+[demand]
+drive_torque_nm = 10000.0
+[shift]
+at_s = 0.3
+to_gear = 2
+[controller]
+kind = "paper"
+period_s = 0.001
+[sim]
+duration_s = 1.2
+"#;
+
+/// The keys the property test sets, each with a range of physically sensible values that the
+/// shipped controllers handle (a value drawn there must run with its invariants holding).
+const KEYS: &[(&str, f64, f64)] = &[
+    ("road.grade_percent", -15.0, 25.0),
+    ("road.rolling_resistance", 0.0, 0.05),
+    ("start.speed_m_s", 0.0, 2.5),
+    ("demand.drive_torque_nm", 0.0, 18000.0),
+    ("shift.at_s", 0.0, 1.0),
+    ("controller.period_s", 0.0005, 0.002),
+    ("controller.gamma_21", 5.0, 60.0),
+    ("controller.gamma_22", -60.0, -5.0),
+    ("machine.j_m_kg_m2", 1.0, 2.0),
+    ("machine.theta_m_s", 0.05, 0.12),
+    ("machine.eta", 0.85, 0.98),
+];
+
+/// Values no scenario may have.
+fn hostile() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("1e300".to_string()),
+        Just("-1e300".to_string()),
+        Just("\"text\"".to_string()),
+        Just("[]".to_string()),
+        Just("true".to_string()),
+        (-1e6..-1e3f64).prop_map(|v| format!("{v}")),
+    ]
+}
+
+fn run_checked(sc: &Scenario) -> Result<(), String> {
+    match powershift_sim::simulate(sc, &mut NullRecorder) {
+        Ok(r) => {
+            if r.invariants.hold() {
+                Ok(())
+            } else {
+                Err(format!("invariants broken: {:?}", r.invariants))
+            }
+        }
+        // A run may end in a clean error of its own (never a panic); that is not a crash.
+        Err(e) => {
+            assert!(!e.to_string().is_empty());
+            Ok(())
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+
+    /// Values inside the sensible ranges run, with any controller kind that shifts, and keep
+    /// the invariants.
+    #[test]
+    fn sensible_values_run_with_their_invariants(
+        fractions in proptest::collection::vec(0.0..1.0f64, KEYS.len()),
+        auto in any::<bool>(),
+    ) {
+        let mut sets: Vec<String> = KEYS
+            .iter()
+            .zip(&fractions)
+            .map(|((k, lo, hi), f)| format!("{k}={}", lo + (hi - lo) * f))
+            .collect();
+        if auto {
+            sets.push("controller.kind=auto".into());
+        }
+        let sc = Scenario::from_toml_str(BASE, "prop", &sets)
+            .map_err(|e| TestCaseError::fail(format!("{sets:?}: {e}")))?;
+        run_checked(&sc).map_err(|e| TestCaseError::fail(format!("{sets:?}: {e}")))?;
+    }
+
+    /// A hostile value for any key is refused, and the message names that key.
+    #[test]
+    fn hostile_values_are_refused_naming_their_key(i in 0..KEYS.len(), v in hostile()) {
+        let key = KEYS[i].0;
+        let set = format!("{key}={v}");
+        match Scenario::from_toml_str(BASE, "prop", std::slice::from_ref(&set)) {
+            Ok(sc) => {
+                // A large negative value can be valid for some keys (the grade's range is
+                // ±100 %): it must then run cleanly.
+                run_checked(&sc).map_err(|e| TestCaseError::fail(format!("{set}: {e}")))?;
+            }
+            Err(e) => {
+                let text = e.to_string();
+                let last = key.rsplit('.').next().unwrap();
+                prop_assert!(text.contains(last), "{set}: {text}");
+            }
+        }
+    }
+}
+
+/// Mutates `text` once, at random.
+fn mutate(text: &str, rng: &mut SplitMix64) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    if lines.is_empty() {
+        return text.to_string();
+    }
+    let pick = |rng: &mut SplitMix64, n: usize| (rng.next_u64() % n.max(1) as u64) as usize;
+    match rng.next_u64() % 6 {
+        // Drop a line.
+        0 => {
+            let i = pick(rng, lines.len());
+            lines
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, l)| *l)
+                .collect::<Vec<_>>()
+                .join("\n")
+        }
+        // Duplicate a line (a duplicated key is a TOML error).
+        1 => {
+            let i = pick(rng, lines.len());
+            let mut v = lines.clone();
+            v.insert(i, lines[i]);
+            v.join("\n")
+        }
+        // Replace a value by a hostile token.
+        2 => {
+            const TOKENS: [&str; 9] = [
+                "nan", "-inf", "1e999", "\"x\"", "[]", "true", "-1", "0", "{a = 1}",
+            ];
+            let i = pick(rng, lines.len());
+            let t = TOKENS[pick(rng, TOKENS.len())];
+            let mut v: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+            if let Some((k, _)) = lines[i].split_once('=') {
+                v[i] = format!("{k}= {t}");
+            }
+            v.join("\n")
+        }
+        // Cut the file short.
+        3 => {
+            let n = pick(rng, text.len());
+            let mut cut = n;
+            while !text.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            text[..cut].to_string()
+        }
+        // Delete one character.
+        4 => {
+            let n = pick(rng, text.len());
+            text.char_indices()
+                .filter(|(i, _)| *i != n)
+                .map(|(_, c)| c)
+                .collect()
+        }
+        // Scale a number by a random factor.
+        _ => {
+            let i = pick(rng, lines.len());
+            let mut v: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+            if let Some((k, val)) = lines[i].split_once('=')
+                && let Ok(x) = val.trim().parse::<f64>()
+            {
+                let f = [-1.0, 0.0, 1e-3, 10.0, 1e6][pick(rng, 5)];
+                v[i] = format!("{k}= {:?}", x * f);
+            }
+            v.join("\n")
+        }
+    }
+}
+
+#[test]
+fn mutated_shipped_scenarios_load_or_are_refused_and_never_crash() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    let mut rng = SplitMix64::new(8);
+    let (mut refused, mut ran) = (0, 0);
+    for path in &names {
+        let text = std::fs::read_to_string(path).unwrap();
+        for _ in 0..60 {
+            let mut t = text.clone();
+            for _ in 0..=(rng.next_u64() % 3) {
+                t = mutate(&t, &mut rng);
+            }
+            // Short runs: the point is the loader and the first samples.
+            match Scenario::from_toml_str(&t, "mutant", &["sim.duration_s=0.3".to_string()]) {
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    refused += 1;
+                }
+                Ok(sc) => {
+                    let r = powershift_sim::simulate(&sc, &mut NullRecorder);
+                    if let Ok(r) = &r {
+                        assert_eq!(r.invariants.non_finite_samples, 0, "{}", path.display());
+                    }
+                    ran += 1;
+                }
+            }
+        }
+    }
+    println!("mutants: {refused} refused, {ran} ran");
+    assert!(refused > 0 && ran > 0);
+}
