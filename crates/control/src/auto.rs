@@ -147,7 +147,17 @@ impl AutoShift {
                     (cmd, tel)
                 }
                 Step::Own(cmd) => {
-                    if let Some(f) = self.paper.observe(m) {
+                    // The response check on what this shift commands: no clutch clamped, the
+                    // motor against the modelled clutch torques.
+                    let mut t_c = 0.0;
+                    for k in 0..2 {
+                        let s = m.omega_m_rad_s - self.ratio[k] * m.omega_v_rad_s;
+                        let c = self.act.capacity_nm(k, m.t_s);
+                        t_c += if s < 0.0 { -c } else { c };
+                    }
+                    let accel = (self.act.motor_nm(m.t_s) - t_c) / self.j_m;
+                    let accel = (self.int.phase() != Phase::InterruptOpen).then_some(accel);
+                    if let Some(f) = self.paper.observe(m, accel) {
                         // No clutch carries the drive: the controlled neutral it is.
                         self.neutral = Some((f, m.t_s, self.last));
                         self.end_shift(m.t_s);
@@ -163,6 +173,12 @@ impl AutoShift {
                         shift: ShiftInfo::NONE,
                     };
                     (cmd, tel)
+                }
+                Step::Failed => {
+                    self.paper.observe(m, None);
+                    self.neutral = Some((crate::monitor::Fault::Response, m.t_s, self.last));
+                    self.end_shift(m.t_s);
+                    self.neutral_step(m)
                 }
                 Step::Done => {
                     self.end_shift(m.t_s);

@@ -50,6 +50,8 @@ pub const ENGAGE_FRACTION: f64 = 0.05;
 pub const SYNC_TORQUE_FRACTION: f64 = 0.9;
 /// Longest engagement before the oncoming clutch is clamped regardless \[s\].
 pub const ENGAGE_WATCHDOG_S: f64 = 1.0;
+/// Longest clutch opening or synchronisation before the shift is given up \[s\].
+pub const PHASE_WATCHDOG_S: f64 = 1.5;
 /// Default torque ramp time \[s\].
 pub const DEFAULT_RAMP_S: f64 = 0.2;
 /// Time constant of the slip-rate estimate \[s\].
@@ -69,6 +71,9 @@ pub enum Step {
     Own(Command),
     /// The shift is over: drive on in the oncoming gear.
     Done,
+    /// The clutch opening or the synchronisation took longer than [`PHASE_WATCHDOG_S`]: an
+    /// actuator or a sensor does not do what the model says.
+    Failed,
 }
 
 /// An interrupted shift in progress (or none).
@@ -173,6 +178,12 @@ impl Interrupted {
         let s_on = m.omega_m_rad_s - r_on * m.omega_v_rad_s;
         let rate = self.slip_rate.update(m.t_s, s_on);
         let elapsed = m.t_s - self.t_phase_s;
+        if matches!(self.phase, Phase::InterruptOpen | Phase::InterruptSync)
+            && elapsed > PHASE_WATCHDOG_S
+        {
+            self.phase = Phase::Drive;
+            return Step::Failed;
+        }
         // Transitions, on this sample.
         match self.phase {
             Phase::InterruptRampDown if elapsed + self.period_s >= self.ramp_s => {

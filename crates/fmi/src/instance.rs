@@ -174,6 +174,24 @@ impl Instance {
                 "resources/scenario.toml: the FMU carries the paper's controller (controller.kind = \"paper\")".into(),
             ));
         }
+        // What the FMU cannot carry is refused, not dropped: a scenario's faults, driver or
+        // grade table would otherwise silently not happen.
+        let not_carried = [
+            (
+                !sc.faults.is_empty(),
+                "[[faults]] (inject sensor faults through the measured-speed inputs of the controller-only FMU)",
+            ),
+            (sc.driver.is_some(), "[driver] (the demand is an input)"),
+            (
+                sc.grade_profile.is_some(),
+                "a grade table (the grade is an input)",
+            ),
+        ];
+        if let Some((_, what)) = not_carried.iter().find(|(present, _)| *present) {
+            return Err(Refused(format!(
+                "resources/scenario.toml: the FMU does not carry {what}"
+            )));
+        }
         let vars = variables(variant);
         let values: Vec<f64> = vars.iter().map(|v| start_value(v, &sc)).collect();
         Ok(Instance {

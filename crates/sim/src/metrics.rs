@@ -30,6 +30,9 @@ pub struct Metrics {
     tie_up_samples: usize,
     inv: Invariants,
     torque_max_nm: f64,
+    last_locked: [bool; 2],
+    last_lockup_t_s: f64,
+    lockup_transient_s: f64,
     last_t_s: f64,
     last_gear: u8,
     last_speed_m_s: f64,
@@ -121,7 +124,12 @@ pub const TIE_UP_SPEED_M_S: f64 = 0.01;
 /// * no motor overspeed;
 /// * no NaN or infinity in any number of the trace;
 /// * the drive torque within what the clutches can transmit at their clamp capacity through
-///   the final drive, `c_max (R_1 + R_2) / eta`.
+///   the final drive, `c_max (R_1 + R_2) / eta`;
+/// * the drive torque never reversed against the demand: for `|T_d*| >= 1 kN·m`, never more
+///   than 10 % of it the other way, but for `max(50 ms, 2 theta_m)` after a lock-up, whose step
+///   (eq. TorqueDrop) the calibration sets and the motor's lag takes that long to recover from;
+/// * never one clutch braking what the other drives while moving (clutch torques of opposite
+///   signs, both above 5 % of the motor's torque limit).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Invariants {
     /// Samples with both clutches stuck while moving.
@@ -136,12 +144,44 @@ pub struct Invariants {
     pub drive_torque_bound_nm: f64,
     /// Samples with `|T_d|` above the bound.
     pub drive_torque_out_of_bound_samples: usize,
+    /// Samples with the drive torque reversed against a demand of at least
+    /// [`REVERSAL_DEMAND_MIN_NM`]: `T_d sign(T_d*) < -REVERSAL_FRACTION |T_d*|`.
+    pub drive_torque_reversal_samples: usize,
+    /// Samples, while moving, with the two clutches' torques of opposite signs and both above
+    /// [`OPPOSED_FRACTION`] of the motor's torque limit: one clutch braking what the other
+    /// drives, a tie-up through a slipping clutch.
+    pub opposed_clutches_moving_samples: usize,
 }
 
+/// Smallest demand whose sign the drive torque must keep \[N·m\].
+pub const REVERSAL_DEMAND_MIN_NM: f64 = 1000.0;
+/// Largest drive torque against the demand's sign, as a fraction of the demand \[-\]: the
+/// shipped runs stay below 3 % (lock-up steps, the driver's demand crossing zero).
+pub const REVERSAL_FRACTION: f64 = 0.1;
+/// After a lock-up, the least time the drive torque's step (eq. TorqueDrop) is not counted as
+/// a reversal \[s\]; it is twice the motor's time constant when that is longer (the motor
+/// torque, which the inertia phase drove toward braking, recovers with that lag).
+pub const LOCKUP_TRANSIENT_S: f64 = 0.05;
+/// Opposing clutch torques count from this fraction of the motor's torque limit \[-\].
+pub const OPPOSED_FRACTION: f64 = 0.05;
+
 impl Invariants {
+    /// Whether the strict invariants held: no tie-up (stuck or commanded), no overspeed, no
+    /// non-finite number, the drive torque within the clutches' bound. The drive-torque
+    /// invariants (no reversal, no opposed clutches) have known gaps (docs/faults.md).
+    pub fn strict_hold(&self) -> bool {
+        self.tie_up_moving_samples == 0
+            && self.both_commanded_closed_moving_samples == 0
+            && self.overspeed_samples == 0
+            && self.non_finite_samples == 0
+            && self.drive_torque_out_of_bound_samples == 0
+    }
+
     /// Whether every invariant held.
     pub fn hold(&self) -> bool {
-        self.tie_up_moving_samples == 0
+        self.drive_torque_reversal_samples == 0
+            && self.opposed_clutches_moving_samples == 0
+            && self.tie_up_moving_samples == 0
             && self.both_commanded_closed_moving_samples == 0
             && self.overspeed_samples == 0
             && self.non_finite_samples == 0
@@ -179,8 +219,13 @@ impl Metrics {
                     * (plant.driveline().ratio[0] + plant.driveline().ratio[1])
                     / plant.params().eta,
                 drive_torque_out_of_bound_samples: 0,
+                drive_torque_reversal_samples: 0,
+                opposed_clutches_moving_samples: 0,
             },
             torque_max_nm: plant.params().motor_torque_max_nm,
+            last_locked: [true; 2],
+            last_lockup_t_s: f64::NEG_INFINITY,
+            lockup_transient_s: LOCKUP_TRANSIENT_S.max(2.0 * plant.params().theta_m_s),
             last_t_s: 0.0,
             last_gear: 0,
             last_speed_m_s: 0.0,
@@ -218,6 +263,24 @@ impl Metrics {
         }
         if row.drive_torque_nm.abs() > inv.drive_torque_bound_nm {
             inv.drive_torque_out_of_bound_samples += 1;
+        }
+        // A lock-up steps the drive torque by eq. TorqueDrop, which the calibration (Γ2,2)
+        // sets: the samples just after one are left out.
+        if (row.locked[0] && !self.last_locked[0]) || (row.locked[1] && !self.last_locked[1]) {
+            self.last_lockup_t_s = row.t_s;
+        }
+        self.last_locked = row.locked;
+        let d = row.drive_torque_demand_nm;
+        if d.abs() >= REVERSAL_DEMAND_MIN_NM
+            && row.drive_torque_nm * d.signum() < -REVERSAL_FRACTION * d.abs()
+            && row.t_s - self.last_lockup_t_s > self.lockup_transient_s
+        {
+            inv.drive_torque_reversal_samples += 1;
+        }
+        let [c1, c2] = row.clutch_torque_nm;
+        if moving && c1 * c2 < 0.0 && c1.abs().min(c2.abs()) > OPPOSED_FRACTION * self.torque_max_nm
+        {
+            inv.opposed_clutches_moving_samples += 1;
         }
         if !row.reason.is_empty() {
             match self.reasons.iter_mut().find(|r| r.reason == row.reason) {

@@ -23,14 +23,6 @@ enum When {
 
 const WHEN: [When; 3] = [When::Drive, When::Early, When::Late];
 
-fn shipped(name: &str) -> Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(name);
-    // Long enough for the shift watchdog (3 s after the request) to act.
-    Scenario::load(&path, &["sim.duration_s=5.0".to_string()]).unwrap()
-}
-
 /// The first sample time of `phase` in the nominal run.
 fn phase_start(rows: &[TraceRow], phase: &str) -> f64 {
     rows.iter()
@@ -39,41 +31,55 @@ fn phase_start(rows: &[TraceRow], phase: &str) -> f64 {
         .unwrap()
 }
 
-/// The fault classes: (name, TOML entry without start_s, by direction).
+/// The fault classes: (name, TOML entry without start_s, by direction). `ON` is the engaged
+/// clutch in gear and the oncoming one in a shift; `DUR` the end of a 0.2 s burst.
 fn faults(up: bool) -> Vec<(&'static str, String)> {
     let (on, off) = if up { (2, 1) } else { (1, 2) };
+    let e = |s: &str| s.to_string();
     vec![
         (
             "motor sensor stuck",
-            r#"kind = "sensor-stuck", sensor = "motor""#.into(),
+            e(r#"kind = "sensor-stuck", sensor = "motor""#),
         ),
         (
             "output sensor stuck",
-            r#"kind = "sensor-stuck", sensor = "output""#.into(),
+            e(r#"kind = "sensor-stuck", sensor = "output""#),
         ),
         (
             "output sensor reads 0",
-            r#"kind = "sensor-dropout", sensor = "output""#.into(),
+            e(r#"kind = "sensor-dropout", sensor = "output""#),
+        ),
+        (
+            "output sensor reads NaN",
+            e(r#"kind = "sensor-dropout", sensor = "output", reading = "nan""#),
         ),
         (
             "motor sensor reads NaN",
-            r#"kind = "sensor-dropout", sensor = "motor", reading = "nan""#.into(),
+            e(r#"kind = "sensor-dropout", sensor = "motor", reading = "nan""#),
         ),
         (
             "motor noise burst (30 rad/s, 0.2 s)",
-            r#"kind = "sensor-noise", sensor = "motor", std_rad_s = 30.0, DUR"#.into(),
+            e(r#"kind = "sensor-noise", sensor = "motor", std_rad_s = 30.0, DUR"#),
         ),
         (
             "output offset +0.5 rad/s",
-            r#"kind = "sensor-offset", sensor = "output", offset_rad_s = 0.5"#.into(),
+            e(r#"kind = "sensor-offset", sensor = "output", offset_rad_s = 0.5"#),
         ),
         (
             "motor pulse count +10 %",
-            r#"kind = "sensor-scale", sensor = "motor", factor = 1.1"#.into(),
+            e(r#"kind = "sensor-scale", sensor = "motor", factor = 1.1"#),
         ),
         (
             "engaged/oncoming clutch at 30 %",
-            r#"kind = "clutch-capacity", clutch = ON, fraction = 0.3"#.to_string(),
+            e(r#"kind = "clutch-capacity", clutch = ON, fraction = 0.3"#),
+        ),
+        (
+            "engaged/oncoming clutch lost",
+            e(r#"kind = "clutch-capacity", clutch = ON, fraction = 0.0"#),
+        ),
+        (
+            "off-going clutch lost",
+            format!(r#"kind = "clutch-capacity", clutch = {off}, fraction = 0.0"#),
         ),
         (
             "off-going clutch stuck",
@@ -81,13 +87,45 @@ fn faults(up: bool) -> Vec<(&'static str, String)> {
         ),
         (
             "motor derated to 50 %",
-            r#"kind = "motor-derate", fraction = 0.5"#.into(),
+            e(r#"kind = "motor-derate", fraction = 0.5"#),
+        ),
+        (
+            "motor derated to 20 %",
+            e(r#"kind = "motor-derate", fraction = 0.2"#),
         ),
         (
             "oncoming clutch 3x slower",
             format!(r#"kind = "slow-actuator", actuator = "clutch{on}", factor = 3.0"#),
         ),
+        (
+            "motor 10x slower",
+            e(r#"kind = "slow-actuator", actuator = "motor", factor = 10.0"#),
+        ),
     ]
+}
+
+/// The shifts of the matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Base {
+    /// The paper's power upshift (`upshift.toml`).
+    Up,
+    /// The paper's power downshift (`downshift.toml`).
+    Down,
+    /// The automatic controller's interrupted upshift on the flat (the first shift of
+    /// `load-and-carry.toml`): "before handover" is its synchronisation, "after" its engagement.
+    Interrupted,
+}
+
+const BASES: [Base; 3] = [Base::Up, Base::Down, Base::Interrupted];
+
+impl Base {
+    fn name(self) -> &'static str {
+        match self {
+            Base::Up => "up",
+            Base::Down => "down",
+            Base::Interrupted => "interrupted up",
+        }
+    }
 }
 
 struct Outcome {
@@ -100,16 +138,25 @@ struct Outcome {
     final_phase: &'static str,
 }
 
-fn run_case(up: bool, when: When, entry: &str) -> (Outcome, powershift_sim::metrics::RunSummary) {
-    let name = if up { "upshift.toml" } else { "downshift.toml" };
-    let sc = shipped(name);
-    let (_, nominal) = run(&sc);
-    let t0 = match (when, up) {
+fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::metrics::RunSummary) {
+    let up = base != Base::Down;
+    let (name, duration) = match base {
+        Base::Up => ("upshift.toml", 5.0),
+        Base::Down => ("downshift.toml", 5.0),
+        Base::Interrupted => ("load-and-carry.toml", 8.0),
+    };
+    let sets = [format!("sim.duration_s={duration}")];
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let (_, nominal) = run(&Scenario::load(&dir.join(name), &sets).unwrap());
+    let t0 = match (when, base) {
+        (When::Drive, Base::Interrupted) => 2.0,
         (When::Drive, _) => 0.3,
-        (When::Early, true) => phase_start(&nominal, "torque-handover"),
-        (When::Early, false) => phase_start(&nominal, "p1-first-smooth"),
-        (When::Late, true) => phase_start(&nominal, "inertia-smooth"),
-        (When::Late, false) => phase_start(&nominal, "p3-second-smooth"),
+        (When::Early, Base::Up) => phase_start(&nominal, "torque-handover"),
+        (When::Early, Base::Down) => phase_start(&nominal, "p1-first-smooth"),
+        (When::Early, Base::Interrupted) => phase_start(&nominal, "int-sync"),
+        (When::Late, Base::Up) => phase_start(&nominal, "inertia-smooth"),
+        (When::Late, Base::Down) => phase_start(&nominal, "p3-second-smooth"),
+        (When::Late, Base::Interrupted) => phase_start(&nominal, "int-engage"),
     };
     // In gear the engaged clutch loses capacity; in a shift, the oncoming one.
     let engaged = if up { 1 } else { 2 };
@@ -132,8 +179,7 @@ fn run_case(up: bool, when: When, entry: &str) -> (Outcome, powershift_sim::metr
         "{text}\n[[faults]]\nstart_s = {t0:.4}\n{}\n",
         entry.replace(", ", "\n")
     );
-    let sc = Scenario::from_toml_str(&text, name, &["sim.duration_s=5.0".to_string()])
-        .unwrap_or_else(|e| panic!("{entry}: {e}"));
+    let sc = Scenario::from_toml_str(&text, name, &sets).unwrap_or_else(|e| panic!("{entry}: {e}"));
     let (r, rows) = run(&sc);
     let det = rows
         .iter()
@@ -159,482 +205,97 @@ fn run_case(up: bool, when: When, entry: &str) -> (Outcome, powershift_sim::metr
     )
 }
 
-/// The expected reaction of every case: direction (true: the upshift), fault, when, the
-/// fault reason the controller gives (empty: none needed), its phase right after (its
-/// reaction), and whether the shift still completes.
-const EXPECTED: &[(bool, &str, When, &str, &str, bool)] = &[
-    (
-        true,
-        "motor sensor stuck",
-        When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
-        false,
-    ),
-    (
-        true,
-        "motor sensor stuck",
-        When::Early,
-        "fault-motor-response",
-        "fault-neutral",
-        false,
-    ),
-    (
-        true,
-        "motor sensor stuck",
-        When::Late,
-        "fault-motor-response",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "output sensor stuck",
-        When::Drive,
-        "fault-motor-response",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "output sensor stuck",
-        When::Early,
-        "fault-motor-response",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "output sensor stuck",
-        When::Late,
-        "fault-motor-response",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "output sensor reads 0",
-        When::Drive,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "output sensor reads 0",
-        When::Early,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "output sensor reads 0",
-        When::Late,
-        "fault-output-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "motor sensor reads NaN",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor sensor reads NaN",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor sensor reads NaN",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "output offset +0.5 rad/s",
-        When::Drive,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "output offset +0.5 rad/s",
-        When::Early,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "output offset +0.5 rad/s",
-        When::Late,
-        "fault-output-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "motor pulse count +10 %",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor pulse count +10 %",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "motor pulse count +10 %",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        true,
-        "engaged/oncoming clutch at 30 %",
-        When::Drive,
-        "",
-        "",
-        true,
-    ),
-    (
-        true,
-        "engaged/oncoming clutch at 30 %",
-        When::Early,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "engaged/oncoming clutch at 30 %",
-        When::Late,
-        "fault-motor-response",
-        "fault-neutral",
-        false,
-    ),
-    (true, "off-going clutch stuck", When::Drive, "", "", false),
-    (
-        true,
-        "off-going clutch stuck",
-        When::Early,
-        "fault-motor-response",
-        "fault-neutral",
-        false,
-    ),
-    (true, "off-going clutch stuck", When::Late, "", "", true),
-    (true, "motor derated to 50 %", When::Drive, "", "", true),
-    (true, "motor derated to 50 %", When::Early, "", "", true),
-    (true, "motor derated to 50 %", When::Late, "", "", true),
-    (
-        true,
-        "oncoming clutch 3x slower",
-        When::Drive,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        true,
-        "oncoming clutch 3x slower",
-        When::Early,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (true, "oncoming clutch 3x slower", When::Late, "", "", true),
-    (
-        false,
-        "motor sensor stuck",
-        When::Drive,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor sensor stuck",
-        When::Early,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor sensor stuck",
-        When::Late,
-        "fault-motor-response",
-        "fault-neutral",
-        true,
-    ),
-    (false, "output sensor stuck", When::Drive, "", "", true),
-    (false, "output sensor stuck", When::Early, "", "", true),
-    (false, "output sensor stuck", When::Late, "", "", true),
-    (
-        false,
-        "output sensor reads 0",
-        When::Drive,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "output sensor reads 0",
-        When::Early,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "output sensor reads 0",
-        When::Late,
-        "fault-output-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        false,
-        "motor sensor reads NaN",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor sensor reads NaN",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor sensor reads NaN",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        false,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor noise burst (30 rad/s, 0.2 s)",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        false,
-        "output offset +0.5 rad/s",
-        When::Drive,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "output offset +0.5 rad/s",
-        When::Early,
-        "fault-output-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "output offset +0.5 rad/s",
-        When::Late,
-        "fault-output-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        false,
-        "motor pulse count +10 %",
-        When::Drive,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor pulse count +10 %",
-        When::Early,
-        "fault-motor-speed-sensor",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor pulse count +10 %",
-        When::Late,
-        "fault-motor-speed-sensor",
-        "fault-neutral",
-        true,
-    ),
-    (
-        false,
-        "engaged/oncoming clutch at 30 %",
-        When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
-        false,
-    ),
-    (
-        false,
-        "engaged/oncoming clutch at 30 %",
-        When::Early,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "engaged/oncoming clutch at 30 %",
-        When::Late,
-        "fault-motor-response",
-        "fault-neutral",
-        false,
-    ),
-    (
-        false,
-        "off-going clutch stuck",
-        When::Drive,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (false, "off-going clutch stuck", When::Early, "", "", true),
-    (false, "off-going clutch stuck", When::Late, "", "", true),
-    (
-        false,
-        "motor derated to 50 %",
-        When::Drive,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (
-        false,
-        "motor derated to 50 %",
-        When::Early,
-        "fault-motor-response",
-        "fault-limp",
-        false,
-    ),
-    (false, "motor derated to 50 %", When::Late, "", "", true),
-    (
-        false,
-        "oncoming clutch 3x slower",
-        When::Drive,
-        "",
-        "",
-        true,
-    ),
-    (
-        false,
-        "oncoming clutch 3x slower",
-        When::Early,
-        "",
-        "",
-        true,
-    ),
-    (false, "oncoming clutch 3x slower", When::Late, "", "", true),
+/// How long a case may break the drive-torque invariants (reversal, opposed clutches) \[s\]:
+/// zero, but for a clutch stuck closed (the controller cannot release it: it sets itself against
+/// the other clutch until that one has let go, the reaction's ramp plus the response check's two
+/// windows) and for a motor sensor stuck mid-shift (until the response check's two windows
+/// have seen it).
+fn budget_s(fault: &str) -> f64 {
+    let windows = 2.0 * powershift_control::monitor::RESPONSE_WINDOW_S;
+    match fault {
+        "off-going clutch stuck" => powershift_control::paper::fault::FAULT_RAMP_S + 2.0 * windows,
+        "motor sensor stuck" => windows,
+        _ => 0.0,
+    }
+}
+
+/// The cases where the drive torque still reverses, or one clutch still brakes the other,
+/// longer than the budget: an actuator that cannot deliver (a motor at 20 % or 10 times
+/// slower) or cannot release (a clutch stuck closed) during a shift. They are the open part of
+/// the fault handling (docs/faults.md, "Known gaps"); the test fails if one of them is fixed
+/// (so that the list stays true) or gets worse than [`GAP_BOUND_S`].
+const KNOWN_GAPS: &[(&str, &str, When)] = &[
+    ("up", "off-going clutch stuck", When::Early),
+    ("up", "motor derated to 20 %", When::Drive),
+    ("up", "motor derated to 20 %", When::Early),
+    ("up", "motor 10x slower", When::Drive),
+    ("up", "motor 10x slower", When::Early),
+    ("interrupted up", "off-going clutch stuck", When::Drive),
+    ("interrupted up", "motor derated to 20 %", When::Drive),
+    ("interrupted up", "motor 10x slower", When::Late),
 ];
+
+/// The longest a known gap may last \[s\]: the interrupted shift's phase watchdog.
+const GAP_BOUND_S: f64 = powershift_control::interrupted::PHASE_WATCHDOG_S;
 
 #[test]
 fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_hold() {
     let mut table = String::new();
     let mut failures = Vec::new();
-    for up in [true, false] {
-        for (name, entry) in faults(up) {
+    for base in BASES {
+        for (name, entry) in faults(base != Base::Down) {
             for when in WHEN {
-                let (o, r) = run_case(up, when, &entry);
+                let (o, r) = run_case(base, when, &entry);
                 let inv = r.invariants;
-                let case = format!(
-                    "{} {name} {when:?}",
-                    if up { "upshift" } else { "downshift" }
-                );
-                if !inv.hold() {
+                let case = format!("{} {name} {when:?}", base.name());
+                // Strict: no tie-up, no overspeed, no NaN, within the clutches' bound.
+                if inv.tie_up_moving_samples
+                    + inv.both_commanded_closed_moving_samples
+                    + inv.overspeed_samples
+                    + inv.non_finite_samples
+                    + inv.drive_torque_out_of_bound_samples
+                    > 0
+                {
                     failures.push(format!("{case}: invariants {inv:?}"));
                 }
-                let completed = r.shift.as_ref().is_some_and(|s| s.completed);
+                // The drive-torque invariants, within the fault's budget (1 ms samples).
+                let broken_s = 1e-3
+                    * inv
+                        .drive_torque_reversal_samples
+                        .max(inv.opposed_clutches_moving_samples) as f64;
+                let gap = KNOWN_GAPS.contains(&(base.name(), name, when));
+                if gap {
+                    // A known gap (docs/faults.md): bounded, and still a gap.
+                    if broken_s <= budget_s(name) + 1e-9 || broken_s > GAP_BOUND_S {
+                        failures.push(format!(
+                            "{case}: listed as a known gap, but reversed or opposed for {broken_s} s"
+                        ));
+                    }
+                } else if broken_s > budget_s(name) + 1e-9 {
+                    failures.push(format!(
+                        "{case}: drive torque reversed or clutches opposed for {broken_s} s ({inv:?})"
+                    ));
+                }
+                let completed = r.shift.as_ref().is_some_and(|s| s.completed)
+                    || r.cycle.as_ref().is_some_and(|c| c.shifts.total > 0);
                 let got = (o.detected.map_or("", |d| d.0), o.reaction, completed);
                 let want = EXPECTED
                     .iter()
-                    .find(|e| e.0 == up && e.1 == name && e.2 == when)
+                    .find(|e| e.0 == base.name() && e.1 == name && e.2 == when)
                     .map(|e| (e.3, e.4, e.5));
                 if want != Some(got) {
                     failures.push(format!("{case}: got {got:?}, expected {want:?}"));
-                }
-                // Every reaction is named in the telemetry from its sample on.
-                if let Some((reason, t)) = o.detected {
-                    assert!(t >= 0.0 && reason.starts_with("fault-"));
+                    println!(
+                        "    (\"{}\", \"{name}\", When::{when:?}, \"{}\", \"{}\", {completed}),",
+                        base.name(),
+                        got.0,
+                        got.1
+                    );
                 }
                 let _ = (o.final_gear, o.final_phase);
                 table.push_str(&format!(
-                    "| {} | {name} | {} | {} | {} | {} |\n",
-                    if up { "up" } else { "down" },
+                    "| {} | {name} | {} | {} | {} | {} | {} |\n",
+                    base.name(),
                     match when {
                         When::Drive => "in gear",
                         When::Early => "before handover",
@@ -643,6 +304,11 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                     if got.0.is_empty() { "-" } else { got.0 },
                     if got.1.is_empty() { "-" } else { got.1 },
                     if completed { "yes" } else { "no" },
+                    if broken_s > 0.0 {
+                        format!("reversed or opposed {:.0} ms", broken_s * 1e3)
+                    } else {
+                        "hold".to_string()
+                    },
                 ));
             }
         }
@@ -670,3 +336,1028 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
         );
     }
 }
+
+/// The expected reaction of every case: the shift, the fault, when, the fault reason the
+/// controller gives (empty: none needed), its phase right after (its reaction), and whether
+/// the shift still completes.
+const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
+    (
+        "up",
+        "motor sensor stuck",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "up",
+        "motor sensor stuck",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "up",
+        "motor sensor stuck",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output sensor stuck",
+        When::Drive,
+        "fault-motor-response",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output sensor stuck",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output sensor stuck",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output sensor reads 0",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output sensor reads 0",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output sensor reads 0",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output sensor reads NaN",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output sensor reads NaN",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output sensor reads NaN",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "motor sensor reads NaN",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor sensor reads NaN",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor sensor reads NaN",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "output offset +0.5 rad/s",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output offset +0.5 rad/s",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "output offset +0.5 rad/s",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "motor pulse count +10 %",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor pulse count +10 %",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor pulse count +10 %",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch at 30 %",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch at 30 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch at 30 %",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch lost",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "engaged/oncoming clutch lost",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "up",
+        "off-going clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    ("up", "off-going clutch lost", When::Early, "", "", true),
+    ("up", "off-going clutch lost", When::Late, "", "", true),
+    ("up", "off-going clutch stuck", When::Drive, "", "", false),
+    (
+        "up",
+        "off-going clutch stuck",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    ("up", "off-going clutch stuck", When::Late, "", "", true),
+    ("up", "motor derated to 50 %", When::Drive, "", "", true),
+    ("up", "motor derated to 50 %", When::Early, "", "", true),
+    ("up", "motor derated to 50 %", When::Late, "", "", true),
+    (
+        "up",
+        "motor derated to 20 %",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor derated to 20 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("up", "motor derated to 20 %", When::Late, "", "", true),
+    (
+        "up",
+        "oncoming clutch 3x slower",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "oncoming clutch 3x slower",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("up", "oncoming clutch 3x slower", When::Late, "", "", true),
+    (
+        "up",
+        "motor 10x slower",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "up",
+        "motor 10x slower",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("up", "motor 10x slower", When::Late, "", "", true),
+    (
+        "down",
+        "motor sensor stuck",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor sensor stuck",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor sensor stuck",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        true,
+    ),
+    ("down", "output sensor stuck", When::Drive, "", "", true),
+    ("down", "output sensor stuck", When::Early, "", "", true),
+    ("down", "output sensor stuck", When::Late, "", "", true),
+    (
+        "down",
+        "output sensor reads 0",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output sensor reads 0",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output sensor reads 0",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "output sensor reads NaN",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output sensor reads NaN",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output sensor reads NaN",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "motor sensor reads NaN",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor sensor reads NaN",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor sensor reads NaN",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "output offset +0.5 rad/s",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output offset +0.5 rad/s",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "output offset +0.5 rad/s",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "motor pulse count +10 %",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor pulse count +10 %",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor pulse count +10 %",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        true,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch at 30 %",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch at 30 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch at 30 %",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch lost",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "engaged/oncoming clutch lost",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "down",
+        "off-going clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "down",
+        "off-going clutch lost",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("down", "off-going clutch lost", When::Late, "", "", true),
+    (
+        "down",
+        "off-going clutch stuck",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("down", "off-going clutch stuck", When::Early, "", "", true),
+    ("down", "off-going clutch stuck", When::Late, "", "", true),
+    (
+        "down",
+        "motor derated to 50 %",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor derated to 50 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("down", "motor derated to 50 %", When::Late, "", "", true),
+    (
+        "down",
+        "motor derated to 20 %",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor derated to 20 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("down", "motor derated to 20 %", When::Late, "", "", true),
+    (
+        "down",
+        "oncoming clutch 3x slower",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "down",
+        "oncoming clutch 3x slower",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "down",
+        "oncoming clutch 3x slower",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "down",
+        "motor 10x slower",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "motor 10x slower",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    ("down", "motor 10x slower", When::Late, "", "", true),
+    (
+        "interrupted up",
+        "motor sensor stuck",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor sensor stuck",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor sensor stuck",
+        When::Late,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "output sensor stuck",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor stuck",
+        When::Early,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "output sensor stuck",
+        When::Late,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads 0",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads 0",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads 0",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads NaN",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads NaN",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output sensor reads NaN",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor sensor reads NaN",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor sensor reads NaN",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor sensor reads NaN",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor noise burst (30 rad/s, 0.2 s)",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        true,
+    ),
+    (
+        "interrupted up",
+        "output offset +0.5 rad/s",
+        When::Drive,
+        "fault-output-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output offset +0.5 rad/s",
+        When::Early,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "output offset +0.5 rad/s",
+        When::Late,
+        "fault-output-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor pulse count +10 %",
+        When::Drive,
+        "fault-motor-speed-sensor",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor pulse count +10 %",
+        When::Early,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor pulse count +10 %",
+        When::Late,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch at 30 %",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch at 30 %",
+        When::Early,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch at 30 %",
+        When::Late,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch lost",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "engaged/oncoming clutch lost",
+        When::Late,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch lost",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        false,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch lost",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch lost",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch stuck",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch stuck",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch stuck",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 50 %",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 50 %",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 50 %",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 20 %",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 20 %",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor derated to 20 %",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "oncoming clutch 3x slower",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "oncoming clutch 3x slower",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "oncoming clutch 3x slower",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "motor 10x slower",
+        When::Drive,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor 10x slower",
+        When::Early,
+        "fault-motor-response",
+        "fault-neutral",
+        false,
+    ),
+    (
+        "interrupted up",
+        "motor 10x slower",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+];

@@ -49,7 +49,7 @@ fn a_start_at_standstill_on_a_downhill_is_held_and_then_drives_forward() {
     for grade in [-10.0, -20.0] {
         let text = STOP.replace("grade_percent = 0.0", &format!("grade_percent = {grade}"));
         let (r, rows) = run(&scenario(&text));
-        assert!(r.invariants.hold(), "{grade} %: {:?}", r.invariants);
+        assert!(r.invariants.strict_hold(), "{grade} %: {:?}", r.invariants);
         assert!(r.energy_balance_rel_error < 1e-9, "{grade} %");
         // Forward only: the driver never drives it backwards, and it never runs away.
         let v_min = rows

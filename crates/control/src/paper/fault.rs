@@ -52,6 +52,7 @@ pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
     ctl.t_phase_s = t_s;
     ctl.fault_from = ctl.last;
     ctl.recovering = false;
+    ctl.limp_engaging = true;
 }
 
 /// One sample of the reaction in progress.
@@ -95,16 +96,37 @@ fn limp(
 ) -> Command {
     let r = ctl.k.ratio[ctl.gear.index()];
     let sub = match f {
-        // The motor's reading is doubted: it follows from the output through the clamped gear.
-        Fault::MotorSensor | Fault::Response => Measurement {
+        // The motor's reading is lost: it follows from the output through the clamped gear.
+        Fault::MotorSensor => Measurement {
             omega_m_rad_s: r * m.omega_v_rad_s,
             ..*m
         },
-        _ => Measurement {
+        Fault::OutputSensor => Measurement {
             omega_v_rad_s: m.omega_m_rad_s / r,
             ..*m
         },
+        // An actuator, or the motor's reading, does not respond as modelled: both readings are
+        // kept (the governor must see a motor that runs away), and the limp gear is watched.
+        _ => *m,
     };
+    if f == Fault::Response && !ctl.limp_engaging {
+        // The limp gear's clutch must hold: if it slips beyond the cross-check's tolerance
+        // (its capacity is gone), drive torque in it is no longer possible: take it off.
+        let err = libm::fabs(m.omega_m_rad_s - r * m.omega_v_rad_s);
+        let tol = crate::monitor::CROSS_TOL_RAD_S
+            .max(crate::monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
+        if err > 3.0 * tol {
+            ctl.phase = Phase::FaultTorqueOff;
+            ctl.t_phase_s = m.t_s;
+            ctl.fault_from = ctl.last;
+            let mut caps = [0.0; 2];
+            caps[ctl.gear.index()] = ctl.k.clamp_nm;
+            return Command {
+                motor_torque_nm: ctl.last.motor_torque_nm,
+                capacity_nm: caps,
+            };
+        }
+    }
     if !sub.is_finite() || !d.drive_torque_nm.is_finite() {
         // Both readings gone: nothing to drive on; hold the torque off in gear.
         let mut caps = [0.0; 2];
@@ -126,10 +148,26 @@ fn limp(
     ctl.phase = Phase::FaultLimp;
     // The fault is what the telemetry names, over any bound the drive law reported.
     tel.reason = reason(f);
+    // The other clutch lets go first: re-clamping the limp gear while it still carries would
+    // set one clutch against the other. Until its modelled capacity is below the opening
+    // threshold the limp gear's clutch only carries the demand (its tracking capacity), and
+    // the motor no more than that.
+    let other = ctl.gear.other().index();
     let mut caps = [0.0; 2];
-    caps[ctl.gear.index()] = ctl.k.clamp_nm;
+    let tracking = libm::fabs(d.drive_torque_nm) / (ctl.k.eta * r);
+    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM;
+    caps[ctl.gear.index()] = if ctl.limp_engaging {
+        tracking.min(ctl.k.clamp_nm)
+    } else {
+        ctl.k.clamp_nm
+    };
+    let motor = if ctl.limp_engaging {
+        cmd.motor_torque_nm.clamp(-tracking, tracking)
+    } else {
+        cmd.motor_torque_nm
+    };
     Command {
-        motor_torque_nm: cmd.motor_torque_nm,
+        motor_torque_nm: motor,
         capacity_nm: caps,
     }
 }

@@ -166,6 +166,7 @@ impl PaperConfig {
             monitor: Monitor::new(p),
             fault_from: Command::default(),
             retry_after_s: f64::NEG_INFINITY,
+            limp_engaging: false,
         })
     }
 }
@@ -225,6 +226,8 @@ pub struct PaperController {
     fault_from: Command,
     /// No new shift before this time (after an aborted one).
     retry_after_s: f64,
+    /// In limp, the other clutch still lets go.
+    limp_engaging: bool,
 }
 
 impl PaperController {
@@ -245,8 +248,12 @@ impl PaperController {
 
     /// Feeds a sample to the monitor and the estimators only, while another controller
     /// commands the machine (the interrupted shift of [`crate::auto::AutoShift`]), so that they
-    /// are converged when this controller takes over again; returns the latched fault.
-    pub fn observe(&mut self, m: &Measurement) -> Option<Fault> {
+    /// are converged when this controller takes over again; `motor_accel` is the motor's
+    /// acceleration the other controller's model predicts, for the response check. Returns the
+    /// latched fault.
+    pub fn observe(&mut self, m: &Measurement, motor_accel: Option<f64>) -> Option<Fault> {
+        self.monitor
+            .check_response(m.t_s, m.omega_m_rad_s, motor_accel);
         let f = self
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, None);
