@@ -135,6 +135,11 @@ impl Monitor {
         self.fault
     }
 
+    /// The largest plausible rate of the output speed \[rad/s²\] (the rate check's bound).
+    pub fn output_rate_max(&self) -> f64 {
+        self.output_rate_max
+    }
+
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<Fault> {
         self.fault

@@ -1361,3 +1361,28 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         true,
     ),
 ];
+
+#[test]
+fn both_speed_sensors_lost_take_the_torque_off_in_gear() {
+    // The motor sensor reads NaN from 0.3 s (limp on the output speed), then the output sensor
+    // reads 0 from 0.35 s: nothing is left to drive on, so the torque goes off in gear.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let text = std::fs::read_to_string(dir.join("upshift.toml")).unwrap();
+    let text = format!(
+        "{text}\n[[faults]]\nkind = \"sensor-dropout\"\nsensor = \"motor\"\nreading = \"nan\"\nstart_s = 0.3\n\n[[faults]]\nkind = \"sensor-dropout\"\nsensor = \"output\"\nstart_s = 0.35\n"
+    );
+    let sc = Scenario::from_toml_str(&text, "two", &[]).unwrap();
+    let (r, rows) = run(&sc);
+    let phase_at = |t: f64| rows.iter().find(|x| x.t_s >= t).unwrap().phase;
+    assert_eq!(phase_at(0.32), "fault-limp");
+    assert_eq!(phase_at(0.4), "fault-torque-off");
+    assert!(r.invariants.strict_hold(), "{:?}", r.invariants);
+    // The torque is ramped to zero, not reversed.
+    let last = rows.last().unwrap();
+    assert!(
+        last.motor_torque_cmd_nm.abs() < 1e-9,
+        "{}",
+        last.motor_torque_cmd_nm
+    );
+    assert_eq!(r.invariants.drive_torque_reversal_samples, 0);
+}

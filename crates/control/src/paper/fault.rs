@@ -127,8 +127,27 @@ fn limp(
             };
         }
     }
-    if !sub.is_finite() || !d.drive_torque_nm.is_finite() {
-        // Both readings gone: nothing to drive on; hold the torque off in gear.
+    // The reading the limp drives on must stay plausible too: a second sensor lost (not
+    // finite, or jumping faster than the wheels can) leaves nothing to drive on, so the torque
+    // goes off in gear.
+    let w_v = sub.omega_v_rad_s;
+    let jump = ctl.limp_last.is_some_and(|(t0, w0)| {
+        let dt = sub.t_s - t0;
+        dt > 0.0 && libm::fabs(w_v - w0) > ctl.monitor.output_rate_max() * dt + 0.05 / r
+    });
+    if !sub.is_finite() || jump {
+        ctl.phase = Phase::FaultTorqueOff;
+        ctl.t_phase_s = m.t_s;
+        ctl.fault_from = ctl.last;
+        let mut caps = [0.0; 2];
+        caps[ctl.gear.index()] = ctl.k.clamp_nm;
+        return Command {
+            motor_torque_nm: ctl.last.motor_torque_nm,
+            capacity_nm: caps,
+        };
+    }
+    ctl.limp_last = Some((sub.t_s, w_v));
+    if !d.drive_torque_nm.is_finite() {
         let mut caps = [0.0; 2];
         caps[ctl.gear.index()] = ctl.k.clamp_nm;
         return Command {

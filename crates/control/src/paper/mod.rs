@@ -167,6 +167,7 @@ impl PaperConfig {
             fault_from: Command::default(),
             retry_after_s: f64::NEG_INFINITY,
             limp_engaging: false,
+            limp_last: None,
         })
     }
 }
@@ -228,6 +229,8 @@ pub struct PaperController {
     retry_after_s: f64,
     /// In limp, the other clutch still lets go.
     limp_engaging: bool,
+    /// In limp, the last reading driven on (time, wheel speed), for its own plausibility.
+    limp_last: Option<(f64, f64)>,
 }
 
 impl PaperController {
