@@ -80,6 +80,19 @@ impl ActuatorModel {
         cmd + (self.clutch[k].value(t_s) - cmd) * e
     }
 
+    /// The motor's acceleration with no clutch stuck, `(T_m - T_c)/J_m` \[rad/s²\], each
+    /// clutch at its modelled capacity in the direction of its measured slip: what the
+    /// monitor's response check compares the measured motor speed with.
+    pub fn free_motor_accel(&self, m: &crate::Measurement, ratio: [f64; 2], j_m: f64) -> f64 {
+        let mut t_c = 0.0;
+        for (k, r) in ratio.iter().enumerate() {
+            let s = m.omega_m_rad_s - r * m.omega_v_rad_s;
+            let c = self.capacity_nm(k, m.t_s);
+            t_c += if s < 0.0 { -c } else { c };
+        }
+        (self.motor_nm(m.t_s) - t_c) / j_m
+    }
+
     /// Records the commands sent at `t_s`.
     pub fn command(&mut self, t_s: f64, motor_nm: f64, capacity_nm: [f64; 2]) {
         self.motor.command(t_s, motor_nm);

@@ -149,14 +149,8 @@ impl AutoShift {
                 Step::Own(cmd) => {
                     // The response check on what this shift commands: no clutch clamped, the
                     // motor against the modelled clutch torques.
-                    let mut t_c = 0.0;
-                    for k in 0..2 {
-                        let s = m.omega_m_rad_s - self.ratio[k] * m.omega_v_rad_s;
-                        let c = self.act.capacity_nm(k, m.t_s);
-                        t_c += if s < 0.0 { -c } else { c };
-                    }
-                    let accel = (self.act.motor_nm(m.t_s) - t_c) / self.j_m;
-                    let accel = (self.int.phase() != Phase::InterruptOpen).then_some(accel);
+                    let accel = (self.int.phase() != Phase::InterruptOpen)
+                        .then(|| self.act.free_motor_accel(m, self.ratio, self.j_m));
                     if let Some(f) = self.paper.observe(m, accel) {
                         // No clutch carries the drive: the controlled neutral it is.
                         self.neutral = Some((f, m.t_s, self.last));

@@ -28,24 +28,11 @@ pub fn reason(f: Fault) -> Reason {
     }
 }
 
-/// Whether the present shift has handed the torque over to the oncoming clutch.
-fn after_handover(ctl: &PaperController) -> bool {
-    matches!(
-        ctl.phase,
-        Phase::InertiaFast
-            | Phase::InertiaSmooth
-            | Phase::InertiaForced
-            | Phase::P3SecondSmooth
-            | Phase::P4Forced
-            | Phase::Clamp
-    ) || (ctl.phase == Phase::P2SecondFast && ctl.substep_done)
-}
-
 /// Chooses the reaction to `f`, newly latched at `t_s`.
 pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
     let phase = match f {
         Fault::Mismatch => Phase::FaultTorqueOff,
-        _ if after_handover(ctl) => Phase::FaultNeutral,
+        _ if ctl.after_handover() || ctl.phase == Phase::Clamp => Phase::FaultNeutral,
         _ => Phase::FaultLimp,
     };
     ctl.phase = phase;
@@ -116,15 +103,7 @@ fn limp(
         let tol = crate::monitor::CROSS_TOL_RAD_S
             .max(crate::monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
         if err > 3.0 * tol {
-            ctl.phase = Phase::FaultTorqueOff;
-            ctl.t_phase_s = m.t_s;
-            ctl.fault_from = ctl.last;
-            let mut caps = [0.0; 2];
-            caps[ctl.gear.index()] = ctl.k.clamp_nm;
-            return Command {
-                motor_torque_nm: ctl.last.motor_torque_nm,
-                capacity_nm: caps,
-            };
+            return torque_off_from_now(ctl, m.t_s);
         }
     }
     // The reading the limp drives on must stay plausible too: a second sensor lost (not
@@ -136,15 +115,7 @@ fn limp(
         dt > 0.0 && libm::fabs(w_v - w0) > ctl.monitor.output_rate_max() * dt + 0.05 / r
     });
     if !sub.is_finite() || jump {
-        ctl.phase = Phase::FaultTorqueOff;
-        ctl.t_phase_s = m.t_s;
-        ctl.fault_from = ctl.last;
-        let mut caps = [0.0; 2];
-        caps[ctl.gear.index()] = ctl.k.clamp_nm;
-        return Command {
-            motor_torque_nm: ctl.last.motor_torque_nm,
-            capacity_nm: caps,
-        };
+        return torque_off_from_now(ctl, m.t_s);
     }
     ctl.limp_last = Some((sub.t_s, w_v));
     if !d.drive_torque_nm.is_finite() {
@@ -187,6 +158,20 @@ fn limp(
     };
     Command {
         motor_torque_nm: motor,
+        capacity_nm: caps,
+    }
+}
+
+/// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from
+/// the command in force, the limp gear's clutch clamped.
+fn torque_off_from_now(ctl: &mut PaperController, t_s: f64) -> Command {
+    ctl.phase = Phase::FaultTorqueOff;
+    ctl.t_phase_s = t_s;
+    ctl.fault_from = ctl.last;
+    let mut caps = [0.0; 2];
+    caps[ctl.gear.index()] = ctl.k.clamp_nm;
+    Command {
+        motor_torque_nm: ctl.last.motor_torque_nm,
         capacity_nm: caps,
     }
 }

@@ -377,13 +377,20 @@ impl PaperController {
         if !slipping || !m.is_finite() {
             return None;
         }
-        let mut t_c = 0.0;
-        for k in 0..2 {
-            let s = m.omega_m_rad_s - self.k.ratio[k] * m.omega_v_rad_s;
-            let c = self.act.capacity_nm(k, m.t_s);
-            t_c += if s < 0.0 { -c } else { c };
-        }
-        Some((self.act.motor_nm(m.t_s) - t_c) / self.k.j_m)
+        Some(self.act.free_motor_accel(m, self.k.ratio, self.k.j_m))
+    }
+
+    /// Whether the present shift has handed the torque over to the oncoming clutch (the
+    /// lock-up clamp not counted).
+    fn after_handover(&self) -> bool {
+        matches!(
+            self.phase,
+            Phase::InertiaFast
+                | Phase::InertiaSmooth
+                | Phase::InertiaForced
+                | Phase::P3SecondSmooth
+                | Phase::P4Forced
+        ) || (self.phase == Phase::P2SecondFast && self.substep_done)
     }
 
     /// The sensor fault latched, if any.

@@ -152,14 +152,7 @@ pub(super) fn step(
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > -libm::fabs(k.gamma_22);
     let stalled_smooth =
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > 0.5 * k.gamma_22;
-    let after_handover = matches!(
-        ctl.phase,
-        Phase::InertiaFast
-            | Phase::InertiaSmooth
-            | Phase::InertiaForced
-            | Phase::P3SecondSmooth
-            | Phase::P4Forced
-    ) || (ctl.phase == Phase::P2SecondFast && ctl.substep_done);
+    let after_handover = ctl.after_handover();
 
     // One transition, on this sample's measurements.
     let next = match ctl.phase {
