@@ -93,6 +93,25 @@ impl ActuatorModel {
         (self.motor_nm(m.t_s) - t_c) / j_m
     }
 
+    /// What the model predicts at this sample for the monitor's response and release checks:
+    /// [`Self::free_motor_accel`], and which clutches have less than `open_below_nm` of
+    /// modelled capacity.
+    pub fn response_model(
+        &self,
+        m: &crate::Measurement,
+        ratio: [f64; 2],
+        j_m: f64,
+        open_below_nm: f64,
+    ) -> crate::monitor::ResponseModel {
+        crate::monitor::ResponseModel {
+            motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m),
+            open: [
+                self.capacity_nm(0, m.t_s) < open_below_nm,
+                self.capacity_nm(1, m.t_s) < open_below_nm,
+            ],
+        }
+    }
+
     /// Records the commands sent at `t_s`.
     pub fn command(&mut self, t_s: f64, motor_nm: f64, capacity_nm: [f64; 2]) {
         self.motor.command(t_s, motor_nm);

@@ -149,9 +149,21 @@ impl AutoShift {
                 Step::Own(cmd) => {
                     // The response check on what this shift commands: no clutch clamped, the
                     // motor against the modelled clutch torques.
-                    let accel = (self.int.phase() != Phase::InterruptOpen)
-                        .then(|| self.act.free_motor_accel(m, self.ratio, self.j_m));
-                    if let Some(f) = self.paper.observe(m, accel) {
+                    let model = (self.int.phase() != Phase::InterruptOpen).then(|| {
+                        let open = crate::monitor::OPEN_FRACTION * self.limits.torque_max_nm;
+                        self.act.response_model(m, self.ratio, self.j_m, open)
+                    });
+                    if let Some(f) = self.paper.observe(m, model) {
+                        if let crate::monitor::Fault::ClutchHolds(g) = f {
+                            // A clutch holds that this shift has opened: the machine is in
+                            // its gear, and the paper's limp reaction drives in it.
+                            self.paper.resume(g, &self.act, self.last);
+                            self.paper.react(f, m.t_s);
+                            self.end_shift(m.t_s);
+                            return self
+                                .paper
+                                .step(m, &Self::drive_demand(d.drive_torque_nm, None));
+                        }
                         // No clutch carries the drive: the controlled neutral it is.
                         self.neutral = Some((f, m.t_s, self.last));
                         self.end_shift(m.t_s);
@@ -160,7 +172,11 @@ impl AutoShift {
                     let tel = Telemetry {
                         phase: self.int.phase(),
                         gear: self.int.gear(),
-                        reason: Reason::None,
+                        reason: if self.int.governing(m) {
+                            Reason::MotorSpeedGoverned
+                        } else {
+                            Reason::None
+                        },
                         accel_v_est_rad_s2: a_v,
                         slip_rate_est_rad_s2: 0.0,
                         demand_tracked_nm: 0.0,

@@ -35,8 +35,15 @@ use crate::limits::MotorLimits;
 use crate::{Command, Gear, Measurement, Phase};
 use powershift_plant::MachineParams;
 
-/// Capacity below which the off-going clutch counts as open \[N·m\].
+/// Capacity below which the off-going clutch counts as open \[N·m\], at most: see
+/// [`OPEN_DRIVE_FRACTION`].
 pub const OPEN_NM: f64 = 5.0;
+/// ...and below which what is left of it, slipping against the synchronisation, brakes the
+/// wheels by no more than this fraction of the demand (`c R / eta`): a small demand waits for
+/// a cleaner release \[-\].
+pub const OPEN_DRIVE_FRACTION: f64 = 0.05;
+/// The open threshold never falls below this \[N·m\].
+pub const OPEN_FLOOR_NM: f64 = 0.2;
 /// Slip at which the oncoming clutch starts to engage, `Ω_e` \[rad/s\].
 pub const ENGAGE_SLIP_RAD_S: f64 = 10.0;
 /// Slip rate at which the synchronisation reaches `Ω_e`, `|Γ_s|` \[rad/s²\].
@@ -164,6 +171,18 @@ impl Interrupted {
         self.t_phase_s = t_s;
     }
 
+    /// The capacity below which the off-going clutch counts as open under demand `demand_nm`
+    /// \[N·m\] ([`OPEN_NM`], [`OPEN_DRIVE_FRACTION`], [`OPEN_FLOOR_NM`]).
+    pub fn open_nm(&self, demand_nm: f64) -> f64 {
+        let r = self.ratio[self.from.index()];
+        let by_demand = OPEN_DRIVE_FRACTION * libm::fabs(demand_nm) * self.eta / r;
+        if by_demand.is_finite() {
+            OPEN_NM.min(by_demand).max(OPEN_FLOOR_NM)
+        } else {
+            OPEN_NM
+        }
+    }
+
     /// One sample: measurement `m`, demand `demand_nm`, the actuators as modelled, the
     /// estimated wheel acceleration.
     pub fn step(
@@ -189,7 +208,9 @@ impl Interrupted {
             Phase::InterruptRampDown if elapsed + self.period_s >= self.ramp_s => {
                 self.enter(Phase::InterruptOpen, m.t_s)
             }
-            Phase::InterruptOpen if act.capacity_nm(self.from.index(), m.t_s) <= OPEN_NM => {
+            Phase::InterruptOpen
+                if act.capacity_nm(self.from.index(), m.t_s) <= self.open_nm(demand_nm) =>
+            {
                 self.sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
                 self.fast = true;
                 self.enter(Phase::InterruptSync, m.t_s);
@@ -230,7 +251,7 @@ impl Interrupted {
             },
             Phase::InterruptOpen => Step::Own(Command {
                 motor_torque_nm: self
-                    .bounded(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
+                    .governed(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
                 capacity_nm: [0.0; 2],
             }),
             Phase::InterruptSync | Phase::InterruptEngage => {
@@ -291,6 +312,31 @@ impl Interrupted {
             }
             _ => Step::Done,
         }
+    }
+
+    /// [`Self::bounded`], and the speed governor while the off-going clutch still couples the
+    /// motor to the wheels (a downhill grade would otherwise push the motor past its limit
+    /// while the clutch opens): it may brake, through that clutch.
+    fn governed(&self, m: &Measurement, motor_nm: f64) -> f64 {
+        let t = self.limits.torque_max_at(m.omega_m_rad_s);
+        let fade = self.governor_fade(m);
+        if m.omega_m_rad_s >= 0.0 {
+            motor_nm.clamp(-t, t * fade)
+        } else {
+            motor_nm.clamp(-t * fade, t)
+        }
+    }
+
+    fn governor_fade(&self, m: &Measurement) -> f64 {
+        let r = self.ratio[self.from.index()];
+        let w_gov = libm::fabs(m.omega_m_rad_s).max(r * libm::fabs(m.omega_v_rad_s));
+        crate::limits::governor_fade(self.limits.speed_max_rad_s, w_gov)
+    }
+
+    /// Whether the speed governor bounds the motor at this sample (only while the off-going
+    /// clutch opens: in the other phases of its own the motor is free or engaging).
+    pub fn governing(&self, m: &Measurement) -> bool {
+        self.phase == Phase::InterruptOpen && self.governor_fade(m) < 1.0
     }
 
     fn bounded(&self, m: &Measurement, motor_nm: f64) -> f64 {

@@ -328,6 +328,13 @@ named_enum! {
         /// Fault: in a shift the motor speed does not follow the modelled torques (the motor
         /// speed sensor, or an actuator that does not do what it is told).
         FaultMotorResponse => "fault-motor-response",
+        /// Fault: in a shift a clutch the model has open holds (stuck closed, or dragging).
+        FaultClutchHolds => "fault-clutch-not-released",
+        /// The shift was refused: the machine rolls back against the demand.
+        ShiftRefusedRollingBack => "refused-rolling-back",
+        /// The shift was aborted before its handover and the gear kept: the machine began to
+        /// roll back against the demand.
+        ShiftAbortedRollingBack => "aborted-rolling-back",
     }
 }
 

@@ -40,6 +40,18 @@ impl MotorLimits {
     }
 }
 
+/// The speed governor's factor on the torque that would speed the motor up, at the governed
+/// speed `omega_gov_rad_s` (the larger of the measured motor speed and the one the output
+/// implies through the coupled gear): 1 below `w_max - band`, 0 at `w_max - band/2`, -1 (full
+/// braking) at `w_max` and above, linear between; `band` is
+/// [`crate::paper::constants::GOVERNOR_BAND`] of `w_max`. A governor that only cut the driving
+/// torque would let a downhill grade push the motor past its limit.
+#[inline]
+pub fn governor_fade(speed_max_rad_s: f64, omega_gov_rad_s: f64) -> f64 {
+    let band = crate::paper::constants::GOVERNOR_BAND * speed_max_rad_s;
+    ((speed_max_rad_s - 0.5 * band - omega_gov_rad_s) / (0.5 * band)).clamp(-1.0, 1.0)
+}
+
 /// Torque gain from the engaged clutch to the wheels through total ratio `r`, for a drive
 /// torque `drive_nm` at wheel speed `omega_v`: `eta r` while the gearbox drives the wheels,
 /// `r / eta` while the wheels drive the gearbox (braking while moving, or a forward torque

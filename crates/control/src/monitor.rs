@@ -23,6 +23,19 @@
 //!   shift shows here, before the motor it no longer watches can run away; so does an actuator
 //!   that does not do what the model says (a slow, weak or stuck clutch, a derated motor).
 //!
+//! * **release**: in a shift, a clutch the model has open (its modelled capacity below
+//!   [`OPEN_FRACTION`] of the motor's torque limit) must let the motor move away from its
+//!   gear's speed as the modelled torques make it move. While the measured slip of that clutch
+//!   stays within the cross-check's absolute tolerance, the slip the model predicts is integrated from
+//!   it (the motor's predicted acceleration, less the gear's share of the measured wheel
+//!   acceleration); the prediction beyond [`HOLD_TOL_FACTOR`] times that tolerance for
+//!   [`HOLD_SUSTAIN_S`], while the measured slip stays inside it, latches
+//!   [`Fault::ClutchHolds`]: the clutch is stuck closed, or drags.
+//!   A clutch that truly opened lets the slip follow the prediction out of the band long
+//!   before, whatever the model's error. A motor sensor stuck near the gear's speed shows as
+//!   a held slip too, but its reading does not change at all (a held gear's speed moves with
+//!   the wheels): that latches [`Fault::Response`] instead.
+//!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
@@ -46,6 +59,37 @@ pub const RESPONSE_TOL_REL: f64 = 0.5;
 /// Response check tolerance, absolute \[rad/s\].
 pub const RESPONSE_TOL_RAD_S: f64 = 2.0;
 
+/// A clutch counts as open for the release check below this fraction of the motor's torque
+/// limit of modelled capacity \[-\].
+pub const OPEN_FRACTION: f64 = 0.02;
+/// The release check's bound on the predicted slip, in cross-check tolerances \[-\].
+pub const HOLD_TOL_FACTOR: f64 = 2.0;
+/// How long the release check's prediction must stay beyond its bound \[s\]: the prediction
+/// is integrated, so that only the measured slip's noise can make it flicker.
+pub const HOLD_SUSTAIN_S: f64 = 0.01;
+
+/// What the controller's model predicts for one sample of a shift, for the response and
+/// release checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResponseModel {
+    /// The motor's acceleration, `(T_m - T_c)/J_m` with the modelled torques \[rad/s²\].
+    pub motor_accel_rad_s2: f64,
+    /// Which clutches the model has open.
+    pub open: [bool; 2],
+}
+
+/// The release check of one clutch: the window's start, the predicted slip, windows missed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HoldWindow {
+    /// Since when the prediction has been out of the band (or the last sample it was in).
+    t0_s: f64,
+    predicted_slip_rad_s: f64,
+    /// The motor reading when the slip entered the band, and whether it has not changed
+    /// since, to the bit: a frozen reading is a stuck sensor, not a clutch that holds.
+    omega_m0: f64,
+    frozen: bool,
+}
+
 /// A sensor fault the monitor has latched.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
@@ -59,6 +103,9 @@ pub enum Fault {
     /// motor speed sensor (stuck), or an actuator that does not do what it is told (a clutch
     /// slower, weaker or stuck, a derated motor). Two speeds cannot tell which.
     Response,
+    /// In a shift, the clutch of this gear holds although the model has it open: stuck
+    /// closed, or dragging. The machine is in that gear whatever the commands.
+    ClutchHolds(Gear),
 }
 
 /// The monitor's state.
@@ -75,6 +122,10 @@ pub struct Monitor {
     anchor: Option<(f64, f64)>,
     predicted_rad_s: f64,
     response_misses: u8,
+    /// Release check, per clutch.
+    hold: [Option<HoldWindow>; 2],
+    /// Last sample of the release check (time, output speed).
+    hold_last: Option<(f64, f64)>,
 }
 
 impl Monitor {
@@ -94,22 +145,39 @@ impl Monitor {
             anchor: None,
             predicted_rad_s: 0.0,
             response_misses: 0,
+            hold: [None; 2],
+            hold_last: None,
         }
     }
 
-    /// The response check at one sample: `accel` is the motor acceleration the model predicts
-    /// from the commands in force (`(T_m - T_c)/J_m`), `Some` while no clutch is clamped;
-    /// `None` re-anchors the check. Returns the latched fault.
-    pub fn check_response(&mut self, t_s: f64, omega_m: f64, accel: Option<f64>) -> Option<Fault> {
+    /// The response and release checks at one sample: `model` is what the controller's model
+    /// predicts from the commands in force, `Some` while no clutch is clamped; `None`
+    /// re-anchors both checks. Returns the latched fault.
+    pub fn check_response(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        model: Option<ResponseModel>,
+    ) -> Option<Fault> {
         if self.fault.is_some() || !(t_s.is_finite() && omega_m.is_finite()) {
             return self.fault;
         }
-        let Some(a) = accel.filter(|a| a.is_finite()) else {
+        let Some(model) = model.filter(|x| x.motor_accel_rad_s2.is_finite()) else {
             self.anchor = Some((t_s, omega_m));
             self.predicted_rad_s = omega_m;
             self.response_misses = 0;
+            self.hold = [None; 2];
+            self.hold_last = None;
             return None;
         };
+        let a = model.motor_accel_rad_s2;
+        if omega_v.is_finite() {
+            self.check_release(t_s, omega_m, omega_v, &model);
+        }
+        if self.fault.is_some() {
+            return self.fault;
+        }
         let Some((t0, w0)) = self.anchor else {
             self.anchor = Some((t_s, omega_m));
             self.predicted_rad_s = omega_m;
@@ -135,9 +203,62 @@ impl Monitor {
         self.fault
     }
 
+    /// The release check (module doc) at one sample.
+    fn check_release(&mut self, t_s: f64, omega_m: f64, omega_v: f64, model: &ResponseModel) {
+        let last = self.hold_last.replace((t_s, omega_v));
+        // A clutch that holds has no slip but the sensors' noise: the band is the
+        // cross-check's absolute tolerance only (its relative part is for a wrong pulse count,
+        // which the cross-check in gear finds).
+        let tol = CROSS_TOL_RAD_S;
+        for k in 0..2 {
+            let slip = omega_m - self.ratio[k] * omega_v;
+            if !model.open[k] || libm::fabs(slip) > tol {
+                self.hold[k] = None;
+                continue;
+            }
+            let Some(w) = self.hold[k].as_mut() else {
+                self.hold[k] = Some(HoldWindow {
+                    t0_s: t_s,
+                    predicted_slip_rad_s: slip,
+                    omega_m0: omega_m,
+                    frozen: true,
+                });
+                continue;
+            };
+            w.frozen &= omega_m == w.omega_m0;
+            if let Some((t_last, wv_last)) = last {
+                let dt = (t_s - t_last).max(0.0);
+                w.predicted_slip_rad_s +=
+                    model.motor_accel_rad_s2 * dt - self.ratio[k] * (omega_v - wv_last);
+            }
+            // Out of the band by the prediction while the measurement stays in it, for a
+            // whole window: the clutch holds.
+            if libm::fabs(w.predicted_slip_rad_s) <= HOLD_TOL_FACTOR * tol {
+                w.t0_s = t_s;
+            } else if t_s - w.t0_s >= HOLD_SUSTAIN_S {
+                self.fault = Some(if w.frozen {
+                    // The motor's reading has not moved at all: its sensor is stuck (the
+                    // wheels' speed, and with it a held gear's, always moves a little).
+                    Fault::Response
+                } else if k == 0 {
+                    Fault::ClutchHolds(Gear::First)
+                } else {
+                    Fault::ClutchHolds(Gear::Second)
+                });
+                return;
+            }
+        }
+    }
+
     /// The largest plausible rate of the output speed \[rad/s²\] (the rate check's bound).
     pub fn output_rate_max(&self) -> f64 {
         self.output_rate_max
+    }
+
+    /// Latches `f`, found by a check of the controller's own (the drag check after a shift),
+    /// unless a fault is latched already.
+    pub fn latch(&mut self, f: Fault) {
+        self.fault.get_or_insert(f);
     }
 
     /// The latched fault, if any.

@@ -33,6 +33,7 @@ fn is_fault_reason(r: Reason) -> bool {
             | Reason::FaultOutputSensor
             | Reason::FaultSpeedMismatch
             | Reason::FaultMotorResponse
+            | Reason::FaultClutchHolds
     )
 }
 

@@ -12,6 +12,7 @@
 use crate::events::ModeEvent;
 use crate::integrator::Stats;
 use crate::recorder::TraceRow;
+use powershift_control::Reason;
 use powershift_plant::model::{
     IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
     IDX_E_THROUGHPUT,
@@ -32,6 +33,12 @@ pub struct Metrics {
     torque_max_nm: f64,
     last_locked: [bool; 2],
     last_lockup_t_s: f64,
+    /// Last sample at which the controller reported its speed governor at work.
+    last_governed_t_s: f64,
+    /// Last sample at which the wheels changed direction.
+    last_turn_t_s: f64,
+    /// How long after that a reversal is not counted \[s\].
+    turn_transient_s: f64,
     lockup_transient_s: f64,
     last_t_s: f64,
     last_gear: u8,
@@ -127,7 +134,13 @@ pub const TIE_UP_SPEED_M_S: f64 = 0.01;
 ///   the final drive, `c_max (R_1 + R_2) / eta`;
 /// * the drive torque never reversed against the demand: for `|T_d*| >= 1 kN·m`, never more
 ///   than 10 % of it the other way, but for `max(50 ms, 2 theta_m)` after a lock-up, whose step
-///   (eq. TorqueDrop) the calibration sets and the motor's lag takes that long to recover from;
+///   (eq. TorqueDrop) the calibration sets and the motor's lag takes that long to recover from,
+///   nor while the controller reports its speed governor (and as long after): at the
+///   motor's speed limit the governor brakes against any demand (downhill under throttle),
+///   because the speed limit comes first; nor after the wheels leave standstill or change
+///   direction, where the road's rolling resistance steps at once, for that time plus three
+///   of the controller's acceleration-estimate time constants (it can only see the step
+///   through that estimate);
 /// * never one clutch braking what the other drives while moving (clutch torques of opposite
 ///   signs, both above 5 % of the motor's torque limit).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -225,7 +238,14 @@ impl Metrics {
             torque_max_nm: plant.params().motor_torque_max_nm,
             last_locked: [true; 2],
             last_lockup_t_s: f64::NEG_INFINITY,
+            last_governed_t_s: f64::NEG_INFINITY,
+            // The run's start is such a step too: its initial state need not be steady.
+            last_turn_t_s: 0.0,
             lockup_transient_s: LOCKUP_TRANSIENT_S.max(2.0 * plant.params().theta_m_s),
+            // The step comes from the road, unannounced: the controller sees it only through
+            // its acceleration estimate (three of its time constants), then the motor's lag.
+            turn_transient_s: LOCKUP_TRANSIENT_S.max(2.0 * plant.params().theta_m_s)
+                + 3.0 * powershift_control::paper::constants::ACCEL_FILTER_TAU_S,
             last_t_s: 0.0,
             last_gear: 0,
             last_speed_m_s: 0.0,
@@ -270,10 +290,27 @@ impl Metrics {
             self.last_lockup_t_s = row.t_s;
         }
         self.last_locked = row.locked;
+        // At the motor's speed limit the governor brakes whatever the demand (downhill under
+        // throttle): the speed limit comes first, and the motor's lag after it is left out too.
+        if row.reason == Reason::MotorSpeedGoverned.name() {
+            self.last_governed_t_s = row.t_s;
+        }
+        // Where the wheels change direction the road's rolling resistance (Coulomb friction)
+        // flips at once, a step in the clutch's torque as large as `2 f_r m g r` times the
+        // motor's share of the inertia, which the motor's lag takes as long to absorb as a
+        // lock-up step.
+        // (Leaving standstill counts too: the friction steps there as well.)
+        if row.vehicle_speed_m_s * self.last_speed_m_s <= 0.0
+            && row.vehicle_speed_m_s != self.last_speed_m_s
+        {
+            self.last_turn_t_s = row.t_s;
+        }
         let d = row.drive_torque_demand_nm;
         if d.abs() >= REVERSAL_DEMAND_MIN_NM
             && row.drive_torque_nm * d.signum() < -REVERSAL_FRACTION * d.abs()
             && row.t_s - self.last_lockup_t_s > self.lockup_transient_s
+            && row.t_s - self.last_governed_t_s > self.lockup_transient_s
+            && row.t_s - self.last_turn_t_s > self.turn_transient_s
         {
             inv.drive_torque_reversal_samples += 1;
         }

@@ -117,10 +117,8 @@ proptest! {
         }
         let sc = Scenario::from_toml_str(BASE, "prop", &sets)
             .map_err(|e| TestCaseError::fail(format!("{sets:?}: {e}")))?;
-        // The drive-torque invariants (no reversal, no opposed clutches) are a known gap here:
-        // downhill under a high demand an upshift can reverse the drive torque for some 20 ms
-        // around its lock-up (docs/faults.md, "Known gaps"). The others must hold.
-        run_checked_with(&sc, false)
+        // Every invariant, the drive-torque ones included (no reversal, no opposed clutches).
+        run_checked(&sc)
             .map_err(|e| TestCaseError::fail(format!("{sets:?}: {e}")))?;
     }
 

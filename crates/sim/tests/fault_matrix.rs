@@ -136,6 +136,10 @@ struct Outcome {
     /// The gear at the end.
     final_gear: u8,
     final_phase: &'static str,
+    /// How long, in gear, the controller's motor command opposed a demand of at least
+    /// [`powershift_sim::metrics::REVERSAL_DEMAND_MIN_NM`] by more than the reversal
+    /// invariant allows at the wheels \[s\].
+    commanded_against_s: f64,
 }
 
 fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::metrics::RunSummary) {
@@ -194,46 +198,75 @@ fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::me
         None => "",
     };
     let last = rows.last().unwrap();
+    let p = &sc.machine;
+    let commanded_against = rows
+        .iter()
+        .filter(|x| {
+            let d = x.drive_torque_demand_nm;
+            let r = p.total_ratio(if x.gear == 1 {
+                powershift_plant::Gear::First
+            } else {
+                powershift_plant::Gear::Second
+            });
+            x.phase == "drive"
+                && d.abs() >= powershift_sim::metrics::REVERSAL_DEMAND_MIN_NM
+                && x.motor_torque_cmd_nm * d.signum()
+                    < -powershift_sim::metrics::REVERSAL_FRACTION * d.abs() / (p.eta * r)
+        })
+        .count();
     (
         Outcome {
             detected: det,
             reaction,
             final_gear: last.gear,
             final_phase: last.phase,
+            commanded_against_s: commanded_against as f64 * sc.controller.period_s,
         },
         r,
     )
 }
 
 /// How long a case may break the drive-torque invariants (reversal, opposed clutches) \[s\]:
-/// zero, but for a clutch stuck closed (the controller cannot release it: it sets itself against
-/// the other clutch until that one has let go, the reaction's ramp plus the response check's two
-/// windows) and for a motor sensor stuck mid-shift (until the response check's two windows
-/// have seen it).
+/// zero, but for a motor that cannot deliver (see [`release_bound_s`]), for a clutch stuck
+/// closed (the controller cannot release it: it sets itself against the other clutch until it
+/// is found, and the other clutch has let go and the motor taken over) and for a motor sensor
+/// stuck mid-shift (until the response check's two windows have seen it).
 fn budget_s(fault: &str) -> f64 {
     let windows = 2.0 * powershift_control::monitor::RESPONSE_WINDOW_S;
     match fault {
-        "off-going clutch stuck" => powershift_control::paper::fault::FAULT_RAMP_S + 2.0 * windows,
+        "off-going clutch stuck" => {
+            // Found by the release check in the shift (two windows at most) or by the drag
+            // check after the lock-up; then the other clutch lets go and the motor, with its
+            // lag, takes over.
+            let p = powershift_plant::MachineParams::wheel_loader_10t();
+            let drag = powershift_control::paper::drag::DRAG_SETTLE_S
+                + powershift_control::paper::drag::DRAG_SUSTAIN_S;
+            windows.max(drag) + release_bound_s() + 2.0 * p.theta_m_s
+        }
         "motor sensor stuck" => windows,
+        "motor derated to 20 %" | "motor 10x slower" => release_bound_s(),
         _ => 0.0,
     }
 }
 
+/// The longest a clutch commanded open still carries more than the opposed-clutch
+/// invariant's threshold \[s\]: from its clamp capacity, `theta_c ln(c_max / (f T_max))`. A
+/// motor that cannot deliver lets the off-going clutch, already commanded open in the
+/// handover, brake for that long before it has let go.
+fn release_bound_s() -> f64 {
+    let p = powershift_plant::MachineParams::wheel_loader_10t();
+    let threshold = powershift_sim::metrics::OPPOSED_FRACTION * p.motor_torque_max_nm;
+    p.theta_c1_s.max(p.theta_c2_s) * (p.clutch_capacity_max_nm / threshold).ln()
+}
+
 /// The cases where the drive torque still reverses, or one clutch still brakes the other,
-/// longer than the budget: an actuator that cannot deliver (a motor at 20 % or 10 times
-/// slower) or cannot release (a clutch stuck closed) during a shift. They are the open part of
-/// the fault handling (docs/faults.md, "Known gaps"); the test fails if one of them is fixed
-/// (so that the list stays true) or gets worse than [`GAP_BOUND_S`].
-const KNOWN_GAPS: &[(&str, &str, When)] = &[
-    ("up", "off-going clutch stuck", When::Early),
-    ("up", "motor derated to 20 %", When::Drive),
-    ("up", "motor derated to 20 %", When::Early),
-    ("up", "motor 10x slower", When::Drive),
-    ("up", "motor 10x slower", When::Early),
-    ("interrupted up", "off-going clutch stuck", When::Drive),
-    ("interrupted up", "motor derated to 20 %", When::Drive),
-    ("interrupted up", "motor 10x slower", When::Late),
-];
+/// longer than the budget (docs/faults.md, "Known gaps"): a motor ten times slower than
+/// modelled, from the interrupted shift's engagement on. The driver's speed loop, tuned for the
+/// modelled motor, then swings its demand from one sign to the other faster than that motor
+/// follows: the controller commands the demand's sign throughout (checked below), and the
+/// delivered torque lags it by the motor's own time constant. The test fails if a listed gap
+/// is fixed (so that the list stays true) or gets worse than [`GAP_BOUND_S`].
+const KNOWN_GAPS: &[(&str, &str, When)] = &[("interrupted up", "motor 10x slower", When::Late)];
 
 /// The longest a known gap may last \[s\]: the interrupted shift's phase watchdog.
 const GAP_BOUND_S: f64 = powershift_control::interrupted::PHASE_WATCHDOG_S;
@@ -264,6 +297,13 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                         .drive_torque_reversal_samples
                         .max(inv.opposed_clutches_moving_samples) as f64;
                 let gap = KNOWN_GAPS.contains(&(base.name(), name, when));
+                if gap && o.commanded_against_s > 0.0 {
+                    failures.push(format!(
+                        "{case}: a known gap, but the controller commanded against the demand \
+                         in gear for {} s",
+                        o.commanded_against_s
+                    ));
+                }
                 if gap {
                     // A known gap (docs/faults.md): bounded, and still a gap.
                     if broken_s <= budget_s(name) + 1e-9 || broken_s > GAP_BOUND_S {
@@ -596,8 +636,8 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "up",
         "off-going clutch stuck",
         When::Early,
-        "fault-motor-response",
-        "fault-neutral",
+        "fault-clutch-not-released",
+        "fault-limp",
         false,
     ),
     ("up", "off-going clutch stuck", When::Late, "", "", true),
@@ -618,7 +658,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         When::Early,
         "fault-motor-response",
         "fault-limp",
-        false,
+        true,
     ),
     ("up", "motor derated to 20 %", When::Late, "", "", true),
     (
@@ -644,7 +684,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         When::Drive,
         "fault-motor-response",
         "fault-limp",
-        false,
+        true,
     ),
     (
         "up",
@@ -652,7 +692,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         When::Early,
         "fault-motor-response",
         "fault-limp",
-        false,
+        true,
     ),
     ("up", "motor 10x slower", When::Late, "", "", true),
     (
@@ -899,7 +939,14 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "fault-limp",
         false,
     ),
-    ("down", "off-going clutch stuck", When::Early, "", "", true),
+    (
+        "down",
+        "off-going clutch stuck",
+        When::Early,
+        "fault-clutch-not-released",
+        "fault-limp",
+        true,
+    ),
     ("down", "off-going clutch stuck", When::Late, "", "", true),
     (
         "down",
@@ -1244,9 +1291,9 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "off-going clutch stuck",
         When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
-        true,
+        "fault-clutch-not-released",
+        "fault-limp",
+        false,
     ),
     (
         "interrupted up",
@@ -1292,16 +1339,16 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor derated to 20 %",
         When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
+        "",
+        "",
         true,
     ),
     (
         "interrupted up",
         "motor derated to 20 %",
         When::Early,
-        "fault-motor-response",
-        "fault-neutral",
+        "fault-clutch-not-released",
+        "fault-limp",
         false,
     ),
     (
@@ -1348,8 +1395,8 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor 10x slower",
         When::Early,
-        "fault-motor-response",
-        "fault-neutral",
+        "fault-clutch-not-released",
+        "fault-limp",
         false,
     ),
     (

@@ -109,7 +109,17 @@ pub const BOUND_RECOVERY_PER_S: f64 = 5.0;
 /// clamped \[s\].
 pub const SHIFT_WATCHDOG_S: f64 = 3.0;
 
+/// The fast phase after the handover ends by this time after the request \[s\], half the
+/// watchdog's, the motor helping the oncoming clutch when that alone would be later (the
+/// shipped shifts end their fast phase about 1.25 s after the request without help).
+pub const FAST_PHASE_DEADLINE_S: f64 = 0.5 * SHIFT_WATCHDOG_S;
+
 /// After a shift the watchdog or the overspeed guard aborted, the time the gear is held before
 /// the shift is tried again \[s\]: long enough for the speed cross-check in gear
 /// ([`crate::monitor::CROSS_HOLD_S`]) to see a sensor that misled the shift.
 pub const RETRY_HOLD_S: f64 = 0.5;
+
+/// Wheel speed backwards above which a power shift is refused, or aborted before its
+/// handover \[rad/s\] (about 1 cm/s at the wheel's rim): the shift's phases assume the
+/// machine moves with the demand.
+pub const ROLLBACK_RAD_S: f64 = 0.02;

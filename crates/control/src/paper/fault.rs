@@ -7,6 +7,16 @@
 //! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: stay in gear, clutch clamped, the motor torque ramped to zero over [`FAULT_RAMP_S`]; no more shifts |
 //! | the motor does not respond as modelled | in a shift before the handover | `fault-limp`, the motor speed taken from the output speed through the off-going gear |
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
+//! | a clutch the model has open holds (stuck closed, dragging) | in a shift | `fault-limp` in that clutch's gear |
+//!
+//! While the limp reaction waits for the other clutch to let go, the motor carries what that
+//! clutch takes, so that the limp gear's clutch never brakes the wheels: with the limp gear
+//! `L` locked, `J_m w_m' = T_m - T_cL - T_co` and `T_d = eta (R_L T_cL + R_o T_co)` give the
+//! motor torque for the demand `T_d*`:
+//! `T_m = T_d*/(eta R_L) + J_m R_L a_v + T_co (1 - R_o/R_L)`, with `T_co` the other clutch's
+//! modelled capacity in the direction of its slip. While the motor is behind the limp gear's
+//! speed (the clutch would brake), that clutch is left open and the motor brings itself up to
+//! it; the motor torque never opposes the demand (the governor aside).
 //!
 //! None of them closes the second clutch, reverses the motor torque against the demand, or
 //! lifts the speed governor.
@@ -25,6 +35,7 @@ pub fn reason(f: Fault) -> Reason {
         Fault::OutputSensor => Reason::FaultOutputSensor,
         Fault::Mismatch => Reason::FaultSpeedMismatch,
         Fault::Response => Reason::FaultMotorResponse,
+        Fault::ClutchHolds(_) => Reason::FaultClutchHolds,
     }
 }
 
@@ -32,6 +43,13 @@ pub fn reason(f: Fault) -> Reason {
 pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
     let phase = match f {
         Fault::Mismatch => Phase::FaultTorqueOff,
+        // The machine is in the gear whose clutch holds, whatever was commanded: drive in it
+        // (before or after the handover alike); taking the torque away would leave that clutch
+        // braking the wheels.
+        Fault::ClutchHolds(g) => {
+            ctl.gear = g;
+            Phase::FaultLimp
+        }
         _ if ctl.after_handover() || ctl.phase == Phase::Clamp => Phase::FaultNeutral,
         _ => Phase::FaultLimp,
     };
@@ -40,6 +58,10 @@ pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
     ctl.fault_from = ctl.last;
     ctl.recovering = false;
     ctl.limp_engaging = true;
+    // A clutch that holds is not commanded closed: if it is stuck, the command changes
+    // nothing; if it is not (a motor far slower than modelled looks the same at first), it
+    // must not grab while the motor still lags.
+    ctl.limp_hold_open = matches!(f, Fault::ClutchHolds(_));
 }
 
 /// One sample of the reaction in progress.
@@ -127,6 +149,13 @@ fn limp(
         };
     }
     let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
+    let other = ctl.gear.other().index();
+    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM;
+    if ctl.limp_engaging || matches!(f, Fault::ClutchHolds(_)) {
+        let cmd = engaging(ctl, f, &sub, d.drive_torque_nm, a_v);
+        tel.demand_tracked_nm = d.drive_torque_nm;
+        return cmd;
+    }
     let rates = [0.0; 2];
     // The drive law of the selector's drive phase, on the substituted reading, with no shift.
     ctl.phase = Phase::Drive;
@@ -138,29 +167,100 @@ fn limp(
     ctl.phase = Phase::FaultLimp;
     // The fault is what the telemetry names, over any bound the drive law reported.
     tel.reason = reason(f);
-    // The other clutch lets go first: re-clamping the limp gear while it still carries would
-    // set one clutch against the other. Until its modelled capacity is below the opening
-    // threshold the limp gear's clutch only carries the demand (its tracking capacity), and
-    // the motor no more than that.
-    let other = ctl.gear.other().index();
     let mut caps = [0.0; 2];
-    let tracking = libm::fabs(d.drive_torque_nm) / (ctl.k.eta * r);
-    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM;
-    caps[ctl.gear.index()] = if ctl.limp_engaging {
-        tracking.min(ctl.k.clamp_nm)
-    } else {
-        ctl.k.clamp_nm
-    };
-    let motor = if ctl.limp_engaging {
-        cmd.motor_torque_nm.clamp(-tracking, tracking)
-    } else {
-        cmd.motor_torque_nm
-    };
+    caps[ctl.gear.index()] = ctl.k.clamp_nm;
     Command {
-        motor_torque_nm: motor,
+        motor_torque_nm: cmd.motor_torque_nm,
         capacity_nm: caps,
     }
 }
+
+/// The limp reaction while the other clutch still lets go (module doc): that clutch open, the
+/// motor carrying what it still takes, the limp gear's clutch given what it must carry once
+/// the motor is at its speed, and nothing while the motor is behind it.
+fn engaging(
+    ctl: &mut PaperController,
+    f: Fault,
+    m: &Measurement,
+    drive_nm: f64,
+    a_v: f64,
+) -> Command {
+    let k = ctl.k;
+    let k = &k;
+    let (l, o) = (ctl.gear.index(), ctl.gear.other().index());
+    let (r, r_o) = (k.ratio[l], k.ratio[o]);
+    let s = super::generator::Sample::new(k, &ctl.act, m, a_v, [0.0; 2], r);
+    let c_o = ctl.act.capacity_nm(o, m.t_s);
+    let t_co = if s.slip[o] < 0.0 { -c_o } else { c_o };
+    let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, m.omega_v_rad_s);
+    // The limp gear's clutch torque with it locked, `(T_d*/eta - R_o T_co)/R_L` (the gain
+    // `eta R_L`, or `R_L/eta` braking, includes the ratio).
+    let t_cl = drive_nm / gain - r_o / r * t_co;
+    let dir = if drive_nm < 0.0 { -1.0 } else { 1.0 };
+    let tol = crate::monitor::CROSS_TOL_RAD_S
+        .max(crate::monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
+    let ahead = s.slip[l] * dir;
+    if libm::fabs(s.slip[l]) > crate::monitor::CROSS_TOL_RAD_S {
+        // The limp gear's clutch does not hold (any more): it is engaged like any other.
+        ctl.limp_hold_open = false;
+    }
+    // (Its slip out of the band and the other's in it: the gear changes once, not back.)
+    if ahead < -crate::monitor::CROSS_TOL_RAD_S
+        && libm::fabs(s.slip[o]) <= crate::monitor::CROSS_TOL_RAD_S
+        && !matches!(f, Fault::ClutchHolds(_))
+    {
+        // The motor could not catch up, and the other clutch has dragged it to its own gear:
+        // the machine is in that gear, and the limp continues in it.
+        ctl.gear = ctl.gear.other();
+        return engaging(ctl, f, m, drive_nm, a_v);
+    }
+    let hold_open = ctl.limp_hold_open;
+    let mut caps = [0.0; 2];
+    let motor = if ahead < -BEHIND_MARGIN_RAD_S {
+        // Behind the limp gear, its clutch would brake the wheels: it stays open (a stuck one
+        // brakes with what it holds) and the motor catches up with all it has. The other
+        // clutch keeps what it has while it drives the wheels, which it does against that
+        // braking; it is let go once the motor has caught up.
+        if t_co * dir > 0.0 {
+            caps[o] = c_o;
+        }
+        dir * f64::INFINITY
+    } else {
+        if !hold_open {
+            caps[l] = (1.2 * libm::fabs(t_cl) + OPEN_MARGIN_NM).min(k.clamp_nm);
+        }
+        // The motor's inertia fed forward only where the wheels speed up: a deceleration may
+        // be the braking of a stuck limp clutch itself, which less motor torque would deepen.
+        let law = t_cl + t_co + k.j_m * r * (a_v * dir).max(0.0) * dir;
+        if ahead > tol {
+            // Ahead: the clutch drives while the motor comes down to its speed.
+            law - k.j_m * s.slip[l] / (2.0 * k.theta_m)
+        } else {
+            law
+        }
+    };
+    // Never against the demand (the governor's braking aside).
+    let (lo, hi) = if dir > 0.0 {
+        (0.0_f64.min(s.motor_max_nm), s.motor_max_nm)
+    } else {
+        (s.motor_min_nm, 0.0_f64.max(s.motor_min_nm))
+    };
+    Command {
+        motor_torque_nm: motor.max(lo).min(hi),
+        capacity_nm: caps,
+    }
+}
+
+/// How far behind its limp gear the motor may be before that gear's clutch is taken to brake:
+/// it is left open, the other held, and the motor catches up \[rad/s\]. Once the limp clutch
+/// is locked, letting the other go only raises the drive torque, `eta (R_L T_m - (R_L - R_o)
+/// T_co)`; while it slips behind, at what it holds, the other is what drives. The margin is
+/// above the speed readings' noise.
+const BEHIND_MARGIN_RAD_S: f64 = 0.25;
+
+/// What the limp gear's clutch is given on top of the torque it must carry while the other
+/// lets go \[N·m\]: enough to stay locked through the model's error.
+const OPEN_MARGIN_NM: f64 = 20.0;
 
 /// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from
 /// the command in force, the limp gear's clutch clamped.

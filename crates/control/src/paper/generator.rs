@@ -38,16 +38,11 @@ impl Sample {
     ) -> Self {
         let (omega_m, omega_v) = (m.omega_m_rad_s, m.omega_v_rad_s);
         let limit = k.limits.torque_max_at(omega_m);
-        let w_max = k.limits.speed_max_rad_s;
-        let band = constants::GOVERNOR_BAND * w_max;
         // The governor watches the larger of the measured motor speed and the speed the
         // output sensor implies through `guard_ratio` (the gear that carries, or is taking,
         // the drive): a motor speed sensor stuck low cannot blind it.
         let w_gov = libm::fabs(omega_m).max(guard_ratio * libm::fabs(omega_v));
-        // Full torque below `w_max - band`, none at `w_max - band/2`, and full braking at
-        // `w_max` and above: a governor that only cut the driving torque would let a downhill
-        // grade push the motor past its limit.
-        let fade = ((w_max - 0.5 * band - w_gov) / (0.5 * band)).clamp(-1.0, 1.0);
+        let fade = crate::limits::governor_fade(k.limits.speed_max_rad_s, w_gov);
         // The governor cuts the torque that would speed the motor up further.
         let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
             (limit * fade, -limit)

@@ -66,6 +66,7 @@
 //! torque and power limits at the measured speed and a speed governor.
 
 pub mod constants;
+pub mod drag;
 pub mod fault;
 mod generator;
 mod selector;
@@ -73,7 +74,7 @@ mod selector;
 use crate::actuators::ActuatorModel;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
-use crate::monitor::{Fault, Monitor};
+use crate::monitor::{Fault, Monitor, ResponseModel};
 use crate::{
     Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
 };
@@ -134,6 +135,7 @@ impl PaperConfig {
                 ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
                 eta: p.eta,
                 j_m: p.j_m_kg_m2,
+                j_v: p.j_v_kg_m2(),
                 theta_m,
                 theta_c: [p.theta_c1_s, p.theta_c2_s],
                 clamp_nm: p.clutch_capacity_max_nm,
@@ -167,7 +169,11 @@ impl PaperConfig {
             fault_from: Command::default(),
             retry_after_s: f64::NEG_INFINITY,
             limp_engaging: false,
+            limp_hold_open: false,
             limp_last: None,
+            drag_ref: None,
+            t_locked_s: f64::NEG_INFINITY,
+            drag_since_s: None,
         })
     }
 }
@@ -178,6 +184,8 @@ struct Constants {
     ratio: [f64; 2],
     eta: f64,
     j_m: f64,
+    /// The wheels' inertia, vehicle mass included \[kg·m²\].
+    j_v: f64,
     theta_m: f64,
     theta_c: [f64; 2],
     clamp_nm: f64,
@@ -229,8 +237,18 @@ pub struct PaperController {
     retry_after_s: f64,
     /// In limp, the other clutch still lets go.
     limp_engaging: bool,
+    /// In limp on a clutch that holds although commanded open: it is still held open, until
+    /// its slip shows that it lets go after all.
+    limp_hold_open: bool,
     /// In limp, the last reading driven on (time, wheel speed), for its own plausibility.
     limp_last: Option<(f64, f64)>,
+    /// The drag check's reference ([`drag`]): the resistance estimate and the demand at the
+    /// present (or last) shift's request.
+    drag_ref: Option<(f64, f64)>,
+    /// Lock-up of the last shift \[s\].
+    t_locked_s: f64,
+    /// Since when the drag check has seen a jump.
+    drag_since_s: Option<f64>,
 }
 
 impl PaperController {
@@ -254,9 +272,9 @@ impl PaperController {
     /// are converged when this controller takes over again; `motor_accel` is the motor's
     /// acceleration the other controller's model predicts, for the response check. Returns the
     /// latched fault.
-    pub fn observe(&mut self, m: &Measurement, motor_accel: Option<f64>) -> Option<Fault> {
+    pub fn observe(&mut self, m: &Measurement, model: Option<ResponseModel>) -> Option<Fault> {
         self.monitor
-            .check_response(m.t_s, m.omega_m_rad_s, motor_accel);
+            .check_response(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, model);
         let f = self
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, None);
@@ -301,8 +319,9 @@ impl Controller for PaperController {
         // The sensors' plausibility; a latched fault takes over with its reaction.
         let clamped = (self.phase == Phase::Drive).then_some(self.gear);
         let was = self.monitor.fault();
-        let accel = self.free_motor_accel(m);
-        self.monitor.check_response(m.t_s, m.omega_m_rad_s, accel);
+        let model = self.response_model(m);
+        self.monitor
+            .check_response(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, model);
         if let Some(f) = self
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped)
@@ -315,6 +334,12 @@ impl Controller for PaperController {
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
+        if let Some(f) = drag::check(self, m, a_v, d.drive_torque_nm) {
+            self.monitor.latch(f);
+            fault::enter(self, f, m.t_s);
+            let cmd = fault::step(self, f, m, d, &mut tel);
+            return self.finish(m, cmd, tel);
+        }
         if !d.drive_torque_nm.is_finite() {
             tel.phase = Phase::Safe;
             tel.reason = Reason::DemandNotFinite;
@@ -362,7 +387,7 @@ impl PaperController {
     /// The motor's acceleration the actuator model predicts, `(T_m - T_c)/J_m` with each
     /// clutch at its modelled capacity in the direction of its measured slip, in the phases
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
-    fn free_motor_accel(&self, m: &Measurement) -> Option<f64> {
+    fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
         let slipping = matches!(
             self.phase,
             Phase::TorqueHandover
@@ -377,7 +402,17 @@ impl PaperController {
         if !slipping || !m.is_finite() {
             return None;
         }
-        Some(self.act.free_motor_accel(m, self.k.ratio, self.k.j_m))
+        Some(self.response_model_now(m))
+    }
+
+    /// The model's prediction for the monitor at this sample, whatever the phase.
+    pub fn response_model_now(&self, m: &Measurement) -> ResponseModel {
+        self.act.response_model(
+            m,
+            self.k.ratio,
+            self.k.j_m,
+            crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
+        )
     }
 
     /// Whether the present shift has handed the torque over to the oncoming clutch (the
@@ -391,6 +426,12 @@ impl PaperController {
                 | Phase::P3SecondSmooth
                 | Phase::P4Forced
         ) || (self.phase == Phase::P2SecondFast && self.substep_done)
+    }
+
+    /// Starts the reaction to `f`, latched at `t_s` by the monitor while another controller
+    /// commanded the machine (see [`Self::observe`]).
+    pub fn react(&mut self, f: Fault, t_s: f64) {
+        fault::enter(self, f, t_s);
     }
 
     /// The sensor fault latched, if any.

@@ -20,13 +20,12 @@ pub(super) fn step(
     tel: &mut Telemetry,
 ) -> Command {
     let k = ctl.k;
-    // The gear whose speed the governor also watches: in a downshift after the handover the
-    // low gear the motor is being brought to, otherwise the gear that carries the drive.
-    let downshift_late = ctl.gear == Gear::Second
-        && (matches!(ctl.phase, Phase::P3SecondSmooth | Phase::P4Forced)
-            || (ctl.phase == Phase::P2SecondFast && ctl.substep_done));
-    let guard = if downshift_late {
-        k.ratio[0]
+    // The gear whose speed the governor also watches: after the handover the oncoming gear,
+    // which carries the drive and whose speed the motor is being brought to (the off-going
+    // gear's speed is no bound any more: after an upshift's handover the motor is leaving
+    // it), otherwise the gear that carries the drive.
+    let guard = if ctl.after_handover() {
+        k.ratio[ctl.gear.other().index()]
     } else {
         k.ratio[ctl.gear.index()]
     };
@@ -43,6 +42,8 @@ pub(super) fn step(
                 tel.reason = Reason::ShiftRetryWait;
             } else if d.drive_torque_nm <= 0.0 {
                 tel.reason = Reason::ShiftNeedsPositiveDemand;
+            } else if rolling_back(m) {
+                tel.reason = Reason::ShiftRefusedRollingBack;
             } else if to == Gear::First && downshift_overspeeds(&k, &s) {
                 tel.reason = Reason::DownshiftWouldOverspeed;
             } else if to == Gear::First && downshift_bound(&k, &s) <= 0.0 {
@@ -55,6 +56,11 @@ pub(super) fn step(
                 };
                 enter(ctl, p, m.t_s);
                 ctl.t_shift_s = m.t_s;
+                ctl.t_locked_s = f64::NEG_INFINITY;
+                ctl.drag_ref = Some((
+                    super::drag::load_nm(ctl, m, ctl.gear, accel_v, d.drive_torque_nm),
+                    d.drive_torque_nm,
+                ));
                 ctl.handed_over = false;
                 ctl.last_tracked_nm = d.drive_torque_nm;
             }
@@ -172,6 +178,13 @@ pub(super) fn step(
                 Some(Phase::Drive)
             }
         }
+        // Rolling back against the demand before the oncoming clutch takes any torque: a
+        // power shift carries the drive forward, so the gear is kept.
+        Phase::TorqueRelease | Phase::TorqueSlip | Phase::P0FirstFast if rolling_back(m) => {
+            tel.reason = Reason::ShiftAbortedRollingBack;
+            ctl.retry_after_s = m.t_s + c::RETRY_HOLD_S;
+            Some(Phase::Drive)
+        }
         Phase::P0FirstFast | Phase::P1FirstSmooth if downshift_overspeeds(&k, &s) => {
             tel.reason = Reason::DownshiftAbortedOverspeed;
             ctl.retry_after_s = m.t_s + c::RETRY_HOLD_S;
@@ -224,6 +237,7 @@ pub(super) fn step(
         if p == Phase::Clamp && ctl.phase != Phase::Clamp {
             // Lock-up seen (or forced by the watchdog): the oncoming gear now carries the drive.
             ctl.gear = on;
+            ctl.t_locked_s = m.t_s;
         }
         if p == Phase::InertiaFast {
             ctl.handed_over = true;
@@ -257,7 +271,7 @@ pub(super) fn step(
         }
         Phase::InertiaFast => {
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
-            bound_shift_motor(&s, c::SHIFT_MOTOR_TORQUE_MIN_NM)
+            fast_motor(ctl, &k, &s, on, s_on, m.t_s)
         }
         Phase::InertiaSmooth | Phase::P3SecondSmooth => {
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
@@ -292,7 +306,7 @@ pub(super) fn step(
         }
         Phase::P2SecondFast => {
             caps = oncoming_alone(ctl, &k, &s, off, tracked);
-            bound_shift_motor(&s, c::SHIFT_MOTOR_TORQUE_MIN_NM)
+            fast_motor(ctl, &k, &s, on, s_on, m.t_s)
         }
         Phase::Overlap
         | Phase::Sync
@@ -322,6 +336,12 @@ pub(super) fn step(
 }
 
 /// Whether the low gear would put the motor above `DOWNSHIFT_SPEED_FRACTION` of its limit.
+/// Whether the wheels turn backwards, against the (positive) demand of a power shift, faster
+/// than [`c::ROLLBACK_RAD_S`].
+fn rolling_back(m: &Measurement) -> bool {
+    m.omega_v_rad_s < -c::ROLLBACK_RAD_S
+}
+
 fn downshift_overspeeds(k: &super::Constants, s: &super::generator::Sample) -> bool {
     k.ratio[0] * s.omega_v + c::CROSS_SHIFT_SLIP_RAD_S
         > c::DOWNSHIFT_SPEED_FRACTION * k.limits.speed_max_rad_s
@@ -406,6 +426,31 @@ fn oncoming_alone(
     tracked: f64,
 ) -> [f64; 2] {
     complement(ctl, k, s, off, 0.0, tracked)
+}
+
+/// Motor command of the fast phase after the handover: the paper's zero (the oncoming clutch
+/// alone moves the slip toward `Ω0`), unless the clutch at the tracked torque is too weak to
+/// get there by [`c::FAST_PHASE_DEADLINE_S`] after the request (a small demand, a weak
+/// motor); then the motor adds what the slip needs to, `T_m = T_c + J_m (R â_v + ṡ*)` with
+/// `ṡ* = -(s - Ω0)/t_left`, so that the shift does not run into the watchdog and its forced
+/// lock-up. The wheel torque stays the tracked one; only the motor's power flow turns.
+fn fast_motor(
+    ctl: &PaperController,
+    k: &super::Constants,
+    s: &super::generator::Sample,
+    on: Gear,
+    s_on: f64,
+    t_s: f64,
+) -> f64 {
+    let base = bound_shift_motor(s, c::SHIFT_MOTOR_TORQUE_MIN_NM);
+    let left = (c::FAST_PHASE_DEADLINE_S - (t_s - ctl.t_shift_s)).max(k.period_s);
+    let rate = -(s_on - k.omega0_second) / left;
+    let needed = s.clutch_torque() + k.j_m * (k.ratio[on.index()] * s.accel_v + rate);
+    if (needed - base) * rate > 0.0 {
+        needed.clamp(s.motor_min_nm, s.motor_max_nm.max(s.motor_min_nm))
+    } else {
+        base
+    }
 }
 
 fn enter(ctl: &mut PaperController, p: Phase, t_s: f64) {
