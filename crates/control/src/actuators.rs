@@ -94,21 +94,24 @@ impl ActuatorModel {
     }
 
     /// What the model predicts at this sample for the monitor's response and release checks:
-    /// [`Self::free_motor_accel`], and which clutches have less than `open_below_nm` of
-    /// modelled capacity.
+    /// [`Self::free_motor_accel`], and whether the clutch of `released` (the gear being left,
+    /// whose clutch has been let go) has less than `open_below_nm` of modelled capacity. The
+    /// oncoming clutch is not checked: before it engages the motor is brought to its speed on
+    /// purpose, and may linger near it.
     pub fn response_model(
         &self,
         m: &crate::Measurement,
         ratio: [f64; 2],
         j_m: f64,
+        released: crate::Gear,
         open_below_nm: f64,
     ) -> crate::monitor::ResponseModel {
+        let mut open = [false; 2];
+        let k = released.index();
+        open[k] = self.capacity_nm(k, m.t_s) < open_below_nm;
         crate::monitor::ResponseModel {
             motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m),
-            open: [
-                self.capacity_nm(0, m.t_s) < open_below_nm,
-                self.capacity_nm(1, m.t_s) < open_below_nm,
-            ],
+            open,
         }
     }
 

@@ -151,7 +151,8 @@ impl AutoShift {
                     // motor against the modelled clutch torques.
                     let model = (self.int.phase() != Phase::InterruptOpen).then(|| {
                         let open = crate::monitor::OPEN_FRACTION * self.limits.torque_max_nm;
-                        self.act.response_model(m, self.ratio, self.j_m, open)
+                        let from = self.int.gear();
+                        self.act.response_model(m, self.ratio, self.j_m, from, open)
                     });
                     if let Some(f) = self.paper.observe(m, model) {
                         if let crate::monitor::Fault::ClutchHolds(g) = f {

@@ -23,9 +23,10 @@
 //!   shift shows here, before the motor it no longer watches can run away; so does an actuator
 //!   that does not do what the model says (a slow, weak or stuck clutch, a derated motor).
 //!
-//! * **release**: in a shift, a clutch the model has open (its modelled capacity below
-//!   [`OPEN_FRACTION`] of the motor's torque limit) must let the motor move away from its
-//!   gear's speed as the modelled torques make it move. While the measured slip of that clutch
+//! * **release**: in a shift, the off-going clutch, once the model has it open (its modelled
+//!   capacity below [`OPEN_FRACTION`] of the motor's torque limit), must let the motor move
+//!   away from its gear's speed as the modelled torques make it move (the oncoming clutch is
+//!   not checked: the motor is brought to its speed on purpose, and may linger there). While the measured slip of that clutch
 //!   stays within the cross-check's absolute tolerance, the slip the model predicts is integrated from
 //!   it (the motor's predicted acceleration, less the gear's share of the measured wheel
 //!   acceleration); the prediction beyond [`HOLD_TOL_FACTOR`] times that tolerance for
@@ -74,7 +75,8 @@ pub const HOLD_SUSTAIN_S: f64 = 0.01;
 pub struct ResponseModel {
     /// The motor's acceleration, `(T_m - T_c)/J_m` with the modelled torques \[rad/s²\].
     pub motor_accel_rad_s2: f64,
-    /// Which clutches the model has open.
+    /// Which clutches the release check watches: the off-going one, once the model has it
+    /// open.
     pub open: [bool; 2],
 }
 

@@ -405,12 +405,14 @@ impl PaperController {
         Some(self.response_model_now(m))
     }
 
-    /// The model's prediction for the monitor at this sample, whatever the phase.
-    pub fn response_model_now(&self, m: &Measurement) -> ResponseModel {
+    /// The model's prediction for the monitor at this sample, whatever the phase (the clutch
+    /// released is the one of the gear still carrying: the off-going one until lock-up).
+    fn response_model_now(&self, m: &Measurement) -> ResponseModel {
         self.act.response_model(
             m,
             self.k.ratio,
             self.k.j_m,
+            self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
         )
     }
