@@ -344,3 +344,22 @@ impl Interrupted {
         motor_nm.clamp(-t, t)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_open_threshold_keeps_a_slipping_remnant_below_a_twentieth_of_the_demand() {
+        let p = MachineParams::wheel_loader_10t();
+        let int = Interrupted::new(&p, 1e-3, DEFAULT_RAMP_S);
+        let r1 = p.total_ratio(Gear::First);
+        // A small demand: the remnant, slipping with the power flowing back, brakes the wheels
+        // with `c R_1 / eta`, a twentieth of the demand.
+        let c = int.open_nm(1500.0);
+        assert!((c * r1 / p.eta - OPEN_DRIVE_FRACTION * 1500.0).abs() < 1e-9);
+        // A large one: the fixed threshold; none: the floor.
+        assert_eq!(int.open_nm(1e5), OPEN_NM);
+        assert_eq!(int.open_nm(0.0), OPEN_FLOOR_NM);
+    }
+}

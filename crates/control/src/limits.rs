@@ -76,4 +76,15 @@ mod tests {
         assert_eq!(l.torque_max_at(0.5 * corner), l.torque_max_nm);
         assert!((l.torque_max_at(2.0 * corner) - 0.5 * l.torque_max_nm).abs() < 1e-9);
     }
+
+    #[test]
+    fn the_governor_fades_the_torque_over_its_band_and_brakes_at_the_limit() {
+        let w = 400.0;
+        let band = crate::paper::constants::GOVERNOR_BAND * w;
+        assert_eq!(governor_fade(w, w - band - 1.0), 1.0);
+        assert!((governor_fade(w, w - 0.75 * band) - 0.5).abs() < 1e-12);
+        assert!(governor_fade(w, w - 0.5 * band).abs() < 1e-12);
+        assert_eq!(governor_fade(w, w), -1.0);
+        assert_eq!(governor_fade(w, 2.0 * w), -1.0);
+    }
 }

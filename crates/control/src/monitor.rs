@@ -388,4 +388,81 @@ mod tests {
             "{t} vs {first}"
         );
     }
+
+    /// Feeds `n` samples at 1 kHz of a shift in which the model predicts the motor to leave
+    /// gear 1's speed at `predicted` rad/s² (clutch 1 released), while the measured motor
+    /// speed does `measured(t)` and the wheels turn at a constant 3.5 rad/s; returns the fault
+    /// and when.
+    fn release_case(
+        predicted: f64,
+        measured: impl Fn(f64) -> f64,
+        n: usize,
+    ) -> Option<(Fault, f64)> {
+        let p = MachineParams::wheel_loader_10t();
+        let r1 = p.total_ratio(Gear::First);
+        let mut m = mon();
+        let model = ResponseModel {
+            motor_accel_rad_s2: predicted,
+            open: [true, false],
+        };
+        for k in 0..n {
+            let t = k as f64 * 1e-3;
+            let w_v = 3.5 + 1e-4 * t;
+            let w_m = measured(t) + r1 * w_v;
+            // As the controllers call them: the response checks, then the others.
+            let f = m
+                .check_response(t, w_m, w_v, Some(model))
+                .or(m.check(t, w_m, w_v, None));
+            if let Some(f) = f {
+                return Some((f, t));
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_released_clutch_that_holds_is_found_within_the_time_the_prediction_needs() {
+        // Predicted: the motor's slip leaves at 300 rad/s²; measured: it stays at gear 1's
+        // speed. The predicted slip passes twice the 3 rad/s band after 6/300 = 20 ms, and the
+        // fault needs the sustain time more.
+        let (f, t) = release_case(-300.0, |_| 0.0, 500).unwrap();
+        assert_eq!(f, Fault::ClutchHolds(Gear::First));
+        let expected = HOLD_TOL_FACTOR * CROSS_TOL_RAD_S / 300.0 + HOLD_SUSTAIN_S;
+        assert!((t - expected).abs() <= 2e-3, "{t} vs {expected}");
+    }
+
+    #[test]
+    fn a_motor_that_moves_slower_than_modelled_is_no_hold() {
+        // Half the predicted acceleration (a 50 % model error): the measured slip leaves the
+        // band before the prediction has been out of twice the band for the sustain time.
+        assert_eq!(release_case(-300.0, |t| -150.0 * t, 500), None);
+    }
+
+    #[test]
+    fn a_frozen_motor_reading_is_a_stuck_sensor_not_a_clutch_that_holds() {
+        let p = MachineParams::wheel_loader_10t();
+        let r1 = p.total_ratio(Gear::First);
+        let w0 = r1 * 3.5;
+        let mut m = mon();
+        let model = ResponseModel {
+            motor_accel_rad_s2: -300.0,
+            open: [true, false],
+        };
+        let mut found = None;
+        for k in 0..500 {
+            let t = k as f64 * 1e-3;
+            let w_v = 3.5 + 0.01 * t;
+            let f = m
+                .check_response(t, w0, w_v, Some(model))
+                .or(m.check(t, w0, w_v, None));
+            if let Some(f) = f {
+                found = Some((f, t));
+                break;
+            }
+        }
+        // Found by the release check, before the response check's first window has ended.
+        let (f, t) = found.unwrap();
+        assert_eq!(f, Fault::Response);
+        assert!(t < RESPONSE_WINDOW_S, "{t}");
+    }
 }

@@ -151,7 +151,11 @@ fn limp(
     let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
     let other = ctl.gear.other().index();
     ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM;
-    if ctl.limp_engaging || matches!(f, Fault::ClutchHolds(_)) {
+    // On a clutch that holds the limp stays with this law: it never commands that clutch
+    // closed, only what it must carry (a motor far slower than modelled looks the same at
+    // first, and must not brake the wheels through it).
+    let holds = matches!(f, Fault::ClutchHolds(_));
+    if ctl.limp_engaging || holds {
         let cmd = engaging(ctl, f, &sub, d.drive_torque_nm, a_v);
         tel.demand_tracked_nm = d.drive_torque_nm;
         return cmd;
@@ -229,9 +233,22 @@ fn engaging(
         if !hold_open {
             caps[l] = (1.2 * libm::fabs(t_cl) + OPEN_MARGIN_NM).min(k.clamp_nm);
         }
-        // The motor's inertia fed forward only where the wheels speed up: a deceleration may
-        // be the braking of a stuck limp clutch itself, which less motor torque would deepen.
-        let law = t_cl + t_co + k.j_m * r * (a_v * dir).max(0.0) * dir;
+        // While the other clutch still lets go, the motor's inertia is fed forward only where
+        // the wheels speed up: a deceleration may then be the braking of the two clutches
+        // against each other, which less motor torque would deepen.
+        let a_fed = if c_o > crate::interrupted::OPEN_NM {
+            (a_v * dir).max(0.0) * dir
+        } else {
+            a_v
+        };
+        let target = t_cl + t_co + k.j_m * r * a_fed;
+        // Once the other clutch has let go, the drive law's lead over the motor's lag, as in
+        // drive ([`super::generator::drive_motor_led`]).
+        let law = if c_o > crate::interrupted::OPEN_NM {
+            target
+        } else {
+            target + super::constants::DRIVE_LEAD_GAIN * (target - s.motor_nm)
+        };
         if ahead > tol {
             // Ahead: the clutch drives while the motor comes down to its speed.
             law - k.j_m * s.slip[l] / (2.0 * k.theta_m)
