@@ -7,7 +7,7 @@
 //! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: stay in gear, clutch clamped, the motor torque ramped to zero over [`FAULT_RAMP_S`]; no more shifts |
 //! | the motor does not respond as modelled | in a shift before the handover | `fault-limp`, the motor speed taken from the output speed through the off-going gear |
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
-//! | a clutch the model has open holds (stuck closed, dragging) | in a shift | `fault-limp` in that clutch's gear |
+//! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up ([`super::drag`]) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
 //!
 //! While the limp reaction waits for the other clutch to let go, the motor carries what that
 //! clutch takes, so that the limp gear's clutch never brakes the wheels: with the limp gear
@@ -15,8 +15,10 @@
 //! motor torque for the demand `T_d*`:
 //! `T_m = T_d*/(eta R_L) + J_m R_L a_v + T_co (1 - R_o/R_L)`, with `T_co` the other clutch's
 //! modelled capacity in the direction of its slip. While the motor is behind the limp gear's
-//! speed (the clutch would brake), that clutch is left open and the motor brings itself up to
-//! it; the motor torque never opposes the demand (the governor aside).
+//! speed (the clutch would brake), that clutch is left open, the other keeps what it has if it
+//! drives the wheels, and the motor catches up with all it has; the motor torque never opposes
+//! the demand (the governor aside). If the motor cannot catch up and the other clutch drags it
+//! to its own gear's speed, the limp continues in that gear.
 //!
 //! None of them closes the second clutch, reverses the motor torque against the demand, or
 //! lifts the speed governor.
