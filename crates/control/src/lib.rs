@@ -63,6 +63,7 @@ impl core::fmt::Display for ConfigError {
                 value,
                 range,
             } => {
+                let value = powershift_plant::ShownValue(*value);
                 write!(f, "{field} = {value} is outside the allowed range {range}")
             }
         }

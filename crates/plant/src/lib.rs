@@ -46,5 +46,5 @@ mod select;
 pub use dynamics::{Driveline, Inputs, Solution};
 pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};
 pub use modes::{ClutchMode, Dir, Modes, VehicleMode};
-pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, Range, preset};
+pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, Range, ShownValue, preset};
 pub use road::{Resistance, Road};

@@ -330,6 +330,22 @@ pub enum ParamError {
     },
 }
 
+/// A number as an error message shows it: plainly in the usual range, in scientific notation
+/// beyond it (`1e300`, not its 301 digits; `1e-9`, not `0.000000001`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShownValue(pub f64);
+
+impl fmt::Display for ShownValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = libm::fabs(self.0);
+        if self.0 == 0.0 || !self.0.is_finite() || (1e-4..1e15).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -338,9 +354,11 @@ impl fmt::Display for ParamError {
                 value,
                 range,
             } => {
+                let value = ShownValue(*value);
                 write!(f, "{field} = {value} is outside the allowed range {range}")
             }
             ParamError::Relation { field, value, rule } => {
+                let value = ShownValue(*value);
                 write!(f, "{field} = {value} breaks the rule: {rule}")
             }
         }
@@ -522,6 +540,16 @@ mod tests {
         let e = p.validate().unwrap_err();
         let msg = format!("{e}");
         assert_eq!(msg, "eta = 1.2 is outside the allowed range (0, 1]");
+        // Far out of range, the value is shown in scientific notation, not in 301 digits.
+        let far = MachineParams {
+            eta: 1e300,
+            ..MachineParams::wheel_loader_10t()
+        };
+        let msg = far.validate().unwrap_err().to_string();
+        assert_eq!(msg, "eta = 1e300 is outside the allowed range (0, 1]");
+        assert_eq!(ShownValue(-1e-9).to_string(), "-1e-9");
+        assert_eq!(ShownValue(0.0).to_string(), "0");
+        assert_eq!(ShownValue(0.02).to_string(), "0.02");
         p.eta = f64::NAN;
         assert!(p.validate().is_err());
     }

@@ -46,7 +46,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value outside its physical range.
-    #[error("`{field}` = {value} is outside the allowed range {allowed}")]
+    #[error("`{field}` = {} is outside the allowed range {allowed}", powershift_plant::ShownValue(*.value))]
     OutOfRange {
         /// Dotted path of the key.
         field: String,
@@ -56,7 +56,7 @@ pub enum ScenarioError {
         allowed: String,
     },
     /// A value that breaks a rule relating it to another value.
-    #[error("`{field}` = {value} breaks the rule: {rule}")]
+    #[error("`{field}` = {} breaks the rule: {rule}", powershift_plant::ShownValue(*.value))]
     Rule {
         /// Dotted path of the key.
         field: String,
