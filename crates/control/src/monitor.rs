@@ -37,6 +37,12 @@
 //!   a held slip too, but its reading does not change at all (a held gear's speed moves with
 //!   the wheels): that latches [`Fault::Response`] instead.
 //!
+//! * **frozen reading**: a motor speed reading that has not changed at all, to the bit, while
+//!   the clamped gear's speed has moved by [`CROSS_TOL_RAD_S`] (in gear), or while the model
+//!   has the motor move by twice that (in a shift), is a stuck sensor: a live reading always
+//!   moves a little (noise, quantization, the motion itself). It latches
+//!   [`Fault::MotorSensor`], before the cross-check or the response check would.
+//!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
@@ -128,6 +134,12 @@ pub struct Monitor {
     hold: [Option<HoldWindow>; 2],
     /// Last sample of the release check (time, output speed).
     hold_last: Option<(f64, f64)>,
+    /// Frozen-reading check in gear: the motor reading and the output speed when it last
+    /// changed.
+    frozen_in_gear: Option<(f64, f64)>,
+    /// Frozen-reading check in a shift: the motor reading when it last changed, and the change
+    /// the model has predicted since.
+    frozen_in_shift: Option<(f64, f64)>,
 }
 
 impl Monitor {
@@ -149,6 +161,8 @@ impl Monitor {
             response_misses: 0,
             hold: [None; 2],
             hold_last: None,
+            frozen_in_gear: None,
+            frozen_in_shift: None,
         }
     }
 
@@ -171,9 +185,15 @@ impl Monitor {
             self.response_misses = 0;
             self.hold = [None; 2];
             self.hold_last = None;
+            self.frozen_in_shift = None;
             return None;
         };
         let a = model.motor_accel_rad_s2;
+        let dt = (t_s - self.last.map_or(t_s, |l| l.0)).max(0.0);
+        if let Some(f) = self.check_frozen_in_shift(omega_m, dt, a) {
+            self.fault = Some(f);
+            return self.fault;
+        }
         if omega_v.is_finite() {
             self.check_release(t_s, omega_m, omega_v, &model);
         }
@@ -203,6 +223,46 @@ impl Monitor {
             self.predicted_rad_s = omega_m;
         }
         self.fault
+    }
+
+    /// The frozen-reading check in gear (module doc): the motor's reading has not changed, to
+    /// the bit, while the clamped gear's speed has moved by the cross-check's tolerance.
+    fn check_frozen_in_gear(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        clamped: Option<Gear>,
+    ) -> Option<Fault> {
+        let Some(g) = clamped.filter(|_| t_s.is_finite()) else {
+            self.frozen_in_gear = None;
+            return None;
+        };
+        match self.frozen_in_gear {
+            Some((wm0, wv0)) if omega_m == wm0 => {
+                let moved = self.ratio[g.index()] * libm::fabs(omega_v - wv0);
+                (moved >= CROSS_TOL_RAD_S).then_some(Fault::MotorSensor)
+            }
+            _ => {
+                self.frozen_in_gear = Some((omega_m, omega_v));
+                None
+            }
+        }
+    }
+
+    /// The frozen-reading check in a shift: the motor's reading has not changed, to the bit,
+    /// while the model has it move by twice the cross-check's tolerance.
+    fn check_frozen_in_shift(&mut self, omega_m: f64, dt_s: f64, accel: f64) -> Option<Fault> {
+        match self.frozen_in_shift.as_mut() {
+            Some((wm0, predicted)) if omega_m == *wm0 => {
+                *predicted += accel * dt_s;
+                (libm::fabs(*predicted) >= 2.0 * CROSS_TOL_RAD_S).then_some(Fault::MotorSensor)
+            }
+            _ => {
+                self.frozen_in_shift = Some((omega_m, 0.0));
+                None
+            }
+        }
     }
 
     /// The release check (module doc) at one sample.
@@ -303,6 +363,9 @@ impl Monitor {
             if fault.is_none() {
                 self.last = Some((t_s, omega_m, omega_v));
             }
+        }
+        if fault.is_none() {
+            fault = self.check_frozen_in_gear(t_s, omega_m, omega_v, clamped);
         }
         if fault.is_none() {
             match clamped {

@@ -13,6 +13,7 @@ use crate::events::ModeEvent;
 use crate::integrator::Stats;
 use crate::recorder::TraceRow;
 use powershift_control::Reason;
+use powershift_control::paper::constants::GOVERNOR_BAND;
 use powershift_plant::model::{
     IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
     IDX_E_THROUGHPUT,
@@ -292,7 +293,10 @@ impl Metrics {
         self.last_locked = row.locked;
         // At the motor's speed limit the governor brakes whatever the demand (downhill under
         // throttle): the speed limit comes first, and the motor's lag after it is left out too.
-        if row.reason == Reason::MotorSpeedGoverned.name() {
+        // (The governor brakes over the upper half of its band, whatever reason the controller
+        // gives: a fault reaction names its fault.)
+        let braking_from = (1.0 - 0.5 * GOVERNOR_BAND) * self.motor_speed_limit;
+        if row.reason == Reason::MotorSpeedGoverned.name() || w >= braking_from {
             self.last_governed_t_s = row.t_s;
         }
         // Where the wheels change direction the road's rolling resistance (Coulomb friction)

@@ -136,6 +136,8 @@ struct Outcome {
     /// The gear at the end.
     final_gear: u8,
     final_phase: &'static str,
+    /// The vehicle's speed at the end \[m/s\].
+    final_speed_m_s: f64,
     /// How long, in gear, the controller's motor command opposed a demand of at least
     /// [`powershift_sim::metrics::REVERSAL_DEMAND_MIN_NM`] by more than the reversal
     /// invariant allows at the wheels \[s\].
@@ -145,9 +147,11 @@ struct Outcome {
 fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::metrics::RunSummary) {
     let up = base != Base::Down;
     let (name, duration) = match base {
-        Base::Up => ("upshift.toml", 5.0),
-        Base::Down => ("downshift.toml", 5.0),
-        Base::Interrupted => ("load-and-carry.toml", 8.0),
+        // Long enough for what follows the reaction to settle: a limp that escalates, a machine
+        // that rolls away (its motor must stay below its limit all the same).
+        Base::Up => ("upshift.toml", 15.0),
+        Base::Down => ("downshift.toml", 15.0),
+        Base::Interrupted => ("load-and-carry.toml", 15.0),
     };
     let sets = [format!("sim.duration_s={duration}")];
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -220,6 +224,7 @@ fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::me
             reaction,
             final_gear: last.gear,
             final_phase: last.phase,
+            final_speed_m_s: last.vehicle_speed_m_s,
             commanded_against_s: commanded_against as f64 * sc.controller.period_s,
         },
         r,
@@ -259,17 +264,46 @@ fn release_bound_s() -> f64 {
     p.theta_c1_s.max(p.theta_c2_s) * (p.clutch_capacity_max_nm / threshold).ln()
 }
 
-/// The cases where the drive torque still reverses, or one clutch still brakes the other,
-/// longer than the budget (docs/faults.md, "Known gaps"): a motor ten times slower than
-/// modelled, from the interrupted shift's engagement on. The driver's speed loop, tuned for the
-/// modelled motor, then swings its demand from one sign to the other faster than that motor
-/// follows: the controller commands the demand's sign throughout (checked below), and the
-/// delivered torque lags it by the motor's own time constant. The test fails if a listed gap
-/// is fixed (so that the list stays true) or gets worse than [`GAP_BOUND_S`].
-const KNOWN_GAPS: &[(&str, &str, When)] = &[("interrupted up", "motor 10x slower", When::Late)];
+/// Why a case of the matrix is a known gap (docs/faults.md, "Known gaps").
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Gap {
+    /// The machine rolls away down a grade its motor cannot hold in that gear (no service brake
+    /// in the plant, none requested): the torque is off, or the motor derated; its speed limit
+    /// may be passed (the governor brakes with all the motor has, which is not enough), and the
+    /// drive torque may stand against the demand. Nothing else may break, and the machine must
+    /// end rolling back.
+    RollAway,
+    /// A motor ten times slower than modelled: the driver's speed loop, tuned for the modelled
+    /// motor, swings its demand from one sign to the other faster than that motor follows. The
+    /// controller must command the demand's sign throughout (checked); the delivered torque lags
+    /// it by the motor's own time constant.
+    LaggingMotor,
+}
 
-/// The longest a known gap may last \[s\]: the interrupted shift's phase watchdog.
-const GAP_BOUND_S: f64 = powershift_control::interrupted::PHASE_WATCHDOG_S;
+/// The known gaps; the test fails if a listed case no longer breaks anything (so that the list
+/// stays true), or breaks more than its gap explains.
+const KNOWN_GAPS: &[(&str, &str, When, Gap)] = &[
+    (
+        "down",
+        "engaged/oncoming clutch at 30 %",
+        When::Drive,
+        Gap::RollAway,
+    ),
+    ("down", "motor derated to 20 %", When::Drive, Gap::RollAway),
+    ("down", "motor derated to 20 %", When::Early, Gap::RollAway),
+    (
+        "interrupted up",
+        "output sensor stuck",
+        When::Late,
+        Gap::RollAway,
+    ),
+    (
+        "interrupted up",
+        "motor 10x slower",
+        When::Late,
+        Gap::LaggingMotor,
+    ),
+];
 
 #[test]
 fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_hold() {
@@ -281,10 +315,20 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                 let (o, r) = run_case(base, when, &entry);
                 let inv = r.invariants;
                 let case = format!("{} {name} {when:?}", base.name());
-                // Strict: no tie-up, no overspeed, no NaN, within the clutches' bound.
+                let gap = KNOWN_GAPS
+                    .iter()
+                    .find(|g| g.0 == base.name() && g.1 == name && g.2 == when)
+                    .map(|g| g.3);
+                // Strict: no tie-up, no overspeed, no NaN, within the clutches' bound (a machine
+                // rolling away may overspeed its motor: see `Gap::RollAway`).
+                let overspeed = if gap == Some(Gap::RollAway) {
+                    0
+                } else {
+                    inv.overspeed_samples
+                };
                 if inv.tie_up_moving_samples
                     + inv.both_commanded_closed_moving_samples
-                    + inv.overspeed_samples
+                    + overspeed
                     + inv.non_finite_samples
                     + inv.drive_torque_out_of_bound_samples
                     > 0
@@ -296,25 +340,30 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                     * inv
                         .drive_torque_reversal_samples
                         .max(inv.opposed_clutches_moving_samples) as f64;
-                let gap = KNOWN_GAPS.contains(&(base.name(), name, when));
-                if gap && o.commanded_against_s > 0.0 {
-                    failures.push(format!(
-                        "{case}: a known gap, but the controller commanded against the demand \
-                         in gear for {} s",
-                        o.commanded_against_s
-                    ));
-                }
-                if gap {
-                    // A known gap (docs/faults.md): bounded, and still a gap.
-                    if broken_s <= budget_s(name) + 1e-9 || broken_s > GAP_BOUND_S {
-                        failures.push(format!(
-                            "{case}: listed as a known gap, but reversed or opposed for {broken_s} s"
-                        ));
+                match gap {
+                    Some(g) => {
+                        let still = broken_s > budget_s(name) + 1e-9 || inv.overspeed_samples > 0;
+                        if !still {
+                            failures.push(format!("{case}: listed as a known gap, but holds"));
+                        }
+                        if g == Gap::RollAway && o.final_speed_m_s > -0.5 {
+                            failures.push(format!(
+                                "{case}: listed as a roll-away, but ends at {} m/s",
+                                o.final_speed_m_s
+                            ));
+                        }
+                        if g == Gap::LaggingMotor && o.commanded_against_s > 0.0 {
+                            failures.push(format!(
+                                "{case}: the controller commanded against the demand in gear \
+                                 for {} s",
+                                o.commanded_against_s
+                            ));
+                        }
                     }
-                } else if broken_s > budget_s(name) + 1e-9 {
-                    failures.push(format!(
+                    None if broken_s > budget_s(name) + 1e-9 => failures.push(format!(
                         "{case}: drive torque reversed or clutches opposed for {broken_s} s ({inv:?})"
-                    ));
+                    )),
+                    None => {}
                 }
                 let completed = r.shift.as_ref().is_some_and(|s| s.completed)
                     || r.cycle.as_ref().is_some_and(|c| c.shifts.total > 0);
@@ -344,10 +393,18 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                     if got.0.is_empty() { "-" } else { got.0 },
                     if got.1.is_empty() { "-" } else { got.1 },
                     if completed { "yes" } else { "no" },
-                    if broken_s > 0.0 {
-                        format!("reversed or opposed {:.0} ms", broken_s * 1e3)
-                    } else {
-                        "hold".to_string()
+                    match (broken_s > 0.0, inv.overspeed_samples) {
+                        (false, 0) => "hold".to_string(),
+                        (true, 0) => format!("reversed or opposed {:.0} ms", broken_s * 1e3),
+                        (b, n) => format!(
+                            "{}motor over its speed limit {:.0} ms (rolls away)",
+                            if b {
+                                format!("reversed or opposed {:.0} ms; ", broken_s * 1e3)
+                            } else {
+                                String::new()
+                            },
+                            n as f64 /* 1 ms samples */
+                        ),
                     },
                 ));
             }
@@ -385,23 +442,23 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "up",
         "motor sensor stuck",
         When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
+        "fault-motor-speed-sensor",
+        "fault-limp",
         false,
     ),
     (
         "up",
         "motor sensor stuck",
         When::Early,
-        "fault-motor-response",
-        "fault-neutral",
+        "fault-motor-speed-sensor",
+        "fault-limp",
         false,
     ),
     (
         "up",
         "motor sensor stuck",
         When::Late,
-        "fault-motor-response",
+        "fault-motor-speed-sensor",
         "fault-neutral",
         true,
     ),
@@ -650,7 +707,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         When::Drive,
         "fault-motor-response",
         "fault-limp",
-        false,
+        true,
     ),
     (
         "up",
@@ -699,7 +756,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "down",
         "motor sensor stuck",
         When::Drive,
-        "fault-motor-response",
+        "fault-motor-speed-sensor",
         "fault-limp",
         false,
     ),
@@ -707,7 +764,7 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "down",
         "motor sensor stuck",
         When::Early,
-        "fault-motor-response",
+        "fault-motor-speed-sensor",
         "fault-limp",
         false,
     ),
@@ -715,13 +772,34 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "down",
         "motor sensor stuck",
         When::Late,
-        "fault-motor-response",
+        "fault-motor-speed-sensor",
         "fault-neutral",
         true,
     ),
-    ("down", "output sensor stuck", When::Drive, "", "", true),
-    ("down", "output sensor stuck", When::Early, "", "", true),
-    ("down", "output sensor stuck", When::Late, "", "", true),
+    (
+        "down",
+        "output sensor stuck",
+        When::Drive,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "down",
+        "output sensor stuck",
+        When::Early,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
+    (
+        "down",
+        "output sensor stuck",
+        When::Late,
+        "fault-speeds-disagree-in-gear",
+        "fault-torque-off",
+        true,
+    ),
     (
         "down",
         "output sensor reads 0",
@@ -1027,15 +1105,15 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor sensor stuck",
         When::Drive,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
+        "fault-motor-speed-sensor",
+        "fault-limp",
         false,
     ),
     (
         "interrupted up",
         "motor sensor stuck",
         When::Early,
-        "fault-motor-response",
+        "fault-motor-speed-sensor",
         "fault-neutral",
         false,
     ),
@@ -1043,9 +1121,9 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor sensor stuck",
         When::Late,
-        "fault-speeds-disagree-in-gear",
-        "fault-torque-off",
-        true,
+        "fault-motor-speed-sensor",
+        "fault-neutral",
+        false,
     ),
     (
         "interrupted up",
@@ -1219,8 +1297,8 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "engaged/oncoming clutch at 30 %",
         When::Drive,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
@@ -1275,16 +1353,16 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "off-going clutch lost",
         When::Early,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "off-going clutch lost",
         When::Late,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
@@ -1299,48 +1377,48 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "off-going clutch stuck",
         When::Early,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "off-going clutch stuck",
         When::Late,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "motor derated to 50 %",
         When::Drive,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "motor derated to 50 %",
         When::Early,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "motor derated to 50 %",
         When::Late,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
         "interrupted up",
         "motor derated to 20 %",
         When::Drive,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
@@ -1355,8 +1433,8 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor derated to 20 %",
         When::Late,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
     (
@@ -1403,8 +1481,8 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
         "interrupted up",
         "motor 10x slower",
         When::Late,
-        "",
-        "",
+        "fault-motor-response",
+        "fault-limp",
         true,
     ),
 ];

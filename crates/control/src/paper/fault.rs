@@ -89,7 +89,7 @@ pub(super) fn step(
             let mut caps = [0.0; 2];
             caps[ctl.gear.index()] = ctl.k.clamp_nm;
             Command {
-                motor_torque_nm: from.motor_torque_nm * (1.0 - x),
+                motor_torque_nm: governed(ctl, m, from.motor_torque_nm * (1.0 - x)),
                 capacity_nm: caps,
             }
         }
@@ -152,7 +152,12 @@ fn limp(
     }
     let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
     let other = ctl.gear.other().index();
-    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM;
+    // Engaging until the other clutch has let go and the motor has reached the limp gear's
+    // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch
+    // before the motor has come to it.
+    let slip_l = sub.omega_m_rad_s - r * sub.omega_v_rad_s;
+    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM
+        || (ctl.limp_engaging && libm::fabs(slip_l) > crate::monitor::CROSS_TOL_RAD_S);
     // On a clutch that holds the limp stays with this law: it never commands that clutch
     // closed, only what it must carry (a motor far slower than modelled looks the same at
     // first, and must not brake the wheels through it).
@@ -280,6 +285,30 @@ const BEHIND_MARGIN_RAD_S: f64 = 0.25;
 /// What the limp gear's clutch is given on top of the torque it must carry while the other
 /// lets go \[N·m\]: enough to stay locked through the model's error.
 const OPEN_MARGIN_NM: f64 = 20.0;
+
+/// `motor_nm` under the speed governor, in the clamped gear: with the torque off, a machine
+/// rolling down a grade (forward or back) drives the motor through that gear, and the
+/// governor brakes it at the speed limit. It watches the motor's own reading (the speeds
+/// disagree with the gear: the output's, through a clutch that may slip or be lost, is no
+/// measure of the motor; a stuck motor reading is caught as such before it gets here), the
+/// output's through the gear only if that is lost.
+fn governed(ctl: &PaperController, m: &Measurement, motor_nm: f64) -> f64 {
+    let r = ctl.k.ratio[ctl.gear.index()];
+    let w = if m.omega_m_rad_s.is_finite() {
+        m.omega_m_rad_s
+    } else if m.omega_v_rad_s.is_finite() {
+        r * m.omega_v_rad_s
+    } else {
+        return motor_nm;
+    };
+    let t = ctl.k.limits.torque_max_at(w);
+    let fade = crate::limits::governor_fade(ctl.k.limits.speed_max_rad_s, libm::fabs(w));
+    if w >= 0.0 {
+        motor_nm.clamp(-t, t * fade)
+    } else {
+        motor_nm.clamp(-t * fade, t)
+    }
+}
 
 /// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from
 /// the command in force, the limp gear's clutch clamped.

@@ -74,7 +74,7 @@ mod selector;
 use crate::actuators::ActuatorModel;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
-use crate::monitor::{Fault, Monitor, ResponseModel};
+use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{
     Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
 };
@@ -317,7 +317,15 @@ impl Controller for PaperController {
             shift: crate::ShiftInfo::NONE,
         };
         // The sensors' plausibility; a latched fault takes over with its reaction.
-        let clamped = (self.phase == Phase::Drive).then_some(self.gear);
+        // Right after an aborted shift the clamped gear may still be closing a slip the shift
+        // had opened (a downshift aborted with the motor far above the high gear's speed):
+        // until it has, within the retry hold, the speeds are not cross-checked against it.
+        let gear_slip = m.omega_m_rad_s - self.k.ratio[self.gear.index()] * m.omega_v_rad_s;
+        let closing = m.t_s < self.retry_after_s
+            && libm::fabs(gear_slip)
+                > monitor::CROSS_TOL_RAD_S
+                    .max(monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
+        let clamped = (self.phase == Phase::Drive && !closing).then_some(self.gear);
         let was = self.monitor.fault();
         let model = self.response_model(m);
         self.monitor
