@@ -136,7 +136,8 @@ pub const TIE_UP_SPEED_M_S: f64 = 0.01;
 /// * the drive torque never reversed against the demand: for `|T_d*| >= 1 kN·m`, never more
 ///   than 10 % of it the other way, but for `max(50 ms, 2 theta_m)` after a lock-up, whose step
 ///   (eq. TorqueDrop) the calibration sets and the motor's lag takes that long to recover from,
-///   nor while the controller reports its speed governor (and as long after): at the
+///   nor while the governor brakes (the controller reports it, or the motor runs in the upper
+///   half of its band) and as long after: at the
 ///   motor's speed limit the governor brakes against any demand (downhill under throttle),
 ///   because the speed limit comes first; nor after the wheels leave standstill or change
 ///   direction, where the road's rolling resistance steps at once, for that time plus three
