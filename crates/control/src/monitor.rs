@@ -35,7 +35,7 @@
 //!   A clutch that truly opened lets the slip follow the prediction out of the band long
 //!   before, whatever the model's error. A motor sensor stuck near the gear's speed shows as
 //!   a held slip too, but its reading does not change at all (a held gear's speed moves with
-//!   the wheels): that latches [`Fault::Response`] instead.
+//!   the wheels): that is the frozen-reading check's [`Fault::MotorSensor`].
 //!
 //! * **frozen reading**: a motor speed reading that has not changed at all, to the bit, while
 //!   the clamped gear's speed has moved by [`CROSS_TOL_RAD_S`] (in gear), or while the model
@@ -301,7 +301,7 @@ impl Monitor {
                 self.fault = Some(if w.frozen {
                     // The motor's reading has not moved at all: its sensor is stuck (the
                     // wheels' speed, and with it a held gear's, always moves a little).
-                    Fault::Response
+                    Fault::MotorSensor
                 } else if k == 0 {
                     Fault::ClutchHolds(Gear::First)
                 } else {
@@ -523,9 +523,40 @@ mod tests {
                 break;
             }
         }
-        // Found by the release check, before the response check's first window has ended.
+        // Found as the motor's sensor by the frozen-reading check once the model has the motor
+        // move by twice the cross-check's tolerance (6 rad/s at 300 rad/s²: 20 ms), before the
+        // release check's sustain and the response check's first window have ended.
         let (f, t) = found.unwrap();
-        assert_eq!(f, Fault::Response);
-        assert!(t < RESPONSE_WINDOW_S, "{t}");
+        assert_eq!(f, Fault::MotorSensor);
+        let expected = 2.0 * CROSS_TOL_RAD_S / 300.0;
+        assert!((t - expected).abs() <= 2e-3, "{t} vs {expected}");
+    }
+
+    #[test]
+    fn a_frozen_motor_reading_in_gear_is_found_once_the_gear_has_moved_and_not_at_rest() {
+        let p = MachineParams::wheel_loader_10t();
+        let r1 = p.total_ratio(Gear::First);
+        // The wheels speed up at 0.5 rad/s² while the motor's reading stays put: the gear's
+        // speed has moved 3 rad/s after 3 / (0.5 R_1) s.
+        let mut m = mon();
+        let mut found = None;
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            let w_v = 3.0 + 0.5 * t;
+            if let Some(f) = m.check(t, r1 * 3.0, w_v, Some(Gear::First)) {
+                found = Some((f, t));
+                break;
+            }
+        }
+        let (f, t) = found.unwrap();
+        assert_eq!(f, Fault::MotorSensor);
+        let expected = CROSS_TOL_RAD_S / (0.5 * r1);
+        assert!((t - expected).abs() <= 2e-3, "{t} vs {expected}");
+        // At rest nothing moves, and an unchanged reading is no fault.
+        let mut m = mon();
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            assert_eq!(m.check(t, 0.0, 0.0, Some(Gear::First)), None);
+        }
     }
 }
