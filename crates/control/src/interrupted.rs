@@ -51,6 +51,9 @@ pub const SYNC_RATE_RAD_S2: f64 = 60.0;
 /// Slip rate held through zero slip while the oncoming clutch engages, `|Γ_e|` \[rad/s²\]:
 /// the lock-up step is eq. TorqueDrop at this rate.
 pub const ENGAGE_RATE_RAD_S2: f64 = 20.0;
+/// While the engaging clutch's torque opposes the demand, its capacity brakes the wheels by no
+/// more than this fraction of the demand \[-\].
+pub const OPPOSING_ENGAGE_FRACTION: f64 = 0.1;
 /// Oncoming capacity during engagement, as a fraction of the clamp capacity \[-\].
 pub const ENGAGE_FRACTION: f64 = 0.05;
 /// Fraction of the motor's torque bound the synchronisation uses \[-\].
@@ -263,7 +266,17 @@ impl Interrupted {
                 }
                 let mut caps = [0.0; 2];
                 if self.phase == Phase::InterruptEngage {
-                    caps[on.index()] = ENGAGE_FRACTION * self.clamp_nm;
+                    // The engaging clutch transmits its capacity in the direction of the slip.
+                    // Where that opposes the demand (a downshift engaged from below, braking,
+                    // while the driver asks for traction again), it gets no more than brakes
+                    // the wheels by a tenth of the demand: the motor moves the slip through
+                    // zero all the same, and the ramp-up clamps the clutch there.
+                    let full = ENGAGE_FRACTION * self.clamp_nm;
+                    caps[on.index()] = if s_on * demand_nm < 0.0 {
+                        full.min(OPPOSING_ENGAGE_FRACTION * libm::fabs(demand_nm) * self.eta / r_on)
+                    } else {
+                        full
+                    };
                 }
                 // The engaging clutch transmits its capacity against the slip, `T_c = c sign(s)`;
                 // the motor pays for it and its rate (eq. ddws with `T_c`), so that the slip
