@@ -41,7 +41,9 @@
 //!   the clamped gear's speed has moved by [`CROSS_TOL_RAD_S`] (in gear), or while the model
 //!   has the motor move by twice that (in a shift), is a stuck sensor: a live reading always
 //!   moves a little (noise, quantization, the motion itself). It latches
-//!   [`Fault::MotorSensor`], before the cross-check or the response check would.
+//!   [`Fault::MotorSensor`], before the cross-check or the response check would. In gear, an
+//!   output reading (not zero) that has not changed while the motor has moved by
+//!   [`CROSS_TOL_RAD_S`] latches [`Fault::OutputSensor`] the same way.
 //!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
@@ -137,6 +139,8 @@ pub struct Monitor {
     /// Frozen-reading check in gear: the motor reading and the output speed when it last
     /// changed.
     frozen_in_gear: Option<(f64, f64)>,
+    /// ...and the output reading and the motor's when the output's last changed.
+    frozen_output: Option<(f64, f64)>,
     /// Frozen-reading check in a shift: the motor reading when it last changed, and the change
     /// the model has predicted since.
     frozen_in_shift: Option<(f64, f64)>,
@@ -162,6 +166,7 @@ impl Monitor {
             hold: [None; 2],
             hold_last: None,
             frozen_in_gear: None,
+            frozen_output: None,
             frozen_in_shift: None,
         }
     }
@@ -225,8 +230,10 @@ impl Monitor {
         self.fault
     }
 
-    /// The frozen-reading check in gear (module doc): the motor's reading has not changed, to
-    /// the bit, while the clamped gear's speed has moved by the cross-check's tolerance.
+    /// The frozen-reading checks in gear (module doc): the motor's reading has not changed, to
+    /// the bit, while the clamped gear's speed has moved by the cross-check's tolerance; or the
+    /// output's reading, not zero (a machine at rest reads zero, and a drop to it is the rate
+    /// check's), has not changed while the motor has moved by that much.
     fn check_frozen_in_gear(
         &mut self,
         t_s: f64,
@@ -236,18 +243,29 @@ impl Monitor {
     ) -> Option<Fault> {
         let Some(g) = clamped.filter(|_| t_s.is_finite()) else {
             self.frozen_in_gear = None;
+            self.frozen_output = None;
             return None;
         };
-        match self.frozen_in_gear {
+        let r = self.ratio[g.index()];
+        let motor = match self.frozen_in_gear {
             Some((wm0, wv0)) if omega_m == wm0 => {
-                let moved = self.ratio[g.index()] * libm::fabs(omega_v - wv0);
-                (moved >= CROSS_TOL_RAD_S).then_some(Fault::MotorSensor)
+                (r * libm::fabs(omega_v - wv0) >= CROSS_TOL_RAD_S).then_some(Fault::MotorSensor)
             }
             _ => {
                 self.frozen_in_gear = Some((omega_m, omega_v));
                 None
             }
-        }
+        };
+        let output = match self.frozen_output {
+            Some((wv0, wm0)) if omega_v == wv0 && omega_v != 0.0 => {
+                (libm::fabs(omega_m - wm0) >= CROSS_TOL_RAD_S).then_some(Fault::OutputSensor)
+            }
+            _ => {
+                self.frozen_output = Some((omega_v, omega_m));
+                None
+            }
+        };
+        motor.or(output)
     }
 
     /// The frozen-reading check in a shift: the motor's reading has not changed, to the bit,

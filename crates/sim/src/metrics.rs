@@ -36,6 +36,10 @@ pub struct Metrics {
     last_lockup_t_s: f64,
     /// Last sample at which the controller reported its speed governor at work.
     last_governed_t_s: f64,
+    /// Motor speed per vehicle speed in each gear \[rad/s per m/s\], for the governor's lead.
+    gear_rate: [f64; 2],
+    /// The motor's time constant \[s\].
+    theta_m_s: f64,
     /// Last sample at which the wheels changed direction.
     last_turn_t_s: f64,
     /// How long after that a reversal is not counted \[s\].
@@ -136,8 +140,8 @@ pub const TIE_UP_SPEED_M_S: f64 = 0.01;
 /// * the drive torque never reversed against the demand: for `|T_d*| >= 1 kN·m`, never more
 ///   than 10 % of it the other way, but for `max(50 ms, 2 theta_m)` after a lock-up, whose step
 ///   (eq. TorqueDrop) the calibration sets and the motor's lag takes that long to recover from,
-///   nor while the governor brakes (the controller reports it, or the motor runs in the upper
-///   half of its band) and as long after: at the
+///   nor while the governor acts (the controller reports it, or the motor runs in its band,
+///   above 95 % of its limit) and as long after: at the
 ///   motor's speed limit the governor brakes against any demand (downhill under throttle),
 ///   because the speed limit comes first; nor after the wheels leave standstill or change
 ///   direction, where the road's rolling resistance steps at once, for that time plus three
@@ -238,6 +242,11 @@ impl Metrics {
                 opposed_clutches_moving_samples: 0,
             },
             torque_max_nm: plant.params().motor_torque_max_nm,
+            gear_rate: [
+                plant.driveline().ratio[0] / plant.params().wheel_radius_m,
+                plant.driveline().ratio[1] / plant.params().wheel_radius_m,
+            ],
+            theta_m_s: plant.params().theta_m_s,
             last_locked: [true; 2],
             last_lockup_t_s: f64::NEG_INFINITY,
             last_governed_t_s: f64::NEG_INFINITY,
@@ -294,10 +303,15 @@ impl Metrics {
         self.last_locked = row.locked;
         // At the motor's speed limit the governor brakes whatever the demand (downhill under
         // throttle): the speed limit comes first, and the motor's lag after it is left out too.
-        // (The governor brakes over the upper half of its band, whatever reason the controller
-        // gives: a fault reaction names its fault.)
-        let braking_from = (1.0 - 0.5 * GOVERNOR_BAND) * self.motor_speed_limit;
-        if row.reason == Reason::MotorSpeedGoverned.name() || w >= braking_from {
+        // (The governor acts over its band, whatever reason the controller gives: a fault
+        // reaction names its fault; it leads by twice the motor's lag when the motor speeds up
+        // into it, as the controller does.)
+        let braking_from = (1.0 - GOVERNOR_BAND) * self.motor_speed_limit;
+        let r = self.gear_rate[usize::from(row.gear == 2)];
+        let lead = 2.0
+            * self.theta_m_s
+            * (r * row.vehicle_accel_m_s2 * row.vehicle_speed_m_s.signum()).max(0.0);
+        if row.reason == Reason::MotorSpeedGoverned.name() || w + lead >= braking_from {
             self.last_governed_t_s = row.t_s;
         }
         // Where the wheels change direction the road's rolling resistance (Coulomb friction)

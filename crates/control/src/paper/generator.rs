@@ -42,7 +42,12 @@ impl Sample {
         // output sensor implies through `guard_ratio` (the gear that carries, or is taking,
         // the drive): a motor speed sensor stuck low cannot blind it.
         let w_gov = libm::fabs(omega_m).max(guard_ratio * libm::fabs(omega_v));
-        let fade = crate::limits::governor_fade(k.limits.speed_max_rad_s, w_gov);
+        // ...and leads by the motor's lag: the torque it cuts now acts only that much later, so
+        // it watches the speed the gear will have reached by then (the wheels' acceleration
+        // through that gear, when it speeds the motor up).
+        let lead = 2.0 * k.theta_m * (guard_ratio * accel_v * omega_v.signum()).max(0.0);
+        let lead = if lead.is_finite() { lead } else { 0.0 };
+        let fade = crate::limits::governor_fade(k.limits.speed_max_rad_s, w_gov + lead);
         // The governor cuts the torque that would speed the motor up further.
         let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
             (limit * fade, -limit)
