@@ -448,11 +448,14 @@ mod tests {
         let r1 = p.total_ratio(Gear::First);
         let mut m = mon();
         let mut latched_at = None;
-        // The output speed rises at 1 rad/s^2; its sensor is stuck at 2.0 rad/s.
+        // The output speed rises at 1 rad/s^2; its sensor is stuck near 2.0 rad/s (it flickers
+        // in its last digits: a reading frozen to the bit is the frozen-reading check's, found
+        // earlier, as the output sensor).
         for k in 0..2000 {
             let t = k as f64 * 1e-3;
             let wv = 2.0 + 1.0 * t;
-            if m.check(t, r1 * wv, 2.0, Some(Gear::First)).is_some() {
+            let stuck = 2.0 + 1e-12 * (k % 2) as f64;
+            if m.check(t, r1 * wv, stuck, Some(Gear::First)).is_some() {
                 latched_at = Some(t);
                 break;
             }
@@ -570,6 +573,20 @@ mod tests {
         assert_eq!(f, Fault::MotorSensor);
         let expected = CROSS_TOL_RAD_S / (0.5 * r1);
         assert!((t - expected).abs() <= 2e-3, "{t} vs {expected}");
+        // The output's reading frozen while the motor speeds up at 50 rad/s²: found once the
+        // motor has moved 3 rad/s, 60 ms.
+        let mut m = mon();
+        let mut found = None;
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            if let Some(f) = m.check(t, r1 * 3.0 + 50.0 * t, 3.0, Some(Gear::First)) {
+                found = Some((f, t));
+                break;
+            }
+        }
+        let (f, t) = found.unwrap();
+        assert_eq!(f, Fault::OutputSensor);
+        assert!((t - CROSS_TOL_RAD_S / 50.0).abs() <= 2e-3, "{t}");
         // At rest nothing moves, and an unchanged reading is no fault.
         let mut m = mon();
         for k in 0..1000 {
