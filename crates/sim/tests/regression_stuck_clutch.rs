@@ -72,9 +72,11 @@ fn check(sc: &Scenario, rows: &[TraceRow], t0: f64, clutch: u8, steady_demand: b
     );
     let stuck_nm = rows.iter().find(|r| r.t_s >= t0).unwrap().capacity_nm[usize::from(clutch - 1)];
     // Once the other clutch has let go (a second after the finding), with a constant demand,
-    // wherever it is steady (it changed by less than 2 kN·m/s over the last 0.1 s) and the governor is out of play (the motor
-    // below 95 % of its speed limit): below what the stuck clutch carries, the gear is locked and
-    // the demand delivered; above it, the stuck clutch slips at its capacity and delivers that.
+    // wherever it is steady (it changed by less than 2 kN·m/s over the last 0.1 s) and the
+    // governor is out of play (the motor below 90 % of its speed limit: the governor's band
+    // starts at 95 %, earlier by its lead): below what the stuck clutch carries, the gear is
+    // locked and the demand delivered; above it, the stuck clutch slips at its capacity and
+    // delivers that.
     let carried = p.eta * r_g * stuck_nm;
     let mut checked = 0;
     if !steady_demand {
@@ -104,7 +106,7 @@ fn check(sc: &Scenario, rows: &[TraceRow], t0: f64, clutch: u8, steady_demand: b
     {
         let (a, r) = (w[0], w[lag]);
         let rate = (r.drive_torque_demand_nm - a.drive_torque_demand_nm) / (r.t_s - a.t_s);
-        if rate.abs() > 2000.0 || r.omega_m_rad_s > 0.95 * p.motor_speed_max_rad_s {
+        if rate.abs() > 2000.0 || r.omega_m_rad_s > 0.9 * p.motor_speed_max_rad_s {
             continue;
         }
         checked += 1;
