@@ -332,12 +332,8 @@ impl Interrupted {
     /// while the clutch opens): it may brake, through that clutch.
     fn governed(&self, m: &Measurement, motor_nm: f64) -> f64 {
         let t = self.limits.torque_max_at(m.omega_m_rad_s);
-        let fade = self.governor_fade(m);
-        if m.omega_m_rad_s >= 0.0 {
-            motor_nm.clamp(-t, t * fade)
-        } else {
-            motor_nm.clamp(-t * fade, t)
-        }
+        let (lo, hi) = crate::limits::governed_range(t, self.governor_fade(m), m.omega_m_rad_s);
+        motor_nm.clamp(lo, hi)
     }
 
     fn governor_fade(&self, m: &Measurement) -> f64 {

@@ -52,6 +52,18 @@ pub fn governor_fade(speed_max_rad_s: f64, omega_gov_rad_s: f64) -> f64 {
     ((speed_max_rad_s - 0.5 * band - omega_gov_rad_s) / (0.5 * band)).clamp(-1.0, 1.0)
 }
 
+/// The motor torque range `(min, max)` under the governor's `fade` ([`governor_fade`]), with
+/// `limit` the torque available at the motor's speed `omega_m`: the governor cuts (and, for a
+/// negative fade, turns into braking) only the torque that would speed the motor up further.
+#[inline]
+pub fn governed_range(limit: f64, fade: f64, omega_m_rad_s: f64) -> (f64, f64) {
+    if omega_m_rad_s >= 0.0 {
+        (-limit, limit * fade)
+    } else {
+        (-limit * fade, limit)
+    }
+}
+
 /// Torque gain from the engaged clutch to the wheels through total ratio `r`, for a drive
 /// torque `drive_nm` at wheel speed `omega_v`: `eta r` while the gearbox drives the wheels,
 /// `r / eta` while the wheels drive the gearbox (braking while moving, or a forward torque

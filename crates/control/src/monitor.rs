@@ -58,6 +58,13 @@ pub const RATE_FLOOR_RAD_S: f64 = 0.05;
 pub const CROSS_TOL_RAD_S: f64 = 3.0;
 /// Cross-check tolerance, relative to the motor speed \[-\].
 pub const CROSS_TOL_REL: f64 = 0.03;
+/// The cross-check's tolerance at motor speed `omega_m` \[rad/s\]: [`CROSS_TOL_RAD_S`] or
+/// [`CROSS_TOL_REL`] of the speed, whichever is larger.
+#[inline]
+pub fn cross_tol(omega_m_rad_s: f64) -> f64 {
+    CROSS_TOL_RAD_S.max(CROSS_TOL_REL * libm::fabs(omega_m_rad_s))
+}
+
 /// How long the cross-check may fail before it latches a fault \[s\].
 pub const CROSS_HOLD_S: f64 = 0.03;
 
@@ -389,8 +396,7 @@ impl Monitor {
             match clamped {
                 Some(g) => {
                     let err = libm::fabs(omega_m - self.ratio[g.index()] * omega_v);
-                    let tol = CROSS_TOL_RAD_S.max(CROSS_TOL_REL * libm::fabs(omega_m));
-                    if err > tol {
+                    if err > cross_tol(omega_m) {
                         let since = *self.mismatch_since_s.get_or_insert(t_s);
                         if t_s - since >= CROSS_HOLD_S {
                             fault = Some(Fault::Mismatch);

@@ -124,9 +124,7 @@ fn limp(
         // The limp gear's clutch must hold: if it slips beyond the cross-check's tolerance
         // (its capacity is gone), drive torque in it is no longer possible: take it off.
         let err = libm::fabs(m.omega_m_rad_s - r * m.omega_v_rad_s);
-        let tol = crate::monitor::CROSS_TOL_RAD_S
-            .max(crate::monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
-        if err > 3.0 * tol {
+        if err > 3.0 * crate::monitor::cross_tol(m.omega_m_rad_s) {
             return torque_off_from_now(ctl, m.t_s);
         }
     }
@@ -208,8 +206,7 @@ fn engaging(
     // `eta R_L`, or `R_L/eta` braking, includes the ratio).
     let t_cl = drive_nm / gain - r_o / r * t_co;
     let dir = if drive_nm < 0.0 { -1.0 } else { 1.0 };
-    let tol = crate::monitor::CROSS_TOL_RAD_S
-        .max(crate::monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
+    let tol = crate::monitor::cross_tol(m.omega_m_rad_s);
     let ahead = s.slip[l] * dir;
     if libm::fabs(s.slip[l]) > crate::monitor::CROSS_TOL_RAD_S {
         // The limp gear's clutch does not hold (any more): it is engaged like any other.
@@ -303,11 +300,8 @@ fn governed(ctl: &PaperController, m: &Measurement, motor_nm: f64) -> f64 {
     };
     let t = ctl.k.limits.torque_max_at(w);
     let fade = crate::limits::governor_fade(ctl.k.limits.speed_max_rad_s, libm::fabs(w));
-    if w >= 0.0 {
-        motor_nm.clamp(-t, t * fade)
-    } else {
-        motor_nm.clamp(-t * fade, t)
-    }
+    let (lo, hi) = crate::limits::governed_range(t, fade, w);
+    motor_nm.clamp(lo, hi)
 }
 
 /// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from

@@ -49,11 +49,7 @@ impl Sample {
         let lead = if lead.is_finite() { lead } else { 0.0 };
         let fade = crate::limits::governor_fade(k.limits.speed_max_rad_s, w_gov + lead);
         // The governor cuts the torque that would speed the motor up further.
-        let (motor_max_nm, motor_min_nm) = if omega_m >= 0.0 {
-            (limit * fade, -limit)
-        } else {
-            (limit, -limit * fade)
-        };
+        let (motor_min_nm, motor_max_nm) = crate::limits::governed_range(limit, fade, omega_m);
         Self {
             t_s: m.t_s,
             omega_m,

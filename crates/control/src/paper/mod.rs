@@ -322,9 +322,7 @@ impl Controller for PaperController {
         // until it has, within the retry hold, the speeds are not cross-checked against it.
         let gear_slip = m.omega_m_rad_s - self.k.ratio[self.gear.index()] * m.omega_v_rad_s;
         let closing = m.t_s < self.retry_after_s
-            && libm::fabs(gear_slip)
-                > monitor::CROSS_TOL_RAD_S
-                    .max(monitor::CROSS_TOL_REL * libm::fabs(m.omega_m_rad_s));
+            && libm::fabs(gear_slip) > monitor::cross_tol(m.omega_m_rad_s);
         let clamped = (self.phase == Phase::Drive && !closing).then_some(self.gear);
         let was = self.monitor.fault();
         let model = self.response_model(m);
