@@ -81,6 +81,8 @@ typedef struct PsMachine {
   double clutch1_gain;
   double clutch2_gain;
   double gravity_m_s2;
+  double brake_torque_max_nm;
+  double theta_b_s;
 } PsMachine;
 
 /**
@@ -153,6 +155,10 @@ typedef struct PsCommand {
    * Clutch capacity commands \[N·m\].
    */
   double capacity_nm[2];
+  /**
+   * Service brake command, a torque capacity at the wheels \[N·m\]; 0 releases it.
+   */
+  double brake_nm;
 } PsCommand;
 
 /**

@@ -55,7 +55,7 @@ int main(void) {
     const double r1 = machine.i_1 * machine.i_final;
     const long n_settle = lround(SETTLE_S / PERIOD_S);
     PsDemand demand = {DEMAND_NM, 0};
-    PsCommand cmd = {0.0, {0.0, 0.0}};
+    PsCommand cmd = {0.0, {0.0, 0.0}, 0.0};
     PsTelemetry tel;
     for (long j = 0; j < n_settle; j++) {
         double t = -((double)(n_settle - j)) * PERIOD_S;

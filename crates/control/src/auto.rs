@@ -13,6 +13,7 @@
 //! off-going clutch before the oncoming one receives any capacity.
 
 use crate::actuators::ActuatorModel;
+use crate::brake::ServiceBrake;
 use crate::estimate::RateEstimator;
 use crate::interrupted::{self, Interrupted, Step};
 use crate::manager::{ManagerConfig, ShiftManager};
@@ -51,7 +52,9 @@ impl AutoConfig {
 
     /// Validates the settings into a runnable controller.
     pub fn build(&self) -> Result<AutoShift, ConfigError> {
-        let paper = self.paper.build()?;
+        let mut paper = self.paper.build()?;
+        // The brake is this controller's: it sees the interrupted shift and the neutral too.
+        paper.brake_own = false;
         let mut manager = self.manager.build(self.paper.gear)?;
         manager.set_ramp_s(self.ramp_s);
         if !RAMP_RANGE.contains(self.ramp_s) {
@@ -82,6 +85,7 @@ impl AutoConfig {
             j_m: p.j_m_kg_m2,
             limits: crate::limits::MotorLimits::of(p),
             settle_s: 5.0 * p.theta_m_s.max(crate::paper::constants::ACCEL_FILTER_TAU_S),
+            brake: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
         })
     }
 }
@@ -106,6 +110,8 @@ pub struct AutoShift {
     t_end_s: f64,
     /// The controlled neutral after a fault: the fault, its time, the command then.
     neutral: Option<(crate::monitor::Fault, f64, Command)>,
+    /// The service brake's law ([`crate::brake`]).
+    brake: ServiceBrake,
     ratio: [f64; 2],
     eta: f64,
     j_m: f64,
@@ -246,6 +252,7 @@ impl AutoShift {
                 from.capacity_nm[0] * (1.0 - x),
                 from.capacity_nm[1] * (1.0 - x),
             ],
+            brake_nm: 0.0,
         };
         let tel = Telemetry {
             phase: Phase::FaultNeutral,
@@ -301,7 +308,7 @@ impl Controller for AutoShift {
                 self.manager
                     .observe_drive(m.t_s, self.paper.gear(), motor, a_v, m.omega_v_rad_s);
             }
-            let wish = self.manager.decide(
+            let mut wish = self.manager.decide(
                 m.t_s,
                 self.paper.gear(),
                 m.omega_m_rad_s,
@@ -309,6 +316,10 @@ impl Controller for AutoShift {
                 d.drive_torque_nm,
                 d.target_gear,
             );
+            if self.brake.holding() {
+                // Stopped and held against a roll-back: the drive is losing, no shift starts.
+                wish.to = None;
+            }
             self.decision = wish.decision;
             match wish.to {
                 None => {
@@ -342,6 +353,14 @@ impl Controller for AutoShift {
                 }
             }
         };
+        let clamped =
+            self.kind == ShiftKind::None && self.neutral.is_none() && self.paper.clamped();
+        let mut i = self.paper.brake_inputs(m, d.drive_torque_nm, clamped);
+        i.safe_stop |= self.neutral.is_some();
+        let (brake_nm, cause) = self.brake.step(&i);
+        self.paper.brake_holding = self.brake.holding();
+        crate::paper::brake_reason(&mut tel, cause);
+        let cmd = Command { brake_nm, ..cmd };
         if self.started {
             self.act
                 .command(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);

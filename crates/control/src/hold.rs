@@ -95,6 +95,7 @@ impl Controller for HoldGear {
         let mut cmd = Command {
             motor_torque_nm: t_m.clamp(-self.t_max, self.t_max),
             capacity_nm: [0.0; 2],
+            brake_nm: 0.0,
         };
         cmd.capacity_nm[self.gear.index()] = self.c_clamp;
         self.last = cmd;

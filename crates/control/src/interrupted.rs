@@ -256,6 +256,7 @@ impl Interrupted {
                 motor_torque_nm: self
                     .governed(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
                 capacity_nm: [0.0; 2],
+                brake_nm: 0.0,
             }),
             Phase::InterruptSync | Phase::InterruptEngage => {
                 let omega0 = ENGAGE_SLIP_RAD_S - 2.0 * self.theta_m * SYNC_RATE_RAD_S2;
@@ -314,6 +315,7 @@ impl Interrupted {
                 Step::Own(Command {
                     motor_torque_nm: self.bounded(m, motor),
                     capacity_nm: caps,
+                    brake_nm: 0.0,
                 })
             }
             Phase::InterruptRampUp => {

@@ -24,6 +24,7 @@
 
 pub mod actuators;
 pub mod auto;
+pub mod brake;
 pub mod detect;
 pub mod driver;
 pub mod estimate;
@@ -336,6 +337,12 @@ named_enum! {
         /// The shift was aborted before its handover and the gear kept: the machine began to
         /// roll back against the demand.
         ShiftAbortedRollingBack => "aborted-rolling-back",
+        /// The motor's braking at its speed limit is not enough: the service brake holds the
+        /// speed ([`crate::brake`]).
+        BrakeSpeedGovernor => "brake-speed-governor",
+        /// The machine rolled back against the demand and gained speed: the service brake stops
+        /// and holds it ([`crate::brake`]).
+        BrakeRollBackStop => "brake-roll-back-stop",
     }
 }
 

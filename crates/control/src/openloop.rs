@@ -186,6 +186,7 @@ impl Controller for OpenLoop {
                 caps[0].clamp(0.0, self.clamp_nm),
                 caps[1].clamp(0.0, self.clamp_nm),
             ],
+            brake_nm: 0.0,
         };
         self.last = cmd;
         tel.phase = self.phase;

@@ -68,6 +68,8 @@ pub struct PsMachine {
     pub clutch1_gain: f64,
     pub clutch2_gain: f64,
     pub gravity_m_s2: f64,
+    pub brake_torque_max_nm: f64,
+    pub theta_b_s: f64,
 }
 
 macro_rules! convert {
@@ -102,7 +104,9 @@ convert!(
     static_kinetic_ratio,
     clutch1_gain,
     clutch2_gain,
-    gravity_m_s2
+    gravity_m_s2,
+    brake_torque_max_nm,
+    theta_b_s
 );
 
 /// Settings of the paper's controller.
@@ -151,6 +155,8 @@ pub struct PsCommand {
     pub motor_torque_nm: f64,
     /// Clutch capacity commands \[N·m\].
     pub capacity_nm: [f64; 2],
+    /// Service brake command, a torque capacity at the wheels \[N·m\]; 0 releases it.
+    pub brake_nm: f64,
 }
 
 /// Telemetry of one step.
@@ -176,6 +182,7 @@ impl From<PsCommand> for Command {
         Command {
             motor_torque_nm: c.motor_torque_nm,
             capacity_nm: c.capacity_nm,
+            brake_nm: 0.0,
         }
     }
 }
@@ -185,6 +192,7 @@ impl From<Command> for PsCommand {
         PsCommand {
             motor_torque_nm: c.motor_torque_nm,
             capacity_nm: c.capacity_nm,
+            brake_nm: 0.0,
         }
     }
 }

@@ -194,7 +194,12 @@ fn read_cmd(cmd: *const PsCommand) -> Result<powershift_control::Command, PsStat
     }
     // SAFETY: non-null and, by the contract, a PsCommand.
     let c = unsafe { *cmd };
-    if all_finite(&[c.motor_torque_nm, c.capacity_nm[0], c.capacity_nm[1]]) {
+    if all_finite(&[
+        c.motor_torque_nm,
+        c.capacity_nm[0],
+        c.capacity_nm[1],
+        c.brake_nm,
+    ]) {
         Ok(c.into())
     } else {
         Err(PsStatus::NotFinite)

@@ -134,6 +134,8 @@ impl Stepper for ControllerOnly {
             distance_m: 0.0,
             target_speed_m_s: None,
             fault_injected: "",
+            brake_cmd_nm: cmd.brake_nm,
+            brake_torque_nm: 0.0,
         })
     }
 

@@ -408,6 +408,20 @@ pub fn variables(variant: Variant) -> Vec<Var> {
                 |r| f64::from(u8::from(r.locked[1])),
             ));
             v.push(reason());
+            v.push(output(
+                "brake_cmd_nm",
+                Type::Real,
+                "N.m",
+                "service brake command, a torque capacity at the wheels",
+                |r| r.brake_cmd_nm,
+            ));
+            v.push(output(
+                "brake_torque_nm",
+                Type::Real,
+                "N.m",
+                "service brake torque at the wheels, opposing forward motion positive",
+                |r| r.brake_torque_nm,
+            ));
         }
         Variant::ControllerOnly => {
             v.push(input(
@@ -466,6 +480,13 @@ pub fn variables(variant: Variant) -> Vec<Var> {
             v.push(gear());
             v.push(phase());
             v.push(reason());
+            v.push(output(
+                "brake_cmd_nm",
+                Type::Real,
+                "N.m",
+                "service brake command, a torque capacity at the wheels",
+                |r| r.brake_cmd_nm,
+            ));
         }
     }
     v

@@ -10,6 +10,10 @@
 //!   clutch carries `T_ck = T_m - T_cj - J_m R_k dw_v`; with `T_cj = 0` this is the paper's
 //!   eq. cp4_tc1_engage;
 //! * vehicle held at standstill: `dw_v = 0` and the rolling contact carries the reaction;
+//! * the service brake is a Coulomb friction at the wheels, like the rolling resistance and
+//!   in parallel with it: while the vehicle rolls it opposes the motion with its capacity
+//!   `b`, `J_v dw_v = T_d - T_v - b sign(w_v)`, and at standstill the two together hold any
+//!   reaction up to `f_r m g r cos a + b` (the paper has no brake);
 //! * the final drive's efficiency follows the direction of the power flow (the mode's
 //!   `flow`): `eta` when the gearbox drives the wheels, `1/eta` when the wheels drive the
 //!   gearbox (coasting, rolling back under a forward torque), so that the final drive always
@@ -82,6 +86,8 @@ pub struct Inputs {
     pub motor_torque_nm: f64,
     /// Kinetic capacity of each clutch, `>= 0` \[N·m\].
     pub capacity_nm: [f64; 2],
+    /// Service brake capacity at the wheels, `>= 0` \[N·m\].
+    pub brake_nm: f64,
 }
 
 /// Accelerations and torques in one mode at one instant.
@@ -95,8 +101,11 @@ pub struct Solution {
     pub clutch_torque_nm: [f64; 2],
     /// Reaction of the rolling contact while the vehicle is held \[N·m\] (0 otherwise).
     pub hold_nm: f64,
-    /// Total resistance at the wheels `T_v` \[N·m\].
+    /// Road resistance at the wheels `T_v` (grade, rolling, air; the brake apart) \[N·m\].
     pub resistance_nm: f64,
+    /// Service brake torque at the wheels, in the sense of `T_v` (opposing forward motion
+    /// positive) \[N·m\]; while held, the part of the reaction beyond the rolling resistance.
+    pub brake_torque_nm: f64,
     /// Drive torque at the wheels `T_d` \[N·m\].
     pub drive_torque_nm: f64,
 }
@@ -121,6 +130,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
             clutch_torque_nm: [t1, t2],
             hold_nm: 0.0,
             resistance_nm: res.grade_nm,
+            brake_torque_nm: 0.0,
             drive_torque_nm: gain[0] * t1 + gain[1] * t2,
         };
     }
@@ -133,7 +143,9 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
     };
     match m.vehicle {
         VehicleMode::Rolling(dir) => {
-            let ext = res.grade_nm + res.rolling_nm * dir.sign() + res.aero_nm(omega_v);
+            let road = res.grade_nm + res.rolling_nm * dir.sign() + res.aero_nm(omega_v);
+            let brake = inp.brake_nm * dir.sign();
+            let ext = road + brake;
             match stuck {
                 None => {
                     let tc = [slip_torque(0), slip_torque(1)];
@@ -143,7 +155,8 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                         accel_v: (td - ext) / d.j_v,
                         clutch_torque_nm: tc,
                         hold_nm: 0.0,
-                        resistance_nm: ext,
+                        resistance_nm: road,
+                        brake_torque_nm: brake,
                         drive_torque_nm: td,
                     }
                 }
@@ -162,7 +175,8 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                         accel_v: a_v,
                         clutch_torque_nm: tc,
                         hold_nm: 0.0,
-                        resistance_nm: ext,
+                        resistance_nm: road,
+                        brake_torque_nm: brake,
                         drive_torque_nm: gain[0] * tc[0] + gain[1] * tc[1],
                     }
                 }
@@ -178,12 +192,17 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                 }
             };
             let td = gain[0] * tc[0] + gain[1] * tc[1];
+            let hold = td - res.grade_nm;
+            // The rolling resistance takes the reaction first, the brake the rest.
+            let beyond = (libm::fabs(hold) - res.rolling_nm).max(0.0);
+            let brake = libm::copysign(beyond.min(inp.brake_nm), hold);
             Solution {
                 accel_m: a_m,
                 accel_v: 0.0,
                 clutch_torque_nm: tc,
-                hold_nm: td - res.grade_nm,
-                resistance_nm: td,
+                hold_nm: hold,
+                resistance_nm: td - brake,
+                brake_torque_nm: brake,
                 drive_torque_nm: td,
             }
         }
@@ -226,6 +245,7 @@ mod tests {
         let inp = Inputs {
             motor_torque_nm: t_m,
             capacity_nm: [1500.0, 0.0],
+            brake_nm: 0.0,
         };
         let s = solve(&d, &res, &m, omega_v, &inp);
         // Paper eq. cp4_tc1_engage, written from its own symbols.
@@ -253,6 +273,7 @@ mod tests {
         let inp = Inputs {
             motor_torque_nm: 500.0,
             capacity_nm: [120.0, 1500.0],
+            brake_nm: 0.0,
         };
         let s = solve(&d, &res, &m, 3.0, &inp);
         // Motor balance, vehicle balance and kinematics hold at once.
@@ -274,6 +295,7 @@ mod tests {
         let inp = Inputs {
             motor_torque_nm: 200.0,
             capacity_nm: [1500.0; 2],
+            brake_nm: 0.0,
         };
         let s = solve(&d, &res, &m, 0.0, &inp);
         let tc = s.clutch_torque_nm;

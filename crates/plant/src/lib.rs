@@ -22,14 +22,14 @@
 //! let road = Road { grade_percent: 10.0, rolling_resistance: 0.02 };
 //! let mut plant = Plant::new(MachineParams::wheel_loader_10t(), &road).unwrap();
 //! let mut x = plant.initial_state(2.0, Gear::First);
-//! let cmd = ActuatorCommand { motor_torque_nm: 200.0, capacity_nm: [1500.0, 0.0] };
+//! let cmd = ActuatorCommand { motor_torque_nm: 200.0, capacity_nm: [1500.0, 0.0], brake_nm: 0.0 };
 //! plant.start(0.0, &mut x, &cmd).unwrap();
 //! // Gear 1 engaged: clutch 1 sticks, and the wheels feel eta * R_1 times its torque.
 //! assert!(plant.modes().clutch[0].is_stuck());
 //! let s = plant.solution(0.0, &x);
 //! let r1 = 3.74 * 15.429;
 //! assert!((s.drive_torque_nm - 0.9 * r1 * s.clutch_torque_nm[0]).abs() < 1e-9);
-//! let mut dx = [0.0; 8];
+//! let mut dx = [0.0; 9];
 //! plant.derivatives(0.0, &x, &mut dx);
 //! assert!((dx[0] - r1 * dx[1]).abs() < 1e-12); // kinematic constraint w_m = R_1 w_v
 //! ```

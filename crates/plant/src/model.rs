@@ -24,7 +24,7 @@ use crate::params::{Gear, MachineParams, ParamError};
 use crate::road::{Resistance, Road};
 
 /// Number of continuous states.
-pub const N_STATES: usize = 8;
+pub const N_STATES: usize = 9;
 /// Number of event indicators: clutch 1, clutch 2, vehicle, final-drive power flow.
 pub const N_EVENTS: usize = 4;
 
@@ -46,8 +46,11 @@ pub const IDX_E_FRICTION2: usize = 4;
 pub const IDX_E_FINAL_DRIVE: usize = 5;
 /// Resistance work `∫ T_v w_v dt` \[J\].
 pub const IDX_E_RESISTANCE: usize = 6;
-/// Energy throughput `∫ (|T_m w_m| + |T_v w_v|) dt` \[J\], the scale of the energy balance.
+/// Energy throughput `∫ (|T_m w_m| + |T_v w_v| + b |w_v|) dt` \[J\], the scale of the energy
+/// balance.
 pub const IDX_E_THROUGHPUT: usize = 7;
+/// Service brake heat `∫ b |w_v| dt` \[J\], `>= 0`.
+pub const IDX_E_BRAKE: usize = 8;
 
 /// Below this slip or speed magnitude \[rad/s\] a contact whose indicator went negative is
 /// taken to be at its zero crossing and is projected onto it.
@@ -72,6 +75,8 @@ pub struct ActuatorCommand {
     pub motor_torque_nm: f64,
     /// Clutch capacity commands `c_k'` \[N·m\].
     pub capacity_nm: [f64; 2],
+    /// Service brake command `b'`, a torque capacity at the wheels \[N·m\]; 0 releases it.
+    pub brake_nm: f64,
 }
 
 /// An error of the plant.
@@ -81,7 +86,7 @@ pub enum PlantError {
     Param(ParamError),
     /// A non-finite actuator command.
     NonFiniteCommand {
-        /// Which command: `motor_torque`, `clutch1_capacity` or `clutch2_capacity`.
+        /// Which command: `motor_torque`, `clutch1_capacity`, `clutch2_capacity` or `brake`.
         field: &'static str,
     },
 }
@@ -105,6 +110,7 @@ pub struct Plant {
     resistance: Resistance,
     motor: FirstOrderLag,
     clutch: [FirstOrderLag; 2],
+    brake: FirstOrderLag,
     modes: Modes,
     lock_transitions: [u32; 2],
     events: u64,
@@ -122,6 +128,7 @@ impl Plant {
                 FirstOrderLag::at_rest(params.theta_c1_s, 0.0, 0.0),
                 FirstOrderLag::at_rest(params.theta_c2_s, 0.0, 0.0),
             ],
+            brake: FirstOrderLag::at_rest(params.theta_b_s, 0.0, 0.0),
             modes: Modes {
                 clutch: [ClutchMode::Slipping(Dir::Pos); 2],
                 vehicle: VehicleMode::Rolling(Dir::Pos),
@@ -182,6 +189,7 @@ impl Plant {
             self.clutch[k] =
                 FirstOrderLag::at_rest(self.clutch[k].theta_s, t_s, cmd.capacity_nm[k]);
         }
+        self.brake = FirstOrderLag::at_rest(self.brake.theta_s, t_s, cmd.brake_nm);
         for k in 0..2 {
             self.modes.clutch[k] = ClutchMode::Slipping(Dir::of(self.slip(x, k)));
         }
@@ -194,14 +202,16 @@ impl Plant {
 
     /// Applies a new actuator command at `t_s` (zero-order hold until the next call).
     ///
-    /// The motor command is clipped to `±motor_torque_max_nm` and the capacities to
-    /// `[0, clutch_capacity_max_nm]`, as a real actuator saturates.
+    /// The motor command is clipped to `±motor_torque_max_nm`, the capacities to
+    /// `[0, clutch_capacity_max_nm]` and the brake to `[0, brake_torque_max_nm]`, as a real
+    /// actuator saturates.
     pub fn apply_command(&mut self, t_s: f64, cmd: &ActuatorCommand) -> Result<(), PlantError> {
         let cmd = self.clamp_command(cmd)?;
         self.motor.command(t_s, cmd.motor_torque_nm);
         for k in 0..2 {
             self.clutch[k].command(t_s, cmd.capacity_nm[k]);
         }
+        self.brake.command(t_s, cmd.brake_nm);
         Ok(())
     }
 
@@ -238,6 +248,7 @@ impl Plant {
                 finite(cmd.capacity_nm[0], "clutch1_capacity")?.clamp(0.0, c_max),
                 finite(cmd.capacity_nm[1], "clutch2_capacity")?.clamp(0.0, c_max),
             ],
+            brake_nm: finite(cmd.brake_nm, "brake")?.clamp(0.0, self.params.brake_torque_max_nm),
         })
     }
 
@@ -256,7 +267,8 @@ impl Plant {
     }
 
     /// Actuator outputs at `t_s`: the motor torque after the power limit at the present motor
-    /// speed, and the real clutch capacities (actuator state times the friction gain).
+    /// speed, the real clutch capacities (actuator state times the friction gain) and the
+    /// brake's capacity.
     #[inline]
     pub fn inputs(&self, t_s: f64, x: &State) -> Inputs {
         let mut t_m = self.motor.value(t_s);
@@ -271,6 +283,7 @@ impl Plant {
                 self.params.clutch1_gain * self.clutch[0].value(t_s),
                 self.params.clutch2_gain * self.clutch[1].value(t_s),
             ],
+            brake_nm: self.brake.value(t_s),
         }
     }
 
@@ -337,6 +350,11 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         let d = &self.driveline;
         let p_motor = inp.motor_torque_nm * w_m;
         let p_res = s.resistance_nm * w_v;
+        // The brake's torque opposes the motion while rolling and does no work while held.
+        let p_brake = match self.modes.vehicle {
+            VehicleMode::Rolling(_) => s.brake_torque_nm * w_v,
+            VehicleMode::Held => 0.0,
+        };
         let gearbox_nm = d.i_final
             * (self.params.i_1 * s.clutch_torque_nm[0] + self.params.i_2 * s.clutch_torque_nm[1]);
         dx[IDX_OMEGA_M] = s.accel_m;
@@ -352,7 +370,8 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         // Power into the final drive minus power out of it: >= 0 in either flow direction.
         dx[IDX_E_FINAL_DRIVE] = (gearbox_nm - s.drive_torque_nm) * w_v;
         dx[IDX_E_RESISTANCE] = p_res;
-        dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res);
+        dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res) + libm::fabs(p_brake);
+        dx[IDX_E_BRAKE] = p_brake;
     }
 
     #[inline]

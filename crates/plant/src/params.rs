@@ -70,6 +70,14 @@ pub struct MachineParams {
     pub clutch2_gain: f64,
     /// Gravitational acceleration \[m/s²\]. Default 9.81.
     pub gravity_m_s2: f64,
+    /// Service brake capacity, the largest brake torque at the wheels \[N·m\] (all wheels
+    /// together). Assumption: 29 000, a deceleration of 5 m/s² (about half a g) of the 10 t
+    /// machine on the flat, `m · 5 m/s² · r`. 0 is a machine without a brake the controller
+    /// can ask for.
+    pub brake_torque_max_nm: f64,
+    /// Service brake actuator time constant `theta_b` \[s\]. Assumption: 0.1, a hydraulic
+    /// wet multi-disc brake with its accumulator charged.
+    pub theta_b_s: f64,
 }
 
 impl Default for MachineParams {
@@ -104,6 +112,8 @@ impl MachineParams {
             clutch1_gain: 1.0,
             clutch2_gain: 1.0,
             gravity_m_s2: 9.81,
+            brake_torque_max_nm: 29_000.0,
+            theta_b_s: 0.1,
         }
     }
 
@@ -118,7 +128,8 @@ impl MachineParams {
     /// * gear ratios and final drive efficiency kept; final drive ratio chosen so that the
     ///   motor's speed limit gives 11 m/s (40 km/h) in gear 2, as in the 10 t machine;
     /// * actuator time constants kept (the paper's, which its algorithm claims not to need
-    ///   faster).
+    ///   faster);
+    /// * service brake capacity `∝ m r`, the same deceleration as the 10 t machine's.
     pub fn scaled(mass_kg: f64, power_w: f64, displacement_cm3: f64, speed_max_rpm: f64) -> Self {
         let base = Self::wheel_loader_10t();
         let ratio_m = mass_kg / base.mass_kg;
@@ -136,6 +147,7 @@ impl MachineParams {
             motor_power_max_w: power_w,
             motor_speed_max_rad_s: w_max,
             clutch_capacity_max_nm: 1.5 * torque,
+            brake_torque_max_nm: base.brake_torque_max_nm * ratio_m * r / base.wheel_radius_m,
             ..base
         }
     }
@@ -430,6 +442,8 @@ fields! {
     clutch1_gain, "-", Range::open_closed(0.0, 3.0), "clutch 1 capacity gain (friction coefficient error)";
     clutch2_gain, "-", Range::open_closed(0.0, 3.0), "clutch 2 capacity gain (friction coefficient error)";
     gravity_m_s2, "m/s^2", Range::closed(0.0, 30.0), "gravitational acceleration";
+    brake_torque_max_nm, "N m", Range::closed(0.0, 1e7), "service brake capacity at the wheels (assumption)";
+    theta_b_s, "s", Range::open_closed(0.0, 10.0), "service brake actuator time constant theta_b (assumption)";
 }
 
 /// A named machine preset.

@@ -5,7 +5,8 @@
 //! checked against the complementarity conditions of Coulomb friction:
 //!
 //! * a stuck clutch carries at most its static capacity, `|T_ck| <= peak · c_k`;
-//! * a held vehicle needs a rolling reaction of at most the full rolling resistance;
+//! * a held vehicle needs a reaction of at most the full rolling resistance plus the service
+//!   brake's capacity;
 //! * a contact that starts to slip from zero must accelerate in its slip direction;
 //! * the final drive's efficiency (`eta` forward, `1/eta` backward) matches the direction
 //!   in which power really flows through it.
@@ -214,12 +215,12 @@ fn violation(
 /// At standstill nothing moves and no power flows, so the final drive's torque ratio is not
 /// fixed by a direction of flow: like the static friction of its gear mesh, it can take any
 /// value between the two efficiencies' (`eta` and `1/eta`). The machine is held if some ratio
-/// in that range leaves a reaction within the rolling resistance: without this a machine held
+/// in that range leaves a reaction within the rolling resistance and the brake: without this a machine held
 /// on a downhill by a braking motor torque finds neither flow direction consistent (forward flow
 /// lets it roll forward, where the power would flow back; backward flow brakes it backward,
 /// where the power would flow forward) and the mode selection switches at every step.
 pub(crate) fn held_margin(plant: &Plant, m: &Modes, x: &State, inp: &Inputs) -> f64 {
-    let bound = with_tolerance(plant.resistance().rolling_nm);
+    let bound = with_tolerance(plant.resistance().rolling_nm + inp.brake_nm);
     let hold = |flow| {
         let mm = Modes { flow, ..*m };
         plant.solve_mode(&mm, x, inp).hold_nm

@@ -1,12 +1,12 @@
 //! Whole-run figures: the energy books, friction heat, lock transitions, motor limits.
 //!
 //! Energy balance (notes section 2): the motor's work goes into the kinetic energy of motor
-//! and vehicle, clutch heat, final-drive loss and resistance work. All terms are integrated
+//! and vehicle, clutch heat, final-drive loss, resistance work and service brake heat. All terms are integrated
 //! by the same RK4 as the speeds, so
 //!
-//! `energy_balance_rel_error = |W_motor - ΔE_kin - Q_c1 - Q_c2 - W_final - W_res| / E_through`
+//! `energy_balance_rel_error = |W_motor - ΔE_kin - Q_c1 - Q_c2 - W_final - W_res - Q_b| / E_through`
 //!
-//! with the throughput `E_through = ∫ (|T_m w_m| + |T_v w_v|) dt`, measures how well the
+//! with the throughput `E_through = ∫ (|T_m w_m| + |T_v w_v| + b |w_v|) dt`, measures how well the
 //! plant conserves energy across modes, events and projections.
 
 use crate::events::ModeEvent;
@@ -15,8 +15,8 @@ use crate::recorder::TraceRow;
 use powershift_control::Reason;
 use powershift_control::paper::constants::GOVERNOR_BAND;
 use powershift_plant::model::{
-    IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR, IDX_E_RESISTANCE,
-    IDX_E_THROUGHPUT,
+    IDX_E_BRAKE, IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR,
+    IDX_E_RESISTANCE, IDX_E_THROUGHPUT,
 };
 use powershift_plant::{Plant, State};
 use serde::Serialize;
@@ -66,6 +66,8 @@ pub struct EnergyBooks {
     pub final_drive_loss_j: f64,
     /// Work against the driving resistance.
     pub resistance_work_j: f64,
+    /// Heat of the service brake.
+    pub brake_heat_j: f64,
     /// Throughput, the scale of the balance.
     pub throughput_j: f64,
     /// What the books fail to account for.
@@ -325,7 +327,14 @@ impl Metrics {
             self.last_turn_t_s = row.t_s;
         }
         let d = row.drive_torque_demand_nm;
+        // The service brake stopping a machine that moves against the demand (the roll-back
+        // stop, a fault reaction's safe stop): the motor, coupled to the wheels through the
+        // gear, is decelerated with them, and its inertia takes part of the drive torque (in
+        // gear 1 `eta J_m R_1²` exceeds the vehicle's own inertia). Stopping the roll-back comes
+        // first, as the speed limit does.
+        let brake_stopping = row.brake_cmd_nm > 0.0 && row.vehicle_speed_m_s * d < 0.0;
         if d.abs() >= REVERSAL_DEMAND_MIN_NM
+            && !brake_stopping
             && row.drive_torque_nm * d.signum() < -REVERSAL_FRACTION * d.abs()
             && row.t_s - self.last_lockup_t_s > self.lockup_transient_s
             && row.t_s - self.last_governed_t_s > self.lockup_transient_s
@@ -405,6 +414,7 @@ pub fn energy_books(plant: &Plant, x: &State, kinetic0_j: f64) -> EnergyBooks {
         clutch2_friction_j: x[IDX_E_FRICTION2],
         final_drive_loss_j: x[IDX_E_FINAL_DRIVE],
         resistance_work_j: x[IDX_E_RESISTANCE],
+        brake_heat_j: x[IDX_E_BRAKE],
         throughput_j: x[IDX_E_THROUGHPUT],
         residual_j: 0.0,
     };
@@ -414,7 +424,8 @@ pub fn energy_books(plant: &Plant, x: &State, kinetic0_j: f64) -> EnergyBooks {
             - b.clutch1_friction_j
             - b.clutch2_friction_j
             - b.final_drive_loss_j
-            - b.resistance_work_j,
+            - b.resistance_work_j
+            - b.brake_heat_j,
         ..b
     }
 }

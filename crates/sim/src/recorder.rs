@@ -9,7 +9,8 @@
 //! `resistance_grade_est_percent` its resistance estimate, `grade_percent` the road grade at
 //! the machine, `distance_m` the distance driven and `target_speed_m_s` the driver model's
 //! target (empty without a driver), `fault_injected` the kind of the injected fault active
-//! ([`crate::faults`], empty when none). Numbers are written in
+//! ([`crate::faults`], empty when none), `brake_cmd_nm` the service brake's command and
+//! `brake_torque_nm` its torque at the wheels. Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
 
 use powershift_control::{Command, Telemetry};
@@ -18,7 +19,7 @@ use powershift_plant::{Plant, State};
 use std::io::Write;
 
 /// The trace's column names, in order.
-pub const COLUMNS: [&str; 33] = [
+pub const COLUMNS: [&str; 35] = [
     "t_s",
     "gear",
     "phase",
@@ -52,6 +53,8 @@ pub const COLUMNS: [&str; 33] = [
     "distance_m",
     "target_speed_m_s",
     "fault_injected",
+    "brake_cmd_nm",
+    "brake_torque_nm",
 ];
 
 /// The signals at one controller sample.
@@ -113,6 +116,10 @@ pub struct TraceRow {
     pub target_speed_m_s: Option<f64>,
     /// The injected fault active at this sample (its kind), or empty.
     pub fault_injected: &'static str,
+    /// Service brake command \[N·m\].
+    pub brake_cmd_nm: f64,
+    /// Service brake torque at the wheels, opposing forward motion positive \[N·m\].
+    pub brake_torque_nm: f64,
 }
 
 impl TraceRow {
@@ -158,11 +165,13 @@ impl TraceRow {
             distance_m: 0.0,
             target_speed_m_s: None,
             fault_injected: "",
+            brake_cmd_nm: cmd.brake_nm,
+            brake_torque_nm: s.brake_torque_nm,
         }
     }
 
     /// Every number of the row (the text columns left out).
-    pub fn numbers(&self) -> [f64; 24] {
+    pub fn numbers(&self) -> [f64; 26] {
         [
             self.t_s,
             self.omega_m_rad_s,
@@ -188,11 +197,13 @@ impl TraceRow {
             self.grade_percent,
             self.distance_m,
             self.target_speed_m_s.unwrap_or(0.0),
+            self.brake_cmd_nm,
+            self.brake_torque_nm,
         ]
     }
 
     /// The row's CSV fields, in the order of [`COLUMNS`].
-    pub fn fields(&self) -> [String; 33] {
+    pub fn fields(&self) -> [String; 35] {
         let f = fmt_f64;
         [
             f(self.t_s),
@@ -228,6 +239,8 @@ impl TraceRow {
             f(self.distance_m),
             self.target_speed_m_s.map(f).unwrap_or_default(),
             self.fault_injected.to_string(),
+            f(self.brake_cmd_nm),
+            f(self.brake_torque_nm),
         ]
     }
 }

@@ -14,6 +14,7 @@ fn hold_command(_t: f64) -> Command {
     Command {
         motor_torque_nm: T_M,
         capacity_nm: [1500.0, 0.0],
+        brake_nm: 0.0,
     }
 }
 

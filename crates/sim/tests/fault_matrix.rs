@@ -138,6 +138,8 @@ struct Outcome {
     final_phase: &'static str,
     /// The vehicle's speed at the end \[m/s\].
     final_speed_m_s: f64,
+    /// Whether the controller asked for the service brake.
+    braked: bool,
     /// How long, in gear, the controller's motor command opposed a demand of at least
     /// [`powershift_sim::metrics::REVERSAL_DEMAND_MIN_NM`] by more than the reversal
     /// invariant allows at the wheels \[s\].
@@ -225,6 +227,7 @@ fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::me
             final_gear: last.gear,
             final_phase: last.phase,
             final_speed_m_s: last.vehicle_speed_m_s,
+            braked: rows.iter().any(|x| x.brake_cmd_nm > 0.0),
             commanded_against_s: commanded_against as f64 * sc.controller.period_s,
         },
         r,
@@ -267,12 +270,6 @@ fn release_bound_s() -> f64 {
 /// Why a case of the matrix is a known gap (docs/faults.md, "Known gaps").
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Gap {
-    /// The machine rolls away down a grade its motor cannot hold in that gear (no service brake
-    /// in the plant, none requested): the torque is off, or the motor derated; its speed limit
-    /// may be passed (the governor brakes with all the motor has, which is not enough), and the
-    /// drive torque may stand against the demand. Nothing else may break, and the machine must
-    /// end rolling back.
-    RollAway,
     /// A motor ten times slower than modelled: the driver's speed loop, tuned for the modelled
     /// motor, swings its demand from one sign to the other faster than that motor follows. The
     /// controller must command the demand's sign throughout (checked); the delivered torque lags
@@ -282,22 +279,12 @@ enum Gap {
 
 /// The known gaps; the test fails if a listed case no longer breaks anything (so that the list
 /// stays true), or breaks more than its gap explains.
-const KNOWN_GAPS: &[(&str, &str, When, Gap)] = &[
-    (
-        "down",
-        "engaged/oncoming clutch at 30 %",
-        When::Drive,
-        Gap::RollAway,
-    ),
-    ("down", "motor derated to 20 %", When::Drive, Gap::RollAway),
-    ("down", "motor derated to 20 %", When::Early, Gap::RollAway),
-    (
-        "interrupted up",
-        "motor 10x slower",
-        When::Late,
-        Gap::LaggingMotor,
-    ),
-];
+const KNOWN_GAPS: &[(&str, &str, When, Gap)] = &[(
+    "interrupted up",
+    "motor 10x slower",
+    When::Late,
+    Gap::LaggingMotor,
+)];
 
 #[test]
 fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_hold() {
@@ -313,16 +300,10 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                     .iter()
                     .find(|g| g.0 == base.name() && g.1 == name && g.2 == when)
                     .map(|g| g.3);
-                // Strict: no tie-up, no overspeed, no NaN, within the clutches' bound (a machine
-                // rolling away may overspeed its motor: see `Gap::RollAway`).
-                let overspeed = if gap == Some(Gap::RollAway) {
-                    0
-                } else {
-                    inv.overspeed_samples
-                };
+                // Strict: no tie-up, no overspeed, no NaN, within the clutches' bound.
                 if inv.tie_up_moving_samples
                     + inv.both_commanded_closed_moving_samples
-                    + overspeed
+                    + inv.overspeed_samples
                     + inv.non_finite_samples
                     + inv.drive_torque_out_of_bound_samples
                     > 0
@@ -339,12 +320,6 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                         let still = broken_s > budget_s(name) + 1e-9 || inv.overspeed_samples > 0;
                         if !still {
                             failures.push(format!("{case}: listed as a known gap, but holds"));
-                        }
-                        if g == Gap::RollAway && o.final_speed_m_s > -0.5 {
-                            failures.push(format!(
-                                "{case}: listed as a roll-away, but ends at {} m/s",
-                                o.final_speed_m_s
-                            ));
                         }
                         if g == Gap::LaggingMotor && o.commanded_against_s > 0.0 {
                             failures.push(format!(
@@ -377,7 +352,7 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                 }
                 let _ = (o.final_gear, o.final_phase);
                 table.push_str(&format!(
-                    "| {} | {name} | {} | {} | {} | {} | {} |\n",
+                    "| {} | {name} | {} | {} | {} | {} | {} | {:.1} | {} |\n",
                     base.name(),
                     match when {
                         When::Drive => "in gear",
@@ -387,6 +362,8 @@ fn every_fault_at_every_phase_gets_its_documented_reaction_and_the_invariants_ho
                     if got.0.is_empty() { "-" } else { got.0 },
                     if got.1.is_empty() { "-" } else { got.1 },
                     if completed { "yes" } else { "no" },
+                    if o.braked { "yes" } else { "-" },
+                    o.final_speed_m_s + 0.0,
                     match (broken_s > 0.0, inv.overspeed_samples) {
                         (false, 0) => "hold".to_string(),
                         (true, 0) => format!("reversed or opposed {:.0} ms", broken_s * 1e3),

@@ -42,6 +42,7 @@ impl powershift_control::Controller for NoPreRoll {
             let cmd = powershift_control::Command {
                 motor_torque_nm: d.drive_torque_nm / (0.9 * 3.74 * 15.429),
                 capacity_nm: [90.0, 0.0],
+                brake_nm: 0.0,
             };
             return (
                 cmd,

@@ -48,6 +48,7 @@ fn engine_braking_in_gear_goes_through_the_backward_efficiency() {
     let (r, rows) = run_scripted(&sc, |_| Command {
         motor_torque_nm: t_m,
         capacity_nm: [1500.0, 0.0],
+        brake_nm: 0.0,
     });
     let m = &sc.machine;
     let r1 = m.i_1 * m.i_final;

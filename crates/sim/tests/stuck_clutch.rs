@@ -49,6 +49,7 @@ fn capacity_exactly_equal_to_the_needed_torque_neither_chatters_nor_drifts() {
     let (r, rows) = run_scripted(&sc, |_| Command {
         motor_torque_nm: t_m,
         capacity_nm: [t_m, 0.0],
+        brake_nm: 0.0,
     });
     assert!(r.lock_transitions.clutch1 <= 2, "{:?}", r.events);
     assert_eq!(r.lock_transitions.clutch1, 0, "{:?}", r.events);
@@ -74,6 +75,7 @@ fn capacity_lowered_onto_the_needed_torque_through_the_actuator_lag_holds() {
     let (r, rows) = run_scripted(&sc, |t| Command {
         motor_torque_nm: t_m,
         capacity_nm: [if t < 0.1 { 1500.0 } else { t_m }, 0.0],
+        brake_nm: 0.0,
     });
     assert!(r.lock_transitions.clutch1 <= 2, "{:?}", r.events);
     let last = rows.last().unwrap();
@@ -92,6 +94,7 @@ fn capacity_a_little_below_the_needed_torque_breaks_away() {
     let (r, rows) = run_scripted(&sc, |t| Command {
         motor_torque_nm: t_m,
         capacity_nm: [if t < 0.1 { t_m } else { t_m * (1.0 - 1e-4) }, 0.0],
+        brake_nm: 0.0,
     });
     assert_eq!(r.lock_transitions.clutch1, 1, "{:?}", r.events);
     let last = rows.last().unwrap();
@@ -132,6 +135,7 @@ fn a_clutch_that_locks_up_and_then_must_carry_exactly_its_capacity_holds() {
         Command {
             motor_torque_nm: t_m,
             capacity_nm: [c1, 0.0],
+            brake_nm: 0.0,
         }
     });
     let c1: Vec<_> = r

@@ -84,6 +84,7 @@ pub(super) fn step(
                 from.capacity_nm[0] * (1.0 - x),
                 from.capacity_nm[1] * (1.0 - x),
             ],
+            brake_nm: 0.0,
         },
         Phase::FaultTorqueOff => {
             let mut caps = [0.0; 2];
@@ -91,6 +92,7 @@ pub(super) fn step(
             Command {
                 motor_torque_nm: governed(ctl, m, from.motor_torque_nm * (1.0 - x)),
                 capacity_nm: caps,
+                brake_nm: 0.0,
             }
         }
         _ => limp(ctl, f, m, d, tel),
@@ -146,6 +148,7 @@ fn limp(
         return Command {
             motor_torque_nm: 0.0,
             capacity_nm: caps,
+            brake_nm: 0.0,
         };
     }
     let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
@@ -181,6 +184,7 @@ fn limp(
     Command {
         motor_torque_nm: cmd.motor_torque_nm,
         capacity_nm: caps,
+        brake_nm: 0.0,
     }
 }
 
@@ -269,6 +273,7 @@ fn engaging(
     Command {
         motor_torque_nm: motor.max(lo).min(hi),
         capacity_nm: caps,
+        brake_nm: 0.0,
     }
 }
 
@@ -315,5 +320,6 @@ fn torque_off_from_now(ctl: &mut PaperController, t_s: f64) -> Command {
     Command {
         motor_torque_nm: ctl.last.motor_torque_nm,
         capacity_nm: caps,
+        brake_nm: 0.0,
     }
 }

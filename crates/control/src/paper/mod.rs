@@ -72,6 +72,7 @@ mod generator;
 mod selector;
 
 use crate::actuators::ActuatorModel;
+use crate::brake::{BrakeCause, BrakeInputs, ServiceBrake};
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
@@ -139,6 +140,7 @@ impl PaperConfig {
                 theta_m,
                 theta_c: [p.theta_c1_s, p.theta_c2_s],
                 clamp_nm: p.clutch_capacity_max_nm,
+                wheel_radius_m: p.wheel_radius_m,
                 limits: MotorLimits::of(p),
                 period_s: self.period_s,
                 gamma_22: self.gamma_22,
@@ -174,6 +176,9 @@ impl PaperConfig {
             drag_ref: None,
             t_locked_s: f64::NEG_INFINITY,
             drag_since_s: None,
+            brake: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
+            brake_own: true,
+            brake_holding: false,
         })
     }
 }
@@ -189,6 +194,7 @@ struct Constants {
     theta_m: f64,
     theta_c: [f64; 2],
     clamp_nm: f64,
+    wheel_radius_m: f64,
     limits: MotorLimits,
     period_s: f64,
     gamma_22: f64,
@@ -249,6 +255,14 @@ pub struct PaperController {
     t_locked_s: f64,
     /// Since when the drag check has seen a jump.
     drag_since_s: Option<f64>,
+    /// The service brake's law ([`crate::brake`]).
+    brake: ServiceBrake,
+    /// Whether this controller commands the brake (not when it runs inside
+    /// [`crate::auto::AutoShift`], which does).
+    pub(crate) brake_own: bool,
+    /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
+    /// starts.
+    pub(crate) brake_holding: bool,
 }
 
 impl PaperController {
@@ -336,7 +350,7 @@ impl Controller for PaperController {
                 fault::enter(self, f, m.t_s);
             }
             let cmd = fault::step(self, f, m, d, &mut tel);
-            return self.finish(m, cmd, tel);
+            return self.finish(m, d.drive_torque_nm, cmd, tel);
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
@@ -344,7 +358,7 @@ impl Controller for PaperController {
             self.monitor.latch(f);
             fault::enter(self, f, m.t_s);
             let cmd = fault::step(self, f, m, d, &mut tel);
-            return self.finish(m, cmd, tel);
+            return self.finish(m, d.drive_torque_nm, cmd, tel);
         }
         if !d.drive_torque_nm.is_finite() {
             tel.phase = Phase::Safe;
@@ -356,7 +370,7 @@ impl Controller for PaperController {
             self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
         ];
         let cmd = selector::step(self, m, d, a_v, slip_rates, &mut tel);
-        self.finish(m, cmd, tel)
+        self.finish(m, d.drive_torque_nm, cmd, tel)
     }
 }
 
@@ -365,9 +379,19 @@ impl PaperController {
     fn finish(
         &mut self,
         m: &Measurement,
+        d_nm: f64,
         cmd: Command,
         mut tel: Telemetry,
     ) -> (Command, Telemetry) {
+        let brake_nm = if self.brake_own {
+            let i = self.brake_inputs(m, d_nm, self.clamped());
+            let (b, cause) = self.brake.step(&i);
+            self.brake_holding = self.brake.holding();
+            brake_reason(&mut tel, cause);
+            b
+        } else {
+            0.0
+        };
         let cmd = Command {
             motor_torque_nm: finite_or(cmd.motor_torque_nm, self.last.motor_torque_nm)
                 .clamp(-self.k.limits.torque_max_nm, self.k.limits.torque_max_nm),
@@ -375,6 +399,7 @@ impl PaperController {
                 finite_or(cmd.capacity_nm[0], self.last.capacity_nm[0]).clamp(0.0, self.k.clamp_nm),
                 finite_or(cmd.capacity_nm[1], self.last.capacity_nm[1]).clamp(0.0, self.k.clamp_nm),
             ],
+            brake_nm,
         };
         if self.started {
             self.act
@@ -388,6 +413,54 @@ impl PaperController {
         tel.phase = self.phase;
         tel.gear = self.gear;
         (cmd, tel)
+    }
+
+    /// Whether the engaged gear's clutch is clamped in the present phase.
+    pub(crate) fn clamped(&self) -> bool {
+        matches!(self.phase, Phase::Drive | Phase::FaultTorqueOff)
+            || (self.phase == Phase::FaultLimp && !self.limp_engaging)
+    }
+
+    /// What the brake law ([`crate::brake`]) sees: the readings the monitor still trusts, the
+    /// motor's through the engaged gear's ratio only while that gear is `clamped`.
+    pub(crate) fn brake_inputs(
+        &self,
+        m: &Measurement,
+        demand_nm: f64,
+        clamped: bool,
+    ) -> BrakeInputs {
+        let fault = self.monitor.fault();
+        let r = self.k.ratio[self.gear.index()];
+        let motor_ok = m.omega_m_rad_s.is_finite() && fault != Some(Fault::MotorSensor);
+        let output_ok = m.omega_v_rad_s.is_finite() && fault != Some(Fault::OutputSensor);
+        // Speeds that disagree with the gear (a clutch that slips): the motor's reading is no
+        // measure of the wheels'.
+        let through_gear = clamped && fault != Some(Fault::Mismatch);
+        let rw = self.k.wheel_radius_m;
+        BrakeInputs {
+            t_s: m.t_s,
+            omega_gov_rad_s: if motor_ok {
+                m.omega_m_rad_s
+            } else if output_ok {
+                r * m.omega_v_rad_s
+            } else {
+                f64::NAN
+            },
+            speed_m_s: [
+                if output_ok {
+                    m.omega_v_rad_s * rw
+                } else {
+                    f64::NAN
+                },
+                if motor_ok && through_gear {
+                    m.omega_m_rad_s / r * rw
+                } else {
+                    f64::NAN
+                },
+            ],
+            demand_nm,
+            safe_stop: matches!(self.phase, Phase::FaultTorqueOff | Phase::FaultNeutral),
+        }
     }
 
     /// The motor's acceleration the actuator model predicts, `(T_m - T_c)/J_m` with each
@@ -450,4 +523,17 @@ impl PaperController {
 
 fn finite_or(v: f64, fallback: f64) -> f64 {
     if v.is_finite() { v } else { fallback }
+}
+
+/// Names the brake's cause in the telemetry, unless something else is worth saying.
+pub(crate) fn brake_reason(tel: &mut Telemetry, cause: BrakeCause) {
+    if tel.reason == Reason::None || tel.reason == Reason::MotorSpeedGoverned {
+        tel.reason = match cause {
+            BrakeCause::None => tel.reason,
+            BrakeCause::Governor => Reason::BrakeSpeedGovernor,
+            BrakeCause::RollBack => Reason::BrakeRollBackStop,
+            // The fault reaction's reason says why.
+            BrakeCause::SafeStop => tel.reason,
+        };
+    }
 }

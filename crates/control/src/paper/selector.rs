@@ -42,7 +42,8 @@ pub(super) fn step(
                 tel.reason = Reason::ShiftRetryWait;
             } else if d.drive_torque_nm <= 0.0 {
                 tel.reason = Reason::ShiftNeedsPositiveDemand;
-            } else if rolling_back(m) {
+            } else if rolling_back(m) || ctl.brake_holding {
+                // (Or stopped and held by the brake against a roll-back: the same machine.)
                 tel.reason = Reason::ShiftRefusedRollingBack;
             } else if to == Gear::First && downshift_overspeeds(&k, &s) {
                 tel.reason = Reason::DownshiftWouldOverspeed;
@@ -332,6 +333,7 @@ pub(super) fn step(
     Command {
         motor_torque_nm: motor,
         capacity_nm: caps,
+        brake_nm: 0.0,
     }
 }
 

@@ -86,5 +86,6 @@ pub fn slip_and_lock_script(t: f64) -> Command {
     Command {
         motor_torque_nm: 300.0,
         capacity_nm: [c1, c2],
+        brake_nm: 0.0,
     }
 }
