@@ -359,6 +359,7 @@ impl Controller for AutoShift {
         i.safe_stop |= self.neutral.is_some();
         let (brake_nm, cause) = self.brake.step(&i);
         self.paper.brake_holding = self.brake.holding();
+        self.paper.brake_model.command(brake_nm);
         crate::paper::brake_reason(&mut tel, cause);
         let cmd = Command { brake_nm, ..cmd };
         if self.started {

@@ -327,14 +327,7 @@ impl Metrics {
             self.last_turn_t_s = row.t_s;
         }
         let d = row.drive_torque_demand_nm;
-        // The service brake stopping a machine that moves against the demand (the roll-back
-        // stop, a fault reaction's safe stop): the motor, coupled to the wheels through the
-        // gear, is decelerated with them, and its inertia takes part of the drive torque (in
-        // gear 1 `eta J_m R_1²` exceeds the vehicle's own inertia). Stopping the roll-back comes
-        // first, as the speed limit does.
-        let brake_stopping = row.brake_cmd_nm > 0.0 && row.vehicle_speed_m_s * d < 0.0;
         if d.abs() >= REVERSAL_DEMAND_MIN_NM
-            && !brake_stopping
             && row.drive_torque_nm * d.signum() < -REVERSAL_FRACTION * d.abs()
             && row.t_s - self.last_lockup_t_s > self.lockup_transient_s
             && row.t_s - self.last_governed_t_s > self.lockup_transient_s

@@ -93,9 +93,9 @@ fn run_checked(sc: &Scenario) -> Result<(), String> {
 
 proptest! {
     // A fixed seed: the same cases at every run, so that CI is deterministic (set
-    // PROPTEST_RNG_SEED to explore others).
+    // PROPTEST_RNG_SEED to explore others). 48 draws in CI; `PROPTEST_CASES=N` for more.
     #![proptest_config(ProptestConfig {
-        cases: 48,
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(48),
         rng_seed: proptest::test_runner::RngSeed::Fixed(5),
         .. ProptestConfig::default()
     })]

@@ -151,7 +151,11 @@ fn limp(
             brake_nm: 0.0,
         };
     }
-    let a_v = ctl.accel.update(sub.t_s, sub.omega_v_rad_s);
+    // With the brake's feed-forward ([`crate::brake::BrakeModel`]), as in drive.
+    let a_v = super::with_correction(
+        ctl.accel.update(sub.t_s, sub.omega_v_rad_s),
+        ctl.brake_correction(),
+    );
     let other = ctl.gear.other().index();
     // Engaging until the other clutch has let go and the motor has reached the limp gear's
     // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch

@@ -72,7 +72,7 @@ mod generator;
 mod selector;
 
 use crate::actuators::ActuatorModel;
-use crate::brake::{BrakeCause, BrakeInputs, ServiceBrake};
+use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
@@ -179,6 +179,12 @@ impl PaperConfig {
             brake: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
             brake_own: true,
             brake_holding: false,
+            brake_model: BrakeModel::new(
+                p.theta_b_s,
+                constants::ACCEL_FILTER_TAU_S,
+                theta_m / (1.0 + constants::DRIVE_LEAD_GAIN),
+            ),
+            brake_corr: 0.0,
         })
     }
 }
@@ -263,6 +269,10 @@ pub struct PaperController {
     /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
     /// starts.
     pub(crate) brake_holding: bool,
+    /// The brake it (or [`crate::auto::AutoShift`]) commands, for the drive law's feed-forward.
+    pub(crate) brake_model: BrakeModel,
+    /// This sample's correction to the acceleration estimate for the brake \[rad/s²\].
+    brake_corr: f64,
 }
 
 impl PaperController {
@@ -330,6 +340,20 @@ impl Controller for PaperController {
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
         };
+        self.brake_corr = {
+            // In a clamped gear the motor's torque and inertia reach the wheels; otherwise the
+            // clutches' capacities do, which the brake does not change.
+            let (j_eq, drive_nm) = if self.clamped() {
+                let r = self.k.ratio[self.gear.index()];
+                let t_m = self.act.motor_nm(m.t_s);
+                let gain = crate::limits::wheel_gain(self.k.eta, r, t_m, m.omega_v_rad_s);
+                (self.k.j_v + self.k.eta * self.k.j_m * r * r, gain * t_m)
+            } else {
+                (self.k.j_v, 0.0)
+            };
+            self.brake_model
+                .accel_correction(m.t_s, m.omega_v_rad_s, j_eq, drive_nm)
+        };
         // The sensors' plausibility; a latched fault takes over with its reaction.
         // Right after an aborted shift the clamped gear may still be closing a slip the shift
         // had opened (a downshift aborted with the motor far above the high gear's speed):
@@ -354,6 +378,9 @@ impl Controller for PaperController {
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
+        // The drive law gets the acceleration the commanded brake causes ([`BrakeModel`]); the
+        // checks keep the measured estimate.
+        let a_v_law = with_correction(a_v, self.brake_corr);
         if let Some(f) = drag::check(self, m, a_v, d.drive_torque_nm) {
             self.monitor.latch(f);
             fault::enter(self, f, m.t_s);
@@ -369,7 +396,7 @@ impl Controller for PaperController {
             self.slip_rates[0].update(m.t_s, m.omega_m_rad_s - self.k.ratio[0] * m.omega_v_rad_s),
             self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
         ];
-        let cmd = selector::step(self, m, d, a_v, slip_rates, &mut tel);
+        let cmd = selector::step(self, m, d, a_v_law, slip_rates, &mut tel);
         self.finish(m, d.drive_torque_nm, cmd, tel)
     }
 }
@@ -387,6 +414,7 @@ impl PaperController {
             let i = self.brake_inputs(m, d_nm, self.clamped());
             let (b, cause) = self.brake.step(&i);
             self.brake_holding = self.brake.holding();
+            self.brake_model.command(b);
             brake_reason(&mut tel, cause);
             b
         } else {
@@ -535,5 +563,18 @@ pub(crate) fn brake_reason(tel: &mut Telemetry, cause: BrakeCause) {
             // The fault reaction's reason says why.
             BrakeCause::SafeStop => tel.reason,
         };
+    }
+}
+
+/// `a_v + corr`, with `a_v` untouched (its sign of zero included) when there is nothing to add.
+#[inline]
+pub(crate) fn with_correction(a_v: f64, corr: f64) -> f64 {
+    if corr != 0.0 { a_v + corr } else { a_v }
+}
+
+impl PaperController {
+    /// This sample's brake correction to the acceleration estimate ([`BrakeModel`]).
+    pub(crate) fn brake_correction(&self) -> f64 {
+        self.brake_corr
     }
 }
