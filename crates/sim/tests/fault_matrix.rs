@@ -101,6 +101,10 @@ fn faults(up: bool) -> Vec<(&'static str, String)> {
             "motor 10x slower",
             e(r#"kind = "slow-actuator", actuator = "motor", factor = 10.0"#),
         ),
+        (
+            "off-going clutch 10x slower",
+            format!(r#"kind = "slow-actuator", actuator = "clutch{off}", factor = 10.0"#),
+        ),
     ]
 }
 
@@ -253,6 +257,8 @@ fn budget_s(fault: &str) -> f64 {
         }
         "motor sensor stuck" => windows,
         "motor derated to 20 %" | "motor 10x slower" => release_bound_s(),
+        // The off-going clutch, commanded open, lets go with ten times its time constant.
+        "off-going clutch 10x slower" => 10.0 * release_bound_s(),
         _ => 0.0,
     }
 }
@@ -1451,6 +1457,78 @@ const EXPECTED: &[(&str, &str, When, &str, &str, bool)] = &[
     (
         "interrupted up",
         "motor 10x slower",
+        When::Late,
+        "fault-motor-response",
+        "fault-limp",
+        true,
+    ),
+    (
+        "up",
+        "off-going clutch 10x slower",
+        When::Drive,
+        "",
+        "",
+        true,
+    ),
+    (
+        "up",
+        "off-going clutch 10x slower",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "up",
+        "off-going clutch 10x slower",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "down",
+        "off-going clutch 10x slower",
+        When::Drive,
+        "fault-motor-response",
+        "fault-limp",
+        false,
+    ),
+    (
+        "down",
+        "off-going clutch 10x slower",
+        When::Early,
+        "",
+        "",
+        true,
+    ),
+    (
+        "down",
+        "off-going clutch 10x slower",
+        When::Late,
+        "",
+        "",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch 10x slower",
+        When::Drive,
+        "fault-clutch-not-released",
+        "fault-limp",
+        false,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch 10x slower",
+        When::Early,
+        "fault-motor-response",
+        "fault-limp",
+        true,
+    ),
+    (
+        "interrupted up",
+        "off-going clutch 10x slower",
         When::Late,
         "fault-motor-response",
         "fault-limp",
