@@ -79,6 +79,8 @@ pub struct BrakeInputs {
     /// Vehicle speed estimates \[m/s\] from the readings the controller trusts (the output's,
     /// and the motor's through a clamped gear); `NaN` for one that is not available.
     pub speed_m_s: [f64; 2],
+    /// The controller's estimate of the vehicle's acceleration \[m/s²\].
+    pub accel_m_s2: f64,
     /// The drive-torque demand \[N·m\].
     pub demand_nm: f64,
     /// A fault reaction has taken the drive torque away: stop the machine.
@@ -117,7 +119,6 @@ pub struct ServiceBrake {
     theta_b_s: f64,
     speed_max_rad_s: f64,
     gov_rate: RateEstimator,
-    speed_rate: RateEstimator,
     hold: Hold,
     /// Roll-back stops since the demand was last not forward.
     strikes: u8,
@@ -134,7 +135,6 @@ impl ServiceBrake {
             theta_b_s,
             speed_max_rad_s,
             gov_rate: RateEstimator::new(crate::paper::constants::ACCEL_FILTER_TAU_S),
-            speed_rate: RateEstimator::new(crate::paper::constants::ACCEL_FILTER_TAU_S),
             hold: Hold::Off,
             strikes: 0,
             stop_since_s: None,
@@ -216,11 +216,7 @@ impl ServiceBrake {
             (false, true) => v1,
             (false, false) => f64::NAN,
         };
-        let a = if v.is_finite() {
-            self.speed_rate.update(i.t_s, v)
-        } else {
-            self.speed_rate.rate()
-        };
+        let a = i.accel_m_s2;
         if dir == 0.0 {
             // The demand left forward: the next roll-back is a first strike again.
             self.strikes = 0;
@@ -310,6 +306,15 @@ pub struct BrakeModel {
     drive_filtered_nm: f64,
     t_s: f64,
     primed: bool,
+    /// The drive torque's filter starts afresh at the next correction.
+    drive_fresh: bool,
+    /// The last step and its two decay factors (brake lag, estimate filter), taken again only
+    /// when the step changes.
+    last_dt_s: f64,
+    decay_b: f64,
+    alpha: f64,
+    /// `exp(-L/theta_b)`.
+    lead_decay: f64,
 }
 
 impl BrakeModel {
@@ -326,6 +331,28 @@ impl BrakeModel {
             drive_filtered_nm: 0.0,
             t_s: 0.0,
             primed: false,
+            drive_fresh: true,
+            last_dt_s: f64::NAN,
+            decay_b: 0.0,
+            alpha: 0.0,
+            lead_decay: f64::NAN,
+        }
+    }
+
+    /// Whether the brake is commanded, or its modelled torque (or the estimate's view of it)
+    /// has not yet decayed: only then is there a correction to compute.
+    pub fn is_active(&self) -> bool {
+        self.cmd_nm != 0.0 || self.b_nm != 0.0 || self.filtered_nm != 0.0
+    }
+
+    /// Advances the model to `t_s` while it is not active ([`Self::is_active`]): nothing to
+    /// correct, and nothing to filter. When the brake comes in, the drive torque's filtered
+    /// value starts at the drive torque then (steady before the brake, as the estimate sees it).
+    pub fn idle(&mut self, t_s: f64) {
+        if t_s.is_finite() {
+            self.t_s = t_s;
+            self.primed = true;
+            self.drive_fresh = true;
         }
     }
 
@@ -354,12 +381,20 @@ impl BrakeModel {
         if !self.primed {
             self.primed = true;
             self.t_s = t_s;
+        }
+        if self.drive_fresh {
+            self.drive_fresh = false;
             self.drive_filtered_nm = drive_nm;
         }
         let dt = t_s - self.t_s;
         if dt > 0.0 {
-            self.b_nm = self.cmd_nm + (self.b_nm - self.cmd_nm) * libm::exp(-dt / self.theta_b_s);
-            let alpha = 1.0 - libm::exp(-dt / self.tau_s);
+            if dt != self.last_dt_s {
+                self.last_dt_s = dt;
+                self.decay_b = libm::exp(-dt / self.theta_b_s);
+                self.alpha = 1.0 - libm::exp(-dt / self.tau_s);
+            }
+            let alpha = self.alpha;
+            self.b_nm = self.cmd_nm + (self.b_nm - self.cmd_nm) * self.decay_b;
             self.filtered_nm += alpha * (self.b_nm - self.filtered_nm);
             self.drive_filtered_nm += alpha * (drive_nm - self.drive_filtered_nm);
             self.t_s = t_s;
@@ -373,8 +408,10 @@ impl BrakeModel {
         if !omega_v_rad_s.is_finite() || omega_v_rad_s == 0.0 || j_eq_kg_m2 <= 0.0 {
             return 0.0;
         }
-        let ahead =
-            self.cmd_nm + (self.b_nm - self.cmd_nm) * libm::exp(-self.lead_s / self.theta_b_s);
+        if self.lead_decay.is_nan() {
+            self.lead_decay = libm::exp(-self.lead_s / self.theta_b_s);
+        }
+        let ahead = self.cmd_nm + (self.b_nm - self.cmd_nm) * self.lead_decay;
         let brake = libm::copysign(1.0, omega_v_rad_s) * (self.filtered_nm - ahead);
         (brake + drive_nm - self.drive_filtered_nm) / j_eq_kg_m2
     }
@@ -391,10 +428,15 @@ mod tests {
     }
 
     fn at(t_s: f64, w: f64, v: f64, demand: f64) -> BrakeInputs {
+        at_accel(t_s, w, v, 0.0, demand)
+    }
+
+    fn at_accel(t_s: f64, w: f64, v: f64, a: f64, demand: f64) -> BrakeInputs {
         BrakeInputs {
             t_s,
             omega_gov_rad_s: w,
             speed_m_s: [v, f64::NAN],
+            accel_m_s2: a,
             demand_nm: demand,
             safe_stop: false,
         }
@@ -448,7 +490,7 @@ mod tests {
         while cmd == 0.0 {
             t += 0.01;
             v -= 0.01;
-            cmd = b.step(&at(t, 0.0, v, 5000.0)).0;
+            cmd = b.step(&at_accel(t, 0.0, v, -1.0, 5000.0)).0;
         }
         assert!(
             -v > ROLL_BACK_STOP_M_S && -v < ROLL_BACK_STOP_M_S + 0.03,
@@ -487,7 +529,7 @@ mod tests {
             loop {
                 t += 0.01;
                 v -= 0.01;
-                if b.step(&at(t, 0.0, v, 5000.0)).0 > 0.0 {
+                if b.step(&at_accel(t, 0.0, v, -1.0, 5000.0)).0 > 0.0 {
                     return t;
                 }
             }
@@ -521,7 +563,10 @@ mod tests {
         for k in 0..300 {
             let t = k as f64 * 0.01;
             let v = -3.0 + 1.0 * t;
-            assert_eq!(b.step(&at(t, 0.0, v, 5000.0)), (0.0, BrakeCause::None));
+            assert_eq!(
+                b.step(&at_accel(t, 0.0, v, 1.0, 5000.0)),
+                (0.0, BrakeCause::None)
+            );
         }
     }
 
@@ -535,6 +580,7 @@ mod tests {
                 t_s: t,
                 omega_gov_rad_s: 100.0,
                 speed_m_s: [-t, 2.0],
+                accel_m_s2: -1.0,
                 demand_nm: 5000.0,
                 safe_stop: false,
             };

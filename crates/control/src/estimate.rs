@@ -12,6 +12,10 @@ pub struct RateEstimator {
     last_value: f64,
     rate: f64,
     primed: bool,
+    /// The last step and its filter gain: at a fixed period the step repeats bit for bit, and
+    /// the exponential need not be taken again.
+    last_dt_s: f64,
+    last_alpha: f64,
 }
 
 impl RateEstimator {
@@ -23,6 +27,8 @@ impl RateEstimator {
             last_value: 0.0,
             rate: 0.0,
             primed: false,
+            last_dt_s: f64::NAN,
+            last_alpha: 0.0,
         }
     }
 
@@ -37,7 +43,11 @@ impl RateEstimator {
                 return self.rate;
             }
             let raw = (value - self.last_value) / dt;
-            let alpha = 1.0 - libm::exp(-dt / self.tau_s);
+            if dt != self.last_dt_s {
+                self.last_dt_s = dt;
+                self.last_alpha = 1.0 - libm::exp(-dt / self.tau_s);
+            }
+            let alpha = self.last_alpha;
             self.rate += alpha * (raw - self.rate);
         }
         self.last_t_s = t_s;

@@ -340,7 +340,10 @@ impl Controller for PaperController {
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
         };
-        self.brake_corr = {
+        self.brake_corr = if !self.brake_model.is_active() {
+            self.brake_model.idle(m.t_s);
+            0.0
+        } else {
             // In a clamped gear the motor's torque and inertia reach the wheels; otherwise the
             // clutches' capacities do, which the brake does not change.
             let (j_eq, drive_nm) = if self.clamped() {
@@ -486,6 +489,7 @@ impl PaperController {
                     f64::NAN
                 },
             ],
+            accel_m_s2: self.accel.rate() * rw,
             demand_nm,
             safe_stop: matches!(self.phase, Phase::FaultTorqueOff | Phase::FaultNeutral),
         }
