@@ -357,6 +357,7 @@ impl Controller for AutoShift {
             self.kind == ShiftKind::None && self.neutral.is_none() && self.paper.clamped();
         let mut i = self.paper.brake_inputs(m, d.drive_torque_nm, clamped);
         i.safe_stop |= self.neutral.is_some();
+        i.fault |= self.neutral.is_some();
         let (brake_nm, cause) = self.brake.step(&i);
         self.paper.brake_holding = self.brake.holding();
         self.paper.brake_model.command(brake_nm);

@@ -23,7 +23,9 @@
 //!   holds it until the demand is no longer forward: the driver's call. A machine moving
 //!   backward while the demand slows it down (a change of direction) is not rolling away and
 //!   is left alone. A negative demand is a braking demand, not a direction of travel (the
-//!   machine drives forward; reverse travel is not modelled), so it never starts a stop.
+//!   machine drives forward; reverse travel is not modelled), so it never starts a stop, but
+//!   with a fault latched the machine limps forward only, and a roll-back is stopped whatever
+//!   the demand (a driver model may read the faulty sensor).
 //! * **Safe stop.** A fault reaction that takes the drive torque away (`fault-torque-off`,
 //!   `fault-neutral`) leaves the machine to the grade: the brake is ramped to its capacity
 //!   over the reaction's own ramp ([`crate::paper::fault::FAULT_RAMP_S`]), so that the machine
@@ -85,6 +87,9 @@ pub struct BrakeInputs {
     pub demand_nm: f64,
     /// A fault reaction has taken the drive torque away: stop the machine.
     pub safe_stop: bool,
+    /// A fault is latched: the machine drives forward only (its limp), and a roll-back is
+    /// stopped whatever the demand.
+    pub fault: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -188,7 +193,9 @@ impl ServiceBrake {
     fn roll_back(&mut self, i: &BrakeInputs) -> f64 {
         // Only a forward (traction) demand has a direction of travel: a negative demand while
         // moving forward is a braking demand, which the brake must not turn into a stop.
-        let dir = if i.demand_nm.is_finite() && i.demand_nm > 0.0 {
+        // (With a fault latched the machine limps forward, whatever a driver reading the faulty
+        // sensor asks for: a roll-back is stopped all the same.)
+        let dir = if i.fault || (i.demand_nm.is_finite() && i.demand_nm > 0.0) {
             1.0
         } else {
             0.0
@@ -439,6 +446,7 @@ mod tests {
             accel_m_s2: a,
             demand_nm: demand,
             safe_stop: false,
+            fault: false,
         }
     }
 
@@ -583,6 +591,7 @@ mod tests {
                 accel_m_s2: -1.0,
                 demand_nm: 5000.0,
                 safe_stop: false,
+                fault: false,
             };
             assert_eq!(b.step(&i).0, 0.0);
         }
@@ -625,5 +634,27 @@ mod tests {
         let mut m = BrakeModel::new(0.1, 0.02, 0.02);
         m.command(10_000.0);
         assert!(m.accel_correction(0.0, -5.0, 5000.0, 0.0) > 0.0);
+    }
+
+    #[test]
+    fn with_a_fault_latched_a_roll_back_is_stopped_whatever_the_demand() {
+        let mut b = brake();
+        let mut t = 0.0;
+        let mut v = 0.0;
+        let mut out = (0.0, BrakeCause::None);
+        while v > -1.0 {
+            t += 0.01;
+            v -= 0.01;
+            let mut i = at_accel(t, 0.0, v, -1.0, -3000.0);
+            i.fault = true;
+            out = b.step(&i);
+        }
+        assert_eq!(out.1, BrakeCause::RollBack);
+        // The same without a fault: a braking demand, no stop.
+        let mut b = brake();
+        for k in 1..100 {
+            let t = k as f64 * 0.01;
+            assert_eq!(b.step(&at_accel(t, 0.0, -t, -1.0, -3000.0)).0, 0.0);
+        }
     }
 }

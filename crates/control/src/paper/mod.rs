@@ -492,6 +492,7 @@ impl PaperController {
             accel_m_s2: self.accel.rate() * rw,
             demand_nm,
             safe_stop: matches!(self.phase, Phase::FaultTorqueOff | Phase::FaultNeutral),
+            fault: fault.is_some(),
         }
     }
 
