@@ -355,7 +355,12 @@ impl Controller for AutoShift {
         };
         let clamped =
             self.kind == ShiftKind::None && self.neutral.is_none() && self.paper.clamped();
-        let mut i = self.paper.brake_inputs(m, d.drive_torque_nm, clamped);
+        // (The interrupted shift's motor turns free toward the new gear: the motor alone is
+        // governed then, by the interrupted shift's own governor.)
+        let guarded = self.kind != ShiftKind::Interrupted && self.neutral.is_none();
+        let mut i = self
+            .paper
+            .brake_inputs(m, d.drive_torque_nm, clamped, guarded);
         i.safe_stop |= self.neutral.is_some();
         i.fault |= self.neutral.is_some();
         let (brake_nm, cause) = self.brake.step(&i);

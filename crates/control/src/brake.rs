@@ -12,7 +12,10 @@
 //!   [`GOVERNOR_BAND`] of the speed limit and brakes with all the motor has at the limit.
 //!   Beyond three quarters of that band the brake is asked for, linearly from 0 at
 //!   `w_max (1 - band/4)` to its capacity at `w_max (1 - band/8)`, on the governed speed
-//!   predicted one brake lag ahead, `w + theta_b dw/dt` (the lead damps the loop). Below
+//!   predicted one brake lag ahead, `w + theta_b dw/dt` (the lead damps the loop; it is bounded
+//!   by half the band). The governed speed is the larger of the motor's reading and the speed
+//!   the output implies through the gear that carries, or takes, the drive, as for the motor's
+//!   governor: a motor turning free (its clutches open) does not hide a machine running away. Below
 //!   `w_max (1 - band/4)` the motor alone governs, so a run the motor can hold never brakes.
 //! * **Roll-back stop.** A machine that rolls back under a forward demand faster than
 //!   [`ROLL_BACK_STOP_M_S`] and still gains speed backward is losing against the grade: the
@@ -20,7 +23,9 @@
 //!   the torque off). The brake is applied fully; once the machine stands it is held for
 //!   [`HOLD_S`], then released over [`RELEASE_S`] in case the drive can hold it after all
 //!   (the roll-back was a transient). If it rolls back again under the same demand, the brake
-//!   holds it until the demand is no longer forward: the driver's call. A machine moving
+//!   holds it for [`LATCH_HOLD_S`] before it tries again, or until the demand is no longer
+//!   forward (the driver's call). Whenever the drive moves the held machine forward against the
+//!   brake ([`DRIVING_M_S`]), the brake is let go at once. A machine moving
 //!   backward while the demand slows it down (a change of direction) is not rolling away and
 //!   is left alone. A negative demand is a braking demand, not a direction of travel (the
 //!   machine drives forward; reverse travel is not modelled), so it never starts a stop, but
@@ -51,6 +56,15 @@ pub const HOLD_S: f64 = 1.0;
 /// feed-forward, or its inertia (`eta J_m R²`, more than the vehicle's own in gear 1) pushes
 /// against the brake through the drive.
 pub const STOP_RAMP_S: f64 = 1.0;
+/// After a second roll-back under the same demand, how long the machine is held before the
+/// brake is tried off again \[s\].
+pub const LATCH_HOLD_S: f64 = 5.0;
+/// Speed in the demand's direction at which a held machine counts as driven by its drive
+/// against the brake \[m/s\]: the drive holds the grade, and the brake is let go.
+pub const DRIVING_M_S: f64 = 0.05;
+/// The governor's lead on the predicted speed is bounded by half its band: a lock-up that
+/// drags the motor up, or a long brake lag, would otherwise brake far below the limit.
+pub const GOVERNOR_LEAD_BAND_FRACTION: f64 = 0.5;
 /// Release ramp of the brake \[s\].
 pub const RELEASE_S: f64 = 1.0;
 
@@ -183,8 +197,10 @@ impl ServiceBrake {
             return 0.0;
         }
         let rate = self.gov_rate.update(i.t_s, w);
-        let predicted = w + self.theta_b_s * rate;
         let band = GOVERNOR_BAND * self.speed_max_rad_s;
+        let bound = GOVERNOR_LEAD_BAND_FRACTION * band;
+        let lead = (self.theta_b_s * rate).clamp(-bound, bound);
+        let predicted = w + if lead.is_finite() { lead } else { 0.0 };
         let w0 = self.speed_max_rad_s - 0.25 * band;
         let w1 = self.speed_max_rad_s - 0.125 * band;
         self.max_nm * ((predicted - w0) / (w1 - w0)).clamp(0.0, 1.0)
@@ -246,7 +262,13 @@ impl ServiceBrake {
                         Hold::Stopping { dir, since: t }
                     };
                 }
-                Hold::Stopping { dir: d, .. } | Hold::Latched { dir: d, .. } if dir != d => {
+                Hold::Stopping { dir: d, .. }
+                | Hold::Held { dir: d, .. }
+                | Hold::Latched { dir: d, .. }
+                    if dir != d || (v.is_finite() && d * v > DRIVING_M_S) =>
+                {
+                    // The demand has left that direction, or the drive moves the machine its
+                    // way against the brake: it can hold the machine after all.
                     return self.let_go(t, d);
                 }
                 Hold::Stopping { dir: d, since } => {
@@ -257,7 +279,7 @@ impl ServiceBrake {
                     return self.max_nm * ((t - since) / STOP_RAMP_S).min(1.0);
                 }
                 Hold::Held { dir: d, since } => {
-                    if dir != d || t - since >= HOLD_S {
+                    if t - since >= HOLD_S {
                         return self.let_go(t, d);
                     }
                     return self.max_nm;
@@ -275,7 +297,11 @@ impl ServiceBrake {
                     }
                     return self.max_nm * (1.0 - x);
                 }
-                Hold::Latched { since, .. } => {
+                Hold::Latched { dir: d, since } => {
+                    if t - since >= LATCH_HOLD_S {
+                        // Tried off again, after a longer hold: the drive may have come back.
+                        return self.let_go(t, d);
+                    }
                     return self.max_nm * ((t - since) / STOP_RAMP_S).min(1.0);
                 }
             }
@@ -529,7 +555,7 @@ mod tests {
     }
 
     #[test]
-    fn a_second_roll_back_under_the_same_demand_is_held_until_the_demand_changes() {
+    fn a_second_roll_back_is_held_longer_and_let_go_when_the_demand_drops_or_the_drive_wins() {
         let mut b = brake();
         let roll = |b: &mut ServiceBrake, t0: f64| {
             let mut t = t0;
@@ -550,18 +576,39 @@ mod tests {
             b.step(&at(t2, 0.0, 0.0, 5000.0));
         }
         let t = roll(&mut b, t2);
-        // Held, however long, while the demand stays forward (once the ramp is through)...
-        let t = t + STOP_RAMP_S;
-        for k in 1..500 {
-            assert_eq!(
-                b.step(&at(t + k as f64 * 0.01, 0.0, 0.0, 5000.0)).0,
-                20_000.0
-            );
+        // Held for LATCH_HOLD_S while the demand stays forward (once the ramp is through)...
+        let t0 = t;
+        let mut tk = t + STOP_RAMP_S + 0.05;
+        while tk < t0 + LATCH_HOLD_S - 0.05 {
+            assert_eq!(b.step(&at(tk, 0.0, 0.0, 5000.0)).0, 20_000.0, "{tk}");
+            tk += 0.01;
         }
-        // ...and let go once it drops to zero.
-        let t = t + 5.0;
-        b.step(&at(t, 0.0, 0.0, 0.0));
-        assert_eq!(b.step(&at(t + RELEASE_S + 0.01, 0.0, 0.0, 0.0)).0, 0.0);
+        // ...then tried off again.
+        let t = t0 + LATCH_HOLD_S + 0.01;
+        b.step(&at(t, 0.0, 0.0, 5000.0));
+        assert_eq!(b.step(&at(t + RELEASE_S + 0.01, 0.0, 0.0, 5000.0)).0, 0.0);
+
+        let latched = |b: &mut ServiceBrake| {
+            let t = roll(b, 0.0);
+            let mut t2 = t;
+            while t2 < t + 0.1 + HOLD_S + RELEASE_S + 0.1 {
+                t2 += 0.01;
+                b.step(&at(t2, 0.0, 0.0, 5000.0));
+            }
+            let t = roll(b, t2) + 2.0;
+            assert_eq!(b.step(&at(t, 0.0, 0.0, 5000.0)).0, 20_000.0);
+            t
+        };
+        // A latched hold lets go at once when the demand drops to zero...
+        let mut b = brake();
+        let t = latched(&mut b);
+        b.step(&at(t + 0.01, 0.0, 0.0, 0.0));
+        assert_eq!(b.step(&at(t + RELEASE_S + 0.02, 0.0, 0.0, 0.0)).0, 0.0);
+        // ...or when the drive moves the machine forward against it.
+        let mut b = brake();
+        let t = latched(&mut b);
+        b.step(&at(t + 0.01, 0.0, 2.0 * DRIVING_M_S, 5000.0));
+        assert_eq!(b.step(&at(t + RELEASE_S + 0.02, 0.0, 0.1, 5000.0)).0, 0.0);
     }
 
     #[test]

@@ -313,7 +313,12 @@ impl Metrics {
         let lead = 2.0
             * self.theta_m_s
             * (r * row.vehicle_accel_m_s2 * row.vehicle_speed_m_s.signum()).max(0.0);
-        if row.reason == Reason::MotorSpeedGoverned.name() || w + lead >= braking_from {
+        // The service brake's governor stage is the governor too (it brakes the wheels where the
+        // motor's braking is not enough), and so is any brake the controller asks for near the
+        // limit.
+        let governed = row.reason == Reason::MotorSpeedGoverned.name()
+            || row.reason == Reason::BrakeSpeedGovernor.name();
+        if governed || w + lead >= braking_from {
             self.last_governed_t_s = row.t_s;
         }
         // Where the wheels change direction the road's rolling resistance (Coulomb friction)

@@ -414,7 +414,7 @@ impl PaperController {
         mut tel: Telemetry,
     ) -> (Command, Telemetry) {
         let brake_nm = if self.brake_own {
-            let i = self.brake_inputs(m, d_nm, self.clamped());
+            let i = self.brake_inputs(m, d_nm, self.clamped(), true);
             let (b, cause) = self.brake.step(&i);
             self.brake_holding = self.brake.holding();
             self.brake_model.command(b);
@@ -459,9 +459,19 @@ impl PaperController {
         m: &Measurement,
         demand_nm: f64,
         clamped: bool,
+        guarded: bool,
     ) -> BrakeInputs {
         let fault = self.monitor.fault();
         let r = self.k.ratio[self.gear.index()];
+        // The gear whose speed the governor watches besides the motor's (the generator's
+        // guard): the one that carries the drive, after a handover the oncoming one; none in
+        // a controlled neutral, where the motor turns free for good.
+        let guard = match self.phase {
+            _ if !guarded => None,
+            Phase::FaultNeutral => None,
+            _ if self.after_handover() => Some(self.k.ratio[self.gear.other().index()]),
+            _ => Some(r),
+        };
         let motor_ok = m.omega_m_rad_s.is_finite() && fault != Some(Fault::MotorSensor);
         let output_ok = m.omega_v_rad_s.is_finite() && fault != Some(Fault::OutputSensor);
         // Speeds that disagree with the gear (a clutch that slips): the motor's reading is no
@@ -470,12 +480,13 @@ impl PaperController {
         let rw = self.k.wheel_radius_m;
         BrakeInputs {
             t_s: m.t_s,
-            omega_gov_rad_s: if motor_ok {
-                m.omega_m_rad_s
-            } else if output_ok {
-                r * m.omega_v_rad_s
-            } else {
-                f64::NAN
+            omega_gov_rad_s: match (motor_ok, output_ok, guard) {
+                (true, true, Some(g)) => {
+                    libm::fabs(m.omega_m_rad_s).max(g * libm::fabs(m.omega_v_rad_s))
+                }
+                (true, _, _) => m.omega_m_rad_s,
+                (false, true, _) => r * m.omega_v_rad_s,
+                (false, false, _) => f64::NAN,
             },
             speed_m_s: [
                 if output_ok {
