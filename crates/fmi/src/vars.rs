@@ -278,6 +278,15 @@ pub fn variables(variant: Variant) -> Vec<Var> {
             |r| f64::from(r.gear),
         )
     };
+    let brake_cmd = || {
+        output(
+            "brake_cmd_nm",
+            Type::Real,
+            "N.m",
+            "service brake command, a torque capacity at the wheels",
+            |r| r.brake_cmd_nm,
+        )
+    };
     match variant {
         Variant::ClosedLoop => {
             v.push(setting(
@@ -408,13 +417,7 @@ pub fn variables(variant: Variant) -> Vec<Var> {
                 |r| f64::from(u8::from(r.locked[1])),
             ));
             v.push(reason());
-            v.push(output(
-                "brake_cmd_nm",
-                Type::Real,
-                "N.m",
-                "service brake command, a torque capacity at the wheels",
-                |r| r.brake_cmd_nm,
-            ));
+            v.push(brake_cmd());
             v.push(output(
                 "brake_torque_nm",
                 Type::Real,
@@ -480,13 +483,7 @@ pub fn variables(variant: Variant) -> Vec<Var> {
             v.push(gear());
             v.push(phase());
             v.push(reason());
-            v.push(output(
-                "brake_cmd_nm",
-                Type::Real,
-                "N.m",
-                "service brake command, a torque capacity at the wheels",
-                |r| r.brake_cmd_nm,
-            ));
+            v.push(brake_cmd());
         }
     }
     v

@@ -152,10 +152,7 @@ fn limp(
         };
     }
     // With the brake's feed-forward ([`crate::brake::BrakeModel`]), as in drive.
-    let a_v = super::with_correction(
-        ctl.accel.update(sub.t_s, sub.omega_v_rad_s),
-        ctl.brake_correction(),
-    );
+    let a_v = super::with_correction(ctl.accel.update(sub.t_s, sub.omega_v_rad_s), ctl.brake_corr);
     let other = ctl.gear.other().index();
     // Engaging until the other clutch has let go and the motor has reached the limp gear's
     // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch

@@ -587,10 +587,3 @@ pub(crate) fn brake_reason(tel: &mut Telemetry, cause: BrakeCause) {
 pub(crate) fn with_correction(a_v: f64, corr: f64) -> f64 {
     if corr != 0.0 { a_v + corr } else { a_v }
 }
-
-impl PaperController {
-    /// This sample's brake correction to the acceleration estimate ([`BrakeModel`]).
-    pub(crate) fn brake_correction(&self) -> f64 {
-        self.brake_corr
-    }
-}
