@@ -22,7 +22,7 @@ use crate::{
     Command, ConfigError, Controller, Decision, Demand, Gear, KindReason, Measurement, Phase,
     Reason, ShiftInfo, ShiftKind, Telemetry,
 };
-use powershift_plant::Range;
+use powershift_plant::{Range, RangeError};
 
 /// Allowed torque ramp time of the interrupted shift \[s\].
 pub const RAMP_RANGE: Range = Range::closed(0.01, 5.0);
@@ -50,20 +50,22 @@ impl AutoConfig {
         }
     }
 
+    /// Checks the power-shift controller's settings, the manager's and the ramp time.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.paper.validate()?;
+        self.manager.validate()?;
+        RangeError::check("ramp_s", self.ramp_s, RAMP_RANGE)?;
+        Ok(())
+    }
+
     /// Validates the settings into a runnable controller.
     pub fn build(&self) -> Result<AutoShift, ConfigError> {
+        self.validate()?;
         let mut paper = self.paper.build()?;
         // The brake is this controller's: it sees the interrupted shift and the neutral too.
         paper.brake_own = false;
         let mut manager = self.manager.build(self.paper.gear)?;
         manager.set_ramp_s(self.ramp_s);
-        if !RAMP_RANGE.contains(self.ramp_s) {
-            return Err(ConfigError::OutOfRange {
-                field: "ramp_s",
-                value: self.ramp_s,
-                range: RAMP_RANGE,
-            });
-        }
         let p = &self.paper.model;
         Ok(AutoShift {
             paper,

@@ -52,8 +52,8 @@ impl DriverConfig {
         }
     }
 
-    /// Validates the settings.
-    pub fn build(&self) -> Result<SpeedDriver, ConfigError> {
+    /// Checks every setting against its range, and the model.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         crate::check_config(
             &self.model,
             &[
@@ -65,7 +65,12 @@ impl DriverConfig {
                     Range::open_closed(-1e7, 0.0),
                 ),
             ],
-        )?;
+        )
+    }
+
+    /// Validates the settings.
+    pub fn build(&self) -> Result<SpeedDriver, ConfigError> {
+        self.validate()?;
         let j_over_r = self.model.j_v_kg_m2() / self.model.wheel_radius_m;
         let w = self.bandwidth_rad_s;
         Ok(SpeedDriver {

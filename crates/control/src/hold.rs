@@ -15,8 +15,10 @@
 //! ignores shift requests and says so in its telemetry.
 
 use crate::estimate::RateEstimator;
-use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
-use powershift_plant::{MachineParams, ParamError};
+use crate::{
+    Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
+};
+use powershift_plant::MachineParams;
 
 /// Time constant of the acceleration estimate's low-pass filter \[s\].
 pub const ACCEL_FILTER_TAU_S: f64 = 0.02;
@@ -33,9 +35,14 @@ pub struct HoldConfig {
 }
 
 impl HoldConfig {
+    /// Checks the model (the hold controller has no setting with a range).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        crate::check_config(&self.model, &[])
+    }
+
     /// Validates the settings into a runnable controller.
-    pub fn build(&self) -> Result<HoldGear, ParamError> {
-        self.model.validate()?;
+    pub fn build(&self) -> Result<HoldGear, ConfigError> {
+        self.validate()?;
         let r = self.model.total_ratio(self.gear);
         Ok(HoldGear {
             gear: self.gear,

@@ -37,37 +37,45 @@ pub mod openloop;
 pub mod paper;
 
 pub use powershift_plant::{ActuatorCommand as Command, Gear};
-use powershift_plant::{ParamError, Range};
+use powershift_plant::{ParamError, Range, RangeError};
 
 /// A controller setting outside its range.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// A machine parameter of the controller's model.
     Model(ParamError),
-    /// A setting of the controller.
-    OutOfRange {
-        /// The setting's name.
-        field: &'static str,
-        /// The value.
-        value: f64,
-        /// The allowed range.
-        range: Range,
-    },
+    /// A setting of the controller (its field named as in the config struct).
+    OutOfRange(RangeError),
 }
 
 impl core::fmt::Display for ConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             ConfigError::Model(e) => write!(f, "model: {e}"),
-            ConfigError::OutOfRange {
-                field,
-                value,
-                range,
-            } => {
-                let value = powershift_plant::ShownValue(*value);
-                write!(f, "{field} = {value} is outside the allowed range {range}")
-            }
+            ConfigError::OutOfRange(e) => e.fmt(f),
         }
+    }
+}
+
+impl core::error::Error for ConfigError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ConfigError::Model(e) => Some(e),
+            ConfigError::OutOfRange(e) => Some(e),
+        }
+    }
+}
+
+impl From<RangeError> for ConfigError {
+    fn from(e: RangeError) -> Self {
+        ConfigError::OutOfRange(e)
+    }
+}
+
+impl From<ParamError> for ConfigError {
+    fn from(e: ParamError) -> Self {
+        ConfigError::Model(e)
     }
 }
 
@@ -76,15 +84,9 @@ pub fn check_config(
     model: &powershift_plant::MachineParams,
     settings: &[(&'static str, f64, Range)],
 ) -> Result<(), ConfigError> {
-    model.validate().map_err(ConfigError::Model)?;
+    model.validate()?;
     for &(field, value, range) in settings {
-        if !range.contains(value) {
-            return Err(ConfigError::OutOfRange {
-                field,
-                value,
-                range,
-            });
-        }
+        RangeError::check(field, value, range)?;
     }
     Ok(())
 }

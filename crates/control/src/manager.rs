@@ -50,7 +50,7 @@
 //! [`KindRule`] can fix the kind instead.
 
 use crate::{ConfigError, Decision, Gear, KindReason, ShiftKind};
-use powershift_plant::{MachineParams, Range};
+use powershift_plant::{MachineParams, Range, RangeError};
 
 /// Time constant of the resistance estimate's low-pass filter \[s\].
 pub const RESISTANCE_FILTER_S: f64 = 0.5;
@@ -136,8 +136,8 @@ impl ManagerConfig {
         }
     }
 
-    /// Validates the settings into a runnable manager starting in `gear`.
-    pub fn build(&self, gear: Gear) -> Result<ShiftManager, ConfigError> {
+    /// Checks every setting against its range, the hysteresis of the thresholds, and the model.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         crate::check_config(
             &self.model,
             &[
@@ -168,23 +168,25 @@ impl ManagerConfig {
             ],
         )?;
         // The hysteresis: the thresholds may not cross, or a speed between them would hunt.
-        if self.downshift_speed_m_s >= self.upshift_speed_m_s {
-            return Err(ConfigError::OutOfRange {
-                field: "downshift_speed_m_s",
-                value: self.downshift_speed_m_s,
-                range: Range {
-                    hi_closed: false,
-                    ..Range::closed(0.0, self.upshift_speed_m_s)
-                },
-            });
-        }
-        if self.kickdown_torque_fraction < self.upshift_torque_fraction {
-            return Err(ConfigError::OutOfRange {
-                field: "kickdown_torque_fraction",
-                value: self.kickdown_torque_fraction,
-                range: Range::closed(self.upshift_torque_fraction, 2.0),
-            });
-        }
+        RangeError::check(
+            "downshift_speed_m_s",
+            self.downshift_speed_m_s,
+            Range {
+                hi_closed: false,
+                ..Range::closed(0.0, self.upshift_speed_m_s)
+            },
+        )?;
+        RangeError::check(
+            "kickdown_torque_fraction",
+            self.kickdown_torque_fraction,
+            Range::closed(self.upshift_torque_fraction, 2.0),
+        )?;
+        Ok(())
+    }
+
+    /// Validates the settings into a runnable manager starting in `gear`.
+    pub fn build(&self, gear: Gear) -> Result<ShiftManager, ConfigError> {
+        self.validate()?;
         let p = &self.model;
         Ok(ShiftManager {
             cfg: *self,

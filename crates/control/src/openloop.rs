@@ -17,7 +17,9 @@
 use crate::detect::lock_seen;
 use crate::estimate::RateEstimator;
 use crate::limits::MotorLimits;
-use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
+use crate::{
+    Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
+};
 use powershift_plant::{MachineParams, Range};
 
 /// Default overlap time \[s\] (tuned).
@@ -46,9 +48,6 @@ pub struct OpenLoopConfig {
     pub overpressure: f64,
 }
 
-/// A setting of [`OpenLoopConfig`] outside its range.
-pub type OpenLoopError = crate::ConfigError;
-
 impl OpenLoopConfig {
     /// Default settings for `model` starting in `gear`.
     pub fn new(model: MachineParams, gear: Gear, period_s: f64) -> Self {
@@ -61,15 +60,21 @@ impl OpenLoopConfig {
         }
     }
 
-    /// Validates the settings into a runnable controller.
-    pub fn build(&self) -> Result<OpenLoop, OpenLoopError> {
+    /// Checks every setting against its range, and the model.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         crate::check_config(
             &self.model,
             &[
                 ("overlap_s", self.overlap_s, OVERLAP_RANGE),
                 ("overpressure", self.overpressure, OVERPRESSURE_RANGE),
+                ("period_s", self.period_s, crate::paper::PERIOD_RANGE),
             ],
-        )?;
+        )
+    }
+
+    /// Validates the settings into a runnable controller.
+    pub fn build(&self) -> Result<OpenLoop, ConfigError> {
+        self.validate()?;
         let p = &self.model;
         Ok(OpenLoop {
             ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],

@@ -40,11 +40,13 @@ pub mod dynamics;
 pub mod model;
 pub mod modes;
 pub mod params;
+pub mod range;
 pub mod road;
 mod select;
 
 pub use dynamics::{Driveline, Inputs, Solution};
 pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};
 pub use modes::{ClutchMode, Dir, Modes, VehicleMode};
-pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, Range, ShownValue, preset};
+pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, preset};
+pub use range::{Range, RangeError, ShownValue};
 pub use road::{Resistance, Road};

@@ -102,6 +102,15 @@ impl core::fmt::Display for PlantError {
     }
 }
 
+impl core::error::Error for PlantError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            PlantError::Param(e) => Some(e),
+            PlantError::NonFiniteCommand { .. } => None,
+        }
+    }
+}
+
 /// The drivetrain: parameters, actuators and discrete mode.
 #[derive(Debug, Clone)]
 pub struct Plant {

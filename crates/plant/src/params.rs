@@ -10,6 +10,8 @@
 
 use core::fmt;
 
+pub use crate::range::{Range, RangeError, ShownValue};
+
 /// Parameters of one machine: motor, clutches, gears, final drive, vehicle.
 ///
 /// Defaults are those of [`MachineParams::wheel_loader_10t`].
@@ -184,11 +186,11 @@ impl MachineParams {
         for f in FIELDS {
             let v = (f.get)(self);
             if !f.range.contains(v) {
-                return Err(ParamError::OutOfRange {
+                return Err(ParamError::OutOfRange(RangeError {
                     field: f.name,
                     value: v,
                     range: f.range,
-                });
+                }));
             }
         }
         if self.i_1 <= self.i_2 {
@@ -254,83 +256,11 @@ impl Gear {
     }
 }
 
-/// An allowed interval of a parameter, with open or closed ends.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Range {
-    /// Lower bound.
-    pub lo: f64,
-    /// Upper bound.
-    pub hi: f64,
-    /// Whether `lo` itself is allowed.
-    pub lo_closed: bool,
-    /// Whether `hi` itself is allowed.
-    pub hi_closed: bool,
-}
-
-impl Range {
-    /// `(lo, hi]`.
-    pub const fn open_closed(lo: f64, hi: f64) -> Self {
-        Self {
-            lo,
-            hi,
-            lo_closed: false,
-            hi_closed: true,
-        }
-    }
-    /// `[lo, hi]`.
-    pub const fn closed(lo: f64, hi: f64) -> Self {
-        Self {
-            lo,
-            hi,
-            lo_closed: true,
-            hi_closed: true,
-        }
-    }
-    /// `(lo, hi)`.
-    pub const fn open(lo: f64, hi: f64) -> Self {
-        Self {
-            lo,
-            hi,
-            lo_closed: false,
-            hi_closed: false,
-        }
-    }
-    /// Whether `v` is finite and inside the range.
-    pub fn contains(&self, v: f64) -> bool {
-        v.is_finite()
-            && (if self.lo_closed {
-                v >= self.lo
-            } else {
-                v > self.lo
-            })
-            && (if self.hi_closed {
-                v <= self.hi
-            } else {
-                v < self.hi
-            })
-    }
-}
-
-impl fmt::Display for Range {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let l = if self.lo_closed { '[' } else { '(' };
-        let r = if self.hi_closed { ']' } else { ')' };
-        write!(f, "{l}{}, {}{r}", self.lo, self.hi)
-    }
-}
-
 /// A parameter that failed validation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ParamError {
-    /// A value outside its allowed range, or not finite.
-    OutOfRange {
-        /// Field name as in [`FIELDS`].
-        field: &'static str,
-        /// The rejected value.
-        value: f64,
-        /// The allowed range.
-        range: Range,
-    },
+    /// A value outside its allowed range, or not finite (the field named as in [`FIELDS`]).
+    OutOfRange(RangeError),
     /// A value that breaks a rule relating two fields.
     Relation {
         /// Field name as in [`FIELDS`].
@@ -342,18 +272,11 @@ pub enum ParamError {
     },
 }
 
-/// A number as an error message shows it: plainly in the usual range, in scientific notation
-/// beyond it (`1e300`, not its 301 digits; `1e-9`, not `0.000000001`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShownValue(pub f64);
-
-impl fmt::Display for ShownValue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let a = libm::fabs(self.0);
-        if self.0 == 0.0 || !self.0.is_finite() || (1e-4..1e15).contains(&a) {
-            write!(f, "{}", self.0)
-        } else {
-            write!(f, "{:e}", self.0)
+impl core::error::Error for ParamError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ParamError::OutOfRange(e) => Some(e),
+            ParamError::Relation { .. } => None,
         }
     }
 }
@@ -361,14 +284,7 @@ impl fmt::Display for ShownValue {
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParamError::OutOfRange {
-                field,
-                value,
-                range,
-            } => {
-                let value = ShownValue(*value);
-                write!(f, "{field} = {value} is outside the allowed range {range}")
-            }
+            ParamError::OutOfRange(e) => e.fmt(f),
             ParamError::Relation { field, value, rule } => {
                 let value = ShownValue(*value);
                 write!(f, "{field} = {value} breaks the rule: {rule}")

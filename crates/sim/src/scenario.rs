@@ -610,14 +610,10 @@ fn resolve_machine(t: &toml::Table) -> Result<(String, MachineParams)> {
         (field.set)(&mut p, v);
     }
     p.validate().map_err(|e| match e {
-        powershift_plant::ParamError::OutOfRange {
-            field,
-            value,
-            range,
-        } => ScenarioError::OutOfRange {
-            field: format!("machine.{field}"),
-            value,
-            allowed: range.to_string(),
+        powershift_plant::ParamError::OutOfRange(e) => ScenarioError::OutOfRange {
+            field: format!("machine.{}", e.field),
+            value: e.value,
+            allowed: e.range.to_string(),
         },
         powershift_plant::ParamError::Relation { field, value, rule } => ScenarioError::Rule {
             field: format!("machine.{field}"),

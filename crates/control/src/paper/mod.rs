@@ -119,8 +119,8 @@ impl PaperConfig {
         }
     }
 
-    /// Validates the settings into a runnable controller.
-    pub fn build(&self) -> Result<PaperController, ConfigError> {
+    /// Checks every setting against its range, and the model.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         crate::check_config(
             &self.model,
             &[
@@ -128,7 +128,12 @@ impl PaperConfig {
                 ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
                 ("period_s", self.period_s, PERIOD_RANGE),
             ],
-        )?;
+        )
+    }
+
+    /// Validates the settings into a runnable controller.
+    pub fn build(&self) -> Result<PaperController, ConfigError> {
+        self.validate()?;
         let p = &self.model;
         let theta_m = p.theta_m_s;
         Ok(PaperController {

@@ -112,16 +112,12 @@ pub(super) struct DriverSection {
 
 fn config_error(section: &str, e: ConfigError) -> ScenarioError {
     match e {
-        ConfigError::OutOfRange {
-            field,
-            value,
-            range,
-        } => ScenarioError::OutOfRange {
-            field: format!("{section}.{field}"),
-            value,
-            allowed: range.to_string(),
+        ConfigError::OutOfRange(e) => ScenarioError::OutOfRange {
+            field: format!("{section}.{}", e.field),
+            value: e.value,
+            allowed: e.range.to_string(),
         },
-        ConfigError::Model(e) => ScenarioError::Form {
+        e => ScenarioError::Form {
             path: "machine".into(),
             message: e.to_string(),
         },
