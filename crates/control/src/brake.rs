@@ -40,7 +40,7 @@
 //! the demand does not want (roll-back) or one the speed limit does not allow.
 
 use crate::estimate::RateEstimator;
-use crate::paper::constants::GOVERNOR_BAND;
+use crate::limits::GOVERNOR_BAND;
 
 /// Roll-back speed against the demand beyond which the roll-back stop may start \[m/s\]:
 /// well above any roll-back of a healthy machine (a hill start's, a shift's).

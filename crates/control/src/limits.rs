@@ -7,6 +7,12 @@
 
 use powershift_plant::MachineParams;
 
+/// The speed governor's band, a fraction of the speed limit: over its first half the motor
+/// torque that would speed the motor up fades to zero, over its second half it turns into
+/// braking, the full torque limit at the speed limit itself (so that a downhill grade cannot
+/// push the motor past it).
+pub const GOVERNOR_BAND: f64 = 0.05;
+
 /// Motor limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotorLimits {
@@ -44,11 +50,11 @@ impl MotorLimits {
 /// speed `omega_gov_rad_s` (the larger of the measured motor speed and the one the output
 /// implies through the coupled gear): 1 below `w_max - band`, 0 at `w_max - band/2`, -1 (full
 /// braking) at `w_max` and above, linear between; `band` is
-/// [`crate::paper::constants::GOVERNOR_BAND`] of `w_max`. A governor that only cut the driving
+/// [`GOVERNOR_BAND`] of `w_max`. A governor that only cut the driving
 /// torque would let a downhill grade push the motor past its limit.
 #[inline]
 pub fn governor_fade(speed_max_rad_s: f64, omega_gov_rad_s: f64) -> f64 {
-    let band = crate::paper::constants::GOVERNOR_BAND * speed_max_rad_s;
+    let band = GOVERNOR_BAND * speed_max_rad_s;
     ((speed_max_rad_s - 0.5 * band - omega_gov_rad_s) / (0.5 * band)).clamp(-1.0, 1.0)
 }
 
@@ -92,7 +98,7 @@ mod tests {
     #[test]
     fn the_governor_fades_the_torque_over_its_band_and_brakes_at_the_limit() {
         let w = 400.0;
-        let band = crate::paper::constants::GOVERNOR_BAND * w;
+        let band = GOVERNOR_BAND * w;
         assert_eq!(governor_fade(w, w - band - 1.0), 1.0);
         assert!((governor_fade(w, w - 0.75 * band) - 0.5).abs() < 1e-12);
         assert!(governor_fade(w, w - 0.5 * band).abs() < 1e-12);

@@ -13,7 +13,7 @@ use crate::events::ModeEvent;
 use crate::integrator::Stats;
 use crate::recorder::TraceRow;
 use powershift_control::Reason;
-use powershift_control::paper::constants::GOVERNOR_BAND;
+use powershift_control::limits::GOVERNOR_BAND;
 use powershift_plant::model::{
     IDX_E_BRAKE, IDX_E_FINAL_DRIVE, IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_E_MOTOR,
     IDX_E_RESISTANCE, IDX_E_THROUGHPUT,

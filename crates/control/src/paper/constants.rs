@@ -67,12 +67,6 @@ pub const HANDOVER_GUARD_FRACTION: f64 = 0.1;
 /// motor's settling from `theta_m` to `theta_m / (1 + G)`.
 pub const DRIVE_LEAD_GAIN: f64 = 3.0;
 
-/// The speed governor's band, a fraction of the speed limit: over its first half the motor
-/// torque that would speed the motor up fades to zero, over its second half it turns into
-/// braking, the full torque limit at the speed limit itself (so that a downhill grade cannot
-/// push the motor past it).
-pub const GOVERNOR_BAND: f64 = 0.05;
-
 /// Time constant of the measured slip-rate estimate \[s\] (the measured slips differentiated
 /// and low-passed).
 pub const SLIP_RATE_FILTER_TAU_S: f64 = 0.01;

@@ -136,7 +136,9 @@ fn limp(
     let w_v = sub.omega_v_rad_s;
     let jump = ctl.limp_last.is_some_and(|(t0, w0)| {
         let dt = sub.t_s - t0;
-        dt > 0.0 && libm::fabs(w_v - w0) > ctl.monitor.output_rate_max() * dt + 0.05 / r
+        dt > 0.0
+            && libm::fabs(w_v - w0)
+                > ctl.monitor.output_rate_max() * dt + crate::monitor::RATE_FLOOR_RAD_S / r
     });
     if !sub.is_finite() || jump {
         return torque_off_from_now(ctl, m.t_s);
