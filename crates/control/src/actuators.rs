@@ -19,6 +19,8 @@ pub struct ActuatorModel {
     motor: FirstOrderLag,
     clutch: [FirstOrderLag; 2],
     decay: [f64; 3],
+    /// A first command has been recorded ([`Self::record`]).
+    primed: bool,
 }
 
 impl ActuatorModel {
@@ -32,6 +34,7 @@ impl ActuatorModel {
                 FirstOrderLag::at_rest(p.theta_c2_s, 0.0, 0.0),
             ],
             decay: [d(p.theta_m_s), d(p.theta_c1_s), d(p.theta_c2_s)],
+            primed: false,
         }
     }
 
@@ -112,6 +115,19 @@ impl ActuatorModel {
         crate::monitor::ResponseModel {
             motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m),
             open,
+        }
+    }
+
+    /// Records the command sent at `t_s`, the bookkeeping every controller does after its
+    /// step: the first one starts every actuator at rest at it (the machine is taken to start
+    /// in equilibrium with the controller's first command), later ones start the lags toward
+    /// it.
+    pub fn record(&mut self, t_s: f64, cmd: &crate::Command) {
+        if self.primed {
+            self.command(t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+        } else {
+            self.reset(t_s, cmd.motor_torque_nm, cmd.capacity_nm);
+            self.primed = true;
         }
     }
 

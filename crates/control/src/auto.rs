@@ -63,7 +63,7 @@ impl AutoConfig {
         self.validate()?;
         let mut paper = self.paper.build()?;
         // The brake is this controller's: it sees the interrupted shift and the neutral too.
-        paper.brake_own = false;
+        paper.brake.own = false;
         let mut manager = self.manager.build(self.paper.gear)?;
         manager.set_ramp_s(self.ramp_s);
         let p = &self.paper.model;
@@ -78,7 +78,6 @@ impl AutoConfig {
             kind_reason: KindReason::None,
             to: self.paper.gear,
             last: Command::default(),
-            started: false,
             t_first_s: None,
             t_end_s: f64::NEG_INFINITY,
             neutral: None,
@@ -106,7 +105,6 @@ pub struct AutoShift {
     /// Target of the present power shift.
     to: Gear,
     last: Command,
-    started: bool,
     t_first_s: Option<f64>,
     /// End of the last shift \[s\].
     t_end_s: f64,
@@ -366,17 +364,11 @@ impl Controller for AutoShift {
         i.safe_stop |= self.neutral.is_some();
         i.fault |= self.neutral.is_some();
         let (brake_nm, cause) = self.brake.step(&i);
-        self.paper.brake_holding = self.brake.holding();
-        self.paper.brake_model.command(brake_nm);
+        self.paper.brake.holding = self.brake.holding();
+        self.paper.brake.model.command(brake_nm);
         crate::paper::brake_reason(&mut tel, cause);
         let cmd = Command { brake_nm, ..cmd };
-        if self.started {
-            self.act
-                .command(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
-        } else {
-            self.act.reset(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
-            self.started = true;
-        }
+        self.act.record(m.t_s, &cmd);
         self.last = cmd;
         tel.shift = ShiftInfo {
             kind: self.kind,

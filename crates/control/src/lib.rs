@@ -30,6 +30,7 @@ pub mod driver;
 pub mod estimate;
 pub mod hold;
 pub mod interrupted;
+pub mod laws;
 pub mod limits;
 pub mod manager;
 pub mod monitor;

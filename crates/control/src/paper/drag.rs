@@ -13,8 +13,9 @@
 //! [`Fault::ClutchHolds`] for the other gear, whose clutch then carries the limp reaction.
 
 use super::PaperController;
+use super::state::Normal;
 use crate::monitor::Fault;
-use crate::{Gear, Measurement, Phase};
+use crate::{Gear, Measurement};
 
 /// The check starts this long after the lock-up, past its torque step \[s\].
 pub const DRAG_SETTLE_S: f64 = 0.1;
@@ -24,6 +25,37 @@ pub const DRAG_CHECK_S: f64 = 0.6;
 pub const DRAG_MARGIN_NM: f64 = 2000.0;
 /// How long the jump must last \[s\].
 pub const DRAG_SUSTAIN_S: f64 = 0.05;
+
+/// The drag check's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct DragCheck {
+    /// The resistance estimate and the demand at the present (or last) shift's request.
+    reference: Option<(f64, f64)>,
+    /// Lock-up of the last shift \[s\].
+    t_lockup_s: f64,
+    /// Since when the check has seen a jump.
+    since_s: Option<f64>,
+}
+
+impl DragCheck {
+    /// No shift yet.
+    pub const NEW: DragCheck = DragCheck {
+        reference: None,
+        t_lockup_s: f64::NEG_INFINITY,
+        since_s: None,
+    };
+
+    /// A shift is requested with the resistance estimate `load_nm` and the demand `demand_nm`.
+    pub fn shift_requested(&mut self, load_nm: f64, demand_nm: f64) {
+        self.reference = Some((load_nm, demand_nm));
+        self.t_lockup_s = f64::NEG_INFINITY;
+    }
+
+    /// The shift locked up at `t_s`.
+    pub fn locked_up(&mut self, t_s: f64) {
+        self.t_lockup_s = t_s;
+    }
+}
 
 /// The resistance estimate at the wheels in gear `g`, `T_L = K (T̂_m - J_m R_g a_v) - J_v a_v`
 /// \[N·m\].
@@ -47,25 +79,25 @@ pub(super) fn check(
     a_v: f64,
     drive_nm: f64,
 ) -> Option<Fault> {
-    let (load_ref, drive_ref) = ctl.drag_ref?;
-    if !matches!(ctl.phase, Phase::Drive | Phase::Clamp) || !m.is_finite() {
+    let (load_ref, drive_ref) = ctl.drag.reference?;
+    if !(ctl.state.is(Normal::Drive) || ctl.state.is(Normal::Clamp)) || !m.is_finite() {
         return None;
     }
-    let since = m.t_s - ctl.t_locked_s;
+    let since = m.t_s - ctl.drag.t_lockup_s;
     if since > DRAG_CHECK_S {
         // Past the window, or the shift ended without a lock-up (aborted).
-        ctl.drag_ref = None;
+        ctl.drag.reference = None;
         return None;
     }
     if since < DRAG_SETTLE_S {
-        ctl.drag_since_s = None;
+        ctl.drag.since_s = None;
         return None;
     }
     let jump = load_nm(ctl, m, ctl.gear, a_v, drive_nm) - load_ref;
     if jump <= libm::fabs(drive_ref) + DRAG_MARGIN_NM {
-        ctl.drag_since_s = None;
+        ctl.drag.since_s = None;
         return None;
     }
-    let t0 = *ctl.drag_since_s.get_or_insert(m.t_s);
+    let t0 = *ctl.drag.since_s.get_or_insert(m.t_s);
     (m.t_s - t0 >= DRAG_SUSTAIN_S).then_some(Fault::ClutchHolds(ctl.gear.other()))
 }

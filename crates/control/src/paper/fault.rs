@@ -9,23 +9,13 @@
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
 //! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up ([`super::drag`]) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
 //!
-//! While the limp reaction waits for the other clutch to let go, the motor carries what that
-//! clutch takes, so that the limp gear's clutch never brakes the wheels: with the limp gear
-//! `L` locked, `J_m w_m' = T_m - T_cL - T_co` and `T_d = eta (R_L T_cL + R_o T_co)` give the
-//! motor torque for the demand `T_d*`:
-//! `T_m = T_d*/(eta R_L) + J_m R_L a_v + T_co (1 - R_o/R_L)`, with `T_co` the other clutch's
-//! modelled capacity in the direction of its slip. While the motor is behind the limp gear's
-//! speed (the clutch would brake), that clutch is left open, the other keeps what it has if it
-//! drives the wheels, and the motor catches up with all it has; the motor torque never opposes
-//! the demand (the governor aside). If the motor cannot catch up and the other clutch drags it
-//! to its own gear's speed, the limp continues in that gear.
-//!
-//! None of them closes the second clutch, reverses the motor torque against the demand, or
-//! lifts the speed governor.
+//! The limp's law is in [`super::limp`]. None of the reactions closes the second clutch,
+//! reverses the motor torque against the demand, or lifts the speed governor.
 
-use super::PaperController;
+use super::state::{Limp, Normal, Reaction, State, Transition};
+use super::{PaperController, limp};
 use crate::monitor::Fault;
-use crate::{Command, Demand, Measurement, Phase, Reason, Telemetry};
+use crate::{Command, Demand, Measurement, Reason, Telemetry};
 
 /// Ramp time of the fault reactions that take the torque away \[s\].
 pub const FAULT_RAMP_S: f64 = 0.5;
@@ -41,32 +31,25 @@ pub fn reason(f: Fault) -> Reason {
     }
 }
 
-/// Chooses the reaction to `f`, newly latched at `t_s`.
+/// Chooses the reaction to `f`, newly latched at `t_s`, and starts it.
 pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
-    let phase = match f {
-        Fault::Mismatch => Phase::FaultTorqueOff,
+    let (to, gear) = match f {
+        Fault::Mismatch => (Reaction::TorqueOff { from: ctl.last }, ctl.gear),
         // The machine is in the gear whose clutch holds, whatever was commanded: drive in it
         // (before or after the handover alike); taking the torque away would leave that clutch
-        // braking the wheels.
-        Fault::ClutchHolds(g) => {
-            ctl.gear = g;
-            Phase::FaultLimp
+        // braking the wheels. That clutch is not commanded closed: if it is stuck, the command
+        // changes nothing; if it is not (a motor far slower than modelled looks the same at
+        // first), it must not grab while the motor still lags.
+        Fault::ClutchHolds(g) => (Reaction::Limp(Limp::start(true)), g),
+        _ if ctl.state.after_handover() || ctl.state.is(Normal::Clamp) => {
+            (Reaction::Neutral { from: ctl.last }, ctl.gear)
         }
-        _ if ctl.after_handover() || ctl.phase == Phase::Clamp => Phase::FaultNeutral,
-        _ => Phase::FaultLimp,
+        _ => (Reaction::Limp(Limp::start(false)), ctl.gear),
     };
-    ctl.phase = phase;
-    ctl.t_phase_s = t_s;
-    ctl.fault_from = ctl.last;
-    ctl.recovering = false;
-    ctl.limp_engaging = true;
-    // A clutch that holds is not commanded closed: if it is stuck, the command changes
-    // nothing; if it is not (a motor far slower than modelled looks the same at first), it
-    // must not grab while the motor still lags.
-    ctl.limp_hold_open = matches!(f, Fault::ClutchHolds(_));
+    ctl.apply(Transition::React { to, gear }, t_s);
 }
 
-/// One sample of the reaction in progress.
+/// One sample of the reaction in progress (entered by [`enter`] when the fault latched).
 pub(super) fn step(
     ctl: &mut PaperController,
     f: Fault,
@@ -75,10 +58,9 @@ pub(super) fn step(
     tel: &mut Telemetry,
 ) -> Command {
     tel.reason = reason(f);
-    let x = ((m.t_s - ctl.t_phase_s) / FAULT_RAMP_S).clamp(0.0, 1.0);
-    let from = ctl.fault_from;
-    match ctl.phase {
-        Phase::FaultNeutral => Command {
+    let x = ((m.t_s - ctl.times.phase_s) / FAULT_RAMP_S).clamp(0.0, 1.0);
+    match ctl.state {
+        State::Reaction(Reaction::Neutral { from }) => Command {
             motor_torque_nm: 0.0,
             capacity_nm: [
                 from.capacity_nm[0] * (1.0 - x),
@@ -86,7 +68,7 @@ pub(super) fn step(
             ],
             brake_nm: 0.0,
         },
-        Phase::FaultTorqueOff => {
+        State::Reaction(Reaction::TorqueOff { from }) => {
             let mut caps = [0.0; 2];
             caps[ctl.gear.index()] = ctl.k.clamp_nm;
             Command {
@@ -95,201 +77,12 @@ pub(super) fn step(
                 brake_nm: 0.0,
             }
         }
-        _ => limp(ctl, f, m, d, tel),
-    }
-}
-
-/// Drive in the engaged gear on one sensor: the other speed follows from the clamped gear.
-fn limp(
-    ctl: &mut PaperController,
-    f: Fault,
-    m: &Measurement,
-    d: &Demand,
-    tel: &mut Telemetry,
-) -> Command {
-    let r = ctl.k.ratio[ctl.gear.index()];
-    let sub = match f {
-        // The motor's reading is lost: it follows from the output through the clamped gear.
-        Fault::MotorSensor => Measurement {
-            omega_m_rad_s: r * m.omega_v_rad_s,
-            ..*m
+        _ => match limp::step(ctl, f, m, d, tel) {
+            limp::Outcome::Command(cmd) => cmd,
+            limp::Outcome::TorqueOff => torque_off_from_now(ctl, m.t_s),
         },
-        Fault::OutputSensor => Measurement {
-            omega_v_rad_s: m.omega_m_rad_s / r,
-            ..*m
-        },
-        // An actuator, or the motor's reading, does not respond as modelled: both readings are
-        // kept (the governor must see a motor that runs away), and the limp gear is watched.
-        _ => *m,
-    };
-    if f == Fault::Response && !ctl.limp_engaging {
-        // The limp gear's clutch must hold: if it slips beyond the cross-check's tolerance
-        // (its capacity is gone), drive torque in it is no longer possible: take it off.
-        let err = libm::fabs(m.omega_m_rad_s - r * m.omega_v_rad_s);
-        if err > 3.0 * crate::monitor::cross_tol(m.omega_m_rad_s) {
-            return torque_off_from_now(ctl, m.t_s);
-        }
-    }
-    // The reading the limp drives on must stay plausible too: a second sensor lost (not
-    // finite, or jumping faster than the wheels can) leaves nothing to drive on, so the torque
-    // goes off in gear.
-    let w_v = sub.omega_v_rad_s;
-    let jump = ctl.limp_last.is_some_and(|(t0, w0)| {
-        let dt = sub.t_s - t0;
-        dt > 0.0
-            && libm::fabs(w_v - w0)
-                > ctl.monitor.output_rate_max() * dt + crate::monitor::RATE_FLOOR_RAD_S / r
-    });
-    if !sub.is_finite() || jump {
-        return torque_off_from_now(ctl, m.t_s);
-    }
-    ctl.limp_last = Some((sub.t_s, w_v));
-    if !d.drive_torque_nm.is_finite() {
-        let mut caps = [0.0; 2];
-        caps[ctl.gear.index()] = ctl.k.clamp_nm;
-        return Command {
-            motor_torque_nm: 0.0,
-            capacity_nm: caps,
-            brake_nm: 0.0,
-        };
-    }
-    // With the brake's feed-forward ([`crate::brake::BrakeModel`]), as in drive.
-    let a_v = super::with_correction(ctl.accel.update(sub.t_s, sub.omega_v_rad_s), ctl.brake_corr);
-    let other = ctl.gear.other().index();
-    // Engaging until the other clutch has let go and the motor has reached the limp gear's
-    // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch
-    // before the motor has come to it.
-    let slip_l = sub.omega_m_rad_s - r * sub.omega_v_rad_s;
-    ctl.limp_engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM
-        || (ctl.limp_engaging && libm::fabs(slip_l) > crate::monitor::CROSS_TOL_RAD_S);
-    // On a clutch that holds the limp stays with this law: it never commands that clutch
-    // closed, only what it must carry (a motor far slower than modelled looks the same at
-    // first, and must not brake the wheels through it).
-    let holds = matches!(f, Fault::ClutchHolds(_));
-    if ctl.limp_engaging || holds {
-        let cmd = engaging(ctl, f, &sub, d.drive_torque_nm, a_v);
-        tel.demand_tracked_nm = d.drive_torque_nm;
-        return cmd;
-    }
-    let rates = [0.0; 2];
-    // The drive law of the selector's drive phase, on the substituted reading, with no shift.
-    ctl.phase = Phase::Drive;
-    let demand = Demand {
-        drive_torque_nm: d.drive_torque_nm,
-        target_gear: None,
-    };
-    let cmd = super::selector::step(ctl, &sub, &demand, a_v, rates, tel);
-    ctl.phase = Phase::FaultLimp;
-    // The fault is what the telemetry names, over any bound the drive law reported.
-    tel.reason = reason(f);
-    let mut caps = [0.0; 2];
-    caps[ctl.gear.index()] = ctl.k.clamp_nm;
-    Command {
-        motor_torque_nm: cmd.motor_torque_nm,
-        capacity_nm: caps,
-        brake_nm: 0.0,
     }
 }
-
-/// The limp reaction while the other clutch still lets go (module doc): that clutch open, the
-/// motor carrying what it still takes, the limp gear's clutch given what it must carry once
-/// the motor is at its speed, and nothing while the motor is behind it.
-fn engaging(
-    ctl: &mut PaperController,
-    f: Fault,
-    m: &Measurement,
-    drive_nm: f64,
-    a_v: f64,
-) -> Command {
-    let k = ctl.k;
-    let k = &k;
-    let (l, o) = (ctl.gear.index(), ctl.gear.other().index());
-    let (r, r_o) = (k.ratio[l], k.ratio[o]);
-    let s = super::generator::Sample::new(k, &ctl.act, m, a_v, [0.0; 2], r);
-    let c_o = ctl.act.capacity_nm(o, m.t_s);
-    let t_co = if s.slip[o] < 0.0 { -c_o } else { c_o };
-    let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, m.omega_v_rad_s);
-    // The limp gear's clutch torque with it locked, `(T_d*/eta - R_o T_co)/R_L` (the gain
-    // `eta R_L`, or `R_L/eta` braking, includes the ratio).
-    let t_cl = drive_nm / gain - r_o / r * t_co;
-    let dir = if drive_nm < 0.0 { -1.0 } else { 1.0 };
-    let tol = crate::monitor::cross_tol(m.omega_m_rad_s);
-    let ahead = s.slip[l] * dir;
-    if libm::fabs(s.slip[l]) > crate::monitor::CROSS_TOL_RAD_S {
-        // The limp gear's clutch does not hold (any more): it is engaged like any other.
-        ctl.limp_hold_open = false;
-    }
-    // (Its slip out of the band and the other's in it: the gear changes once, not back.)
-    if ahead < -crate::monitor::CROSS_TOL_RAD_S
-        && libm::fabs(s.slip[o]) <= crate::monitor::CROSS_TOL_RAD_S
-        && !matches!(f, Fault::ClutchHolds(_))
-    {
-        // The motor could not catch up, and the other clutch has dragged it to its own gear:
-        // the machine is in that gear, and the limp continues in it.
-        ctl.gear = ctl.gear.other();
-        return engaging(ctl, f, m, drive_nm, a_v);
-    }
-    let hold_open = ctl.limp_hold_open;
-    let mut caps = [0.0; 2];
-    let motor = if ahead < -BEHIND_MARGIN_RAD_S {
-        // Behind the limp gear, its clutch would brake the wheels: it stays open (a stuck one
-        // brakes with what it holds) and the motor catches up with all it has. The other
-        // clutch keeps what it has while it drives the wheels, which it does against that
-        // braking; it is let go once the motor has caught up.
-        if t_co * dir > 0.0 {
-            caps[o] = c_o;
-        }
-        dir * f64::INFINITY
-    } else {
-        if !hold_open {
-            caps[l] = (1.2 * libm::fabs(t_cl) + OPEN_MARGIN_NM).min(k.clamp_nm);
-        }
-        // While the other clutch still lets go, the motor's inertia is fed forward only where
-        // the wheels speed up: a deceleration may then be the braking of the two clutches
-        // against each other, which less motor torque would deepen.
-        let a_fed = if c_o > crate::interrupted::OPEN_NM {
-            (a_v * dir).max(0.0) * dir
-        } else {
-            a_v
-        };
-        let target = t_cl + t_co + k.j_m * r * a_fed;
-        // Once the other clutch has let go, the drive law's lead over the motor's lag, as in
-        // drive ([`super::generator::drive_motor_led`]).
-        let law = if c_o > crate::interrupted::OPEN_NM {
-            target
-        } else {
-            target + super::constants::DRIVE_LEAD_GAIN * (target - s.motor_nm)
-        };
-        if ahead > tol {
-            // Ahead: the clutch drives while the motor comes down to its speed.
-            law - k.j_m * s.slip[l] / (2.0 * k.theta_m)
-        } else {
-            law
-        }
-    };
-    // Never against the demand (the governor's braking aside).
-    let (lo, hi) = if dir > 0.0 {
-        (0.0_f64.min(s.motor_max_nm), s.motor_max_nm)
-    } else {
-        (s.motor_min_nm, 0.0_f64.max(s.motor_min_nm))
-    };
-    Command {
-        motor_torque_nm: motor.max(lo).min(hi),
-        capacity_nm: caps,
-        brake_nm: 0.0,
-    }
-}
-
-/// How far behind its limp gear the motor may be before that gear's clutch is taken to brake:
-/// it is left open, the other held, and the motor catches up \[rad/s\]. Once the limp clutch
-/// is locked, letting the other go only raises the drive torque, `eta (R_L T_m - (R_L - R_o)
-/// T_co)`; while it slips behind, at what it holds, the other is what drives. The margin is
-/// above the speed readings' noise.
-const BEHIND_MARGIN_RAD_S: f64 = 0.25;
-
-/// What the limp gear's clutch is given on top of the torque it must carry while the other
-/// lets go \[N·m\]: enough to stay locked through the model's error.
-const OPEN_MARGIN_NM: f64 = 20.0;
 
 /// `motor_nm` under the speed governor, in the clamped gear: with the torque off, a machine
 /// rolling down a grade (forward or back) drives the motor through that gear, and the
@@ -315,9 +108,8 @@ fn governed(ctl: &PaperController, m: &Measurement, motor_nm: f64) -> f64 {
 /// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from
 /// the command in force, the limp gear's clutch clamped.
 fn torque_off_from_now(ctl: &mut PaperController, t_s: f64) -> Command {
-    ctl.phase = Phase::FaultTorqueOff;
-    ctl.t_phase_s = t_s;
-    ctl.fault_from = ctl.last;
+    let to = Reaction::TorqueOff { from: ctl.last };
+    ctl.apply(Transition::React { to, gear: ctl.gear }, t_s);
     let mut caps = [0.0; 2];
     caps[ctl.gear.index()] = ctl.k.clamp_nm;
     Command {

@@ -39,6 +39,12 @@
 //!
 //! ## Phase selector
 //!
+//! The controller is an explicit state machine ([`state`]): each state carries its own data,
+//! the selector ([`selector`]) holds every transition of the upshift and the downshift, and
+//! [`PaperController::apply`] applies them with their entry actions, the only place the state
+//! is assigned. The torque generator ([`generator`]) computes the commands of the state. The
+//! fault reactions ([`fault`], [`limp`]) are states too, entered through the same function.
+//!
 //! Upshift 1 → 2: `torque-release` (clutch 1 down to `c_1*`, still stuck), `torque-slip` (the
 //! motor makes it slip toward the torque-phase slip, sized to pay for the motor's lag and
 //! limits), `torque-handover` (led by the motor, with a deadline), `inertia-fast`,
@@ -65,11 +71,16 @@
 //! too close to the speed limit while it runs is aborted. Every motor command respects the
 //! torque and power limits at the measured speed and a speed governor.
 
+mod bounds;
 pub mod constants;
+mod demand;
 pub mod drag;
 pub mod fault;
 mod generator;
+mod limp;
+mod sample;
 mod selector;
+mod state;
 
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
@@ -79,7 +90,11 @@ use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{
     Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
 };
+use demand::Tracking;
+use drag::DragCheck;
 use powershift_plant::{MachineParams, Range};
+use sample::Sample;
+use state::{Normal, Reaction, State, Transition};
 
 /// Default `Γ2,1` \[rad/s²\].
 pub const DEFAULT_GAMMA_21: f64 = 20.0;
@@ -154,42 +169,33 @@ impl PaperConfig {
             },
             act: ActuatorModel::new(p, self.period_s),
             accel: RateEstimator::new(constants::ACCEL_FILTER_TAU_S),
-            phase: Phase::Drive,
-            gear: self.gear,
-            t_phase_s: 0.0,
-            substep_done: false,
-            substep_target_zero: false,
-            phi: 1.0,
             slip_rates: [
                 RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
                 RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
             ],
-            t_shift_s: 0.0,
-            handed_over: false,
-            forced_integral: 0.0,
-            last_tracked_nm: 0.0,
-            recovering: false,
+            state: State::Normal(Normal::Drive),
+            gear: self.gear,
+            times: ShiftTimes {
+                phase_s: 0.0,
+                request_s: 0.0,
+                retry_after_s: f64::NEG_INFINITY,
+            },
+            tracking: Tracking::NEW,
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
-            started: false,
             monitor: Monitor::new(p),
-            fault_from: Command::default(),
-            retry_after_s: f64::NEG_INFINITY,
-            limp_engaging: false,
-            limp_hold_open: false,
-            limp_last: None,
-            drag_ref: None,
-            t_locked_s: f64::NEG_INFINITY,
-            drag_since_s: None,
-            brake: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
-            brake_own: true,
-            brake_holding: false,
-            brake_model: BrakeModel::new(
-                p.theta_b_s,
-                constants::ACCEL_FILTER_TAU_S,
-                theta_m / (1.0 + constants::DRIVE_LEAD_GAIN),
-            ),
-            brake_corr: 0.0,
+            drag: DragCheck::NEW,
+            brake: BrakeControl {
+                law: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
+                own: true,
+                holding: false,
+                model: BrakeModel::new(
+                    p.theta_b_s,
+                    constants::ACCEL_FILTER_TAU_S,
+                    theta_m / (1.0 + constants::DRIVE_LEAD_GAIN),
+                ),
+                corr: 0.0,
+            },
         })
     }
 }
@@ -215,6 +221,34 @@ struct Constants {
     omega0_second: f64,
 }
 
+/// The times a shift keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ShiftTimes {
+    /// Entry into the present state \[s\].
+    phase_s: f64,
+    /// The present (or last) shift's request \[s\].
+    request_s: f64,
+    /// No new shift before this time (after an aborted one) \[s\].
+    retry_after_s: f64,
+}
+
+/// The service brake as this controller commands it ([`crate::brake`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BrakeControl {
+    /// The brake's law.
+    law: ServiceBrake,
+    /// Whether this controller commands the brake (not when it runs inside
+    /// [`crate::auto::AutoShift`], which does).
+    pub(crate) own: bool,
+    /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
+    /// starts.
+    pub(crate) holding: bool,
+    /// The brake it (or [`crate::auto::AutoShift`]) commands, for the drive law's feed-forward.
+    pub(crate) model: BrakeModel,
+    /// This sample's correction to the acceleration estimate for the brake \[rad/s²\].
+    corr: f64,
+}
+
 /// Runtime form of the paper's controller. Its state is a few hundred bytes and its `step`
 /// has no loop whose count depends on data.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -222,68 +256,24 @@ pub struct PaperController {
     k: Constants,
     act: ActuatorModel,
     accel: RateEstimator,
-    phase: Phase,
-    /// The gear whose clutch carries the drive: the off-going one until lock-up.
-    gear: Gear,
-    t_phase_s: f64,
-    /// Within P0 and P2: the first sub-step (release, cross-shift) is done.
-    substep_done: bool,
-    /// Within a handover: the off-going clutch's target has reached zero.
-    substep_target_zero: bool,
-    /// Within a clutch-led handover: the off-going fraction, from 1 to 0.
-    phi: f64,
     /// Measured slip rates of clutch 1 and 2.
     slip_rates: [RateEstimator; 2],
-    /// Time of the present shift's request.
-    t_shift_s: f64,
-    /// The present shift's torque handover is done.
-    handed_over: bool,
-    /// Integral of the forced phase's slip-rate loop.
-    forced_integral: f64,
-    /// Drive torque tracked at the last sample.
-    last_tracked_nm: f64,
-    /// A bound has held the tracked torque below the demand, and it has not caught up yet.
-    recovering: bool,
+    state: State,
+    /// The gear whose clutch carries the drive: the off-going one until lock-up.
+    gear: Gear,
+    times: ShiftTimes,
+    tracking: Tracking,
     last_slip_rad_s: [f64; 2],
     last: Command,
-    started: bool,
     monitor: Monitor,
-    /// The command in force when the fault reaction started.
-    fault_from: Command,
-    /// No new shift before this time (after an aborted one).
-    retry_after_s: f64,
-    /// In limp, the other clutch still lets go.
-    limp_engaging: bool,
-    /// In limp on a clutch that holds although commanded open: it is still held open, until
-    /// its slip shows that it lets go after all.
-    limp_hold_open: bool,
-    /// In limp, the last reading driven on (time, wheel speed), for its own plausibility.
-    limp_last: Option<(f64, f64)>,
-    /// The drag check's reference ([`drag`]): the resistance estimate and the demand at the
-    /// present (or last) shift's request.
-    drag_ref: Option<(f64, f64)>,
-    /// Lock-up of the last shift \[s\].
-    t_locked_s: f64,
-    /// Since when the drag check has seen a jump.
-    drag_since_s: Option<f64>,
-    /// The service brake's law ([`crate::brake`]).
-    brake: ServiceBrake,
-    /// Whether this controller commands the brake (not when it runs inside
-    /// [`crate::auto::AutoShift`], which does).
-    pub(crate) brake_own: bool,
-    /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
-    /// starts.
-    pub(crate) brake_holding: bool,
-    /// The brake it (or [`crate::auto::AutoShift`]) commands, for the drive law's feed-forward.
-    pub(crate) brake_model: BrakeModel,
-    /// This sample's correction to the acceleration estimate for the brake \[rad/s²\].
-    brake_corr: f64,
+    drag: DragCheck,
+    pub(crate) brake: BrakeControl,
 }
 
 impl PaperController {
     /// Present phase.
     pub fn phase(&self) -> Phase {
-        self.phase
+        self.state.phase()
     }
 
     /// The gear whose clutch carries the drive.
@@ -322,22 +312,63 @@ impl PaperController {
     pub fn resume(&mut self, gear: Gear, act: &ActuatorModel, last: Command) {
         self.act = *act;
         self.last = last;
-        self.gear = gear;
-        self.phase = Phase::Drive;
-        self.recovering = false;
-        self.handed_over = false;
-        self.substep_done = false;
-        self.substep_target_zero = false;
-        self.phi = 1.0;
-        self.forced_integral = 0.0;
-        self.started = true;
+        self.apply(Transition::Resume(gear), self.times.phase_s);
+    }
+
+    /// Starts the reaction to `f`, latched at `t_s` by the monitor while another controller
+    /// commanded the machine (see [`Self::observe`]).
+    pub fn react(&mut self, f: Fault, t_s: f64) {
+        fault::enter(self, f, t_s);
+    }
+
+    /// The sensor fault latched, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.monitor.fault()
+    }
+
+    /// Applies a transition with its entry actions: the one place the state changes.
+    fn apply(&mut self, t: Transition, t_s: f64) {
+        let to = match t {
+            Transition::Start {
+                to,
+                load_nm,
+                demand_nm,
+            } => {
+                self.times.request_s = t_s;
+                self.drag.shift_requested(load_nm, demand_nm);
+                self.tracking.last_nm = demand_nm;
+                State::Normal(to)
+            }
+            Transition::Next(to) => State::Normal(to),
+            Transition::Abort { to, .. } => {
+                self.times.retry_after_s = t_s + constants::RETRY_HOLD_S;
+                State::Normal(to)
+            }
+            Transition::React { to, gear } => {
+                self.gear = gear;
+                self.tracking.recovering = false;
+                State::Reaction(to)
+            }
+            Transition::Resume(gear) => {
+                self.gear = gear;
+                self.tracking.recovering = false;
+                State::Normal(Normal::Drive)
+            }
+        };
+        if to == State::Normal(Normal::Clamp) && !self.state.is(Normal::Clamp) {
+            // Lock-up seen (or forced by the watchdog): the oncoming gear carries the drive.
+            self.gear = self.gear.other();
+            self.drag.locked_up(t_s);
+        }
+        self.state = to;
+        self.times.phase_s = t_s;
     }
 }
 
 impl Controller for PaperController {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
         let mut tel = Telemetry {
-            phase: self.phase,
+            phase: self.state.phase(),
             gear: self.gear,
             reason: Reason::None,
             accel_v_est_rad_s2: self.accel.rate(),
@@ -345,13 +376,13 @@ impl Controller for PaperController {
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
         };
-        self.brake_corr = if !self.brake_model.is_active() {
-            self.brake_model.idle(m.t_s);
+        self.brake.corr = if !self.brake.model.is_active() {
+            self.brake.model.idle(m.t_s);
             0.0
         } else {
             // In a clamped gear the motor's torque and inertia reach the wheels; otherwise the
             // clutches' capacities do, which the brake does not change.
-            let (j_eq, drive_nm) = if self.clamped() {
+            let (j_eq, drive_nm) = if self.state.clamped() {
                 let r = self.k.ratio[self.gear.index()];
                 let t_m = self.act.motor_nm(m.t_s);
                 let gain = crate::limits::wheel_gain(self.k.eta, r, t_m, m.omega_v_rad_s);
@@ -359,7 +390,8 @@ impl Controller for PaperController {
             } else {
                 (self.k.j_v, 0.0)
             };
-            self.brake_model
+            self.brake
+                .model
                 .accel_correction(m.t_s, m.omega_v_rad_s, j_eq, drive_nm)
         };
         // The sensors' plausibility; a latched fault takes over with its reaction.
@@ -367,10 +399,9 @@ impl Controller for PaperController {
         // had opened (a downshift aborted with the motor far above the high gear's speed):
         // until it has, within the retry hold, the speeds are not cross-checked against it.
         let gear_slip = m.omega_m_rad_s - self.k.ratio[self.gear.index()] * m.omega_v_rad_s;
-        let closing = m.t_s < self.retry_after_s
+        let closing = m.t_s < self.times.retry_after_s
             && libm::fabs(gear_slip) > monitor::cross_tol(m.omega_m_rad_s);
-        let clamped = (self.phase == Phase::Drive && !closing).then_some(self.gear);
-        let was = self.monitor.fault();
+        let clamped = (self.state.is(Normal::Drive) && !closing).then_some(self.gear);
         let model = self.response_model(m);
         self.monitor
             .check_response(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, model);
@@ -378,7 +409,7 @@ impl Controller for PaperController {
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped)
         {
-            if was.is_none() {
+            if let State::Normal(_) = self.state {
                 fault::enter(self, f, m.t_s);
             }
             let cmd = fault::step(self, f, m, d, &mut tel);
@@ -388,7 +419,7 @@ impl Controller for PaperController {
         tel.accel_v_est_rad_s2 = a_v;
         // The drive law gets the acceleration the commanded brake causes ([`BrakeModel`]); the
         // checks keep the measured estimate.
-        let a_v_law = with_correction(a_v, self.brake_corr);
+        let a_v_law = with_correction(a_v, self.brake.corr);
         if let Some(f) = drag::check(self, m, a_v, d.drive_torque_nm) {
             self.monitor.latch(f);
             fault::enter(self, f, m.t_s);
@@ -404,12 +435,64 @@ impl Controller for PaperController {
             self.slip_rates[0].update(m.t_s, m.omega_m_rad_s - self.k.ratio[0] * m.omega_v_rad_s),
             self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
         ];
-        let cmd = selector::step(self, m, d, a_v_law, slip_rates, &mut tel);
+        let cmd = self.shift(m, d, a_v_law, slip_rates, &mut tel);
         self.finish(m, d.drive_torque_nm, cmd, tel)
     }
 }
 
 impl PaperController {
+    /// One sample of driving and shifting: the selector's transitions, the tracked demand,
+    /// the generator's commands.
+    fn shift(
+        &mut self,
+        m: &Measurement,
+        d: &Demand,
+        accel_v: f64,
+        slip_rates: [f64; 2],
+        tel: &mut Telemetry,
+    ) -> Command {
+        let k = self.k;
+        // The gear whose speed the governor also watches: after the handover the oncoming
+        // gear, which carries the drive and whose speed the motor is being brought to (the
+        // off-going gear's speed is no bound any more: after an upshift's handover the motor
+        // is leaving it), otherwise the gear that carries the drive.
+        let guard = if self.state.after_handover() {
+            k.ratio[self.gear.other().index()]
+        } else {
+            k.ratio[self.gear.index()]
+        };
+        let s = Sample::new(&k, &self.act, m, accel_v, slip_rates, guard);
+        if let Some(t) = selector::request(self, m, d, &s, tel) {
+            self.apply(t, m.t_s);
+        }
+        let State::Normal(n) = self.state else {
+            return self.last;
+        };
+        let tracked = self
+            .tracking
+            .track(&n, &k, &s, self.gear.other(), d.drive_torque_nm, tel);
+        if s.governed && s.omega_m > 0.0 {
+            tel.reason = Reason::MotorSpeedGoverned;
+        }
+        if let Some(t) = selector::next(self, m, &s, tracked) {
+            if let Transition::Abort { reason, .. } = t {
+                tel.reason = reason;
+            }
+            self.apply(t, m.t_s);
+        }
+        self.last_slip_rad_s = s.slip;
+        let State::Normal(n) = &mut self.state else {
+            return self.last;
+        };
+        let cmd = generator::commands(&k, &self.act, n, self.gear, &self.times, &s, tracked);
+        tel.slip_rate_est_rad_s2 = if self.state.is(Normal::Drive) {
+            0.0
+        } else {
+            generator::slip_rate(&k, &s, self.gear.other())
+        };
+        cmd
+    }
+
     /// Bounds the command, records it in the actuator model, fills the telemetry.
     fn finish(
         &mut self,
@@ -418,11 +501,11 @@ impl PaperController {
         cmd: Command,
         mut tel: Telemetry,
     ) -> (Command, Telemetry) {
-        let brake_nm = if self.brake_own {
-            let i = self.brake_inputs(m, d_nm, self.clamped(), true);
-            let (b, cause) = self.brake.step(&i);
-            self.brake_holding = self.brake.holding();
-            self.brake_model.command(b);
+        let brake_nm = if self.brake.own {
+            let i = self.brake_inputs(m, d_nm, self.state.clamped(), true);
+            let (b, cause) = self.brake.law.step(&i);
+            self.brake.holding = self.brake.law.holding();
+            self.brake.model.command(b);
             brake_reason(&mut tel, cause);
             b
         } else {
@@ -437,24 +520,16 @@ impl PaperController {
             ],
             brake_nm,
         };
-        if self.started {
-            self.act
-                .command(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
-        } else {
-            // The machine is taken to start at rest at the controller's first command.
-            self.act.reset(m.t_s, cmd.motor_torque_nm, cmd.capacity_nm);
-            self.started = true;
-        }
+        self.act.record(m.t_s, &cmd);
         self.last = cmd;
-        tel.phase = self.phase;
+        tel.phase = self.state.phase();
         tel.gear = self.gear;
         (cmd, tel)
     }
 
-    /// Whether the engaged gear's clutch is clamped in the present phase.
+    /// Whether the engaged gear's clutch is clamped in the present state.
     pub(crate) fn clamped(&self) -> bool {
-        matches!(self.phase, Phase::Drive | Phase::FaultTorqueOff)
-            || (self.phase == Phase::FaultLimp && !self.limp_engaging)
+        self.state.clamped()
     }
 
     /// What the brake law ([`crate::brake`]) sees: the readings the monitor still trusts, the
@@ -471,10 +546,10 @@ impl PaperController {
         // The gear whose speed the governor watches besides the motor's (the generator's
         // guard): the one that carries the drive, after a handover the oncoming one; none in
         // a controlled neutral, where the motor turns free for good.
-        let guard = match self.phase {
+        let guard = match self.state {
             _ if !guarded => None,
-            Phase::FaultNeutral => None,
-            _ if self.after_handover() => Some(self.k.ratio[self.gear.other().index()]),
+            State::Reaction(Reaction::Neutral { .. }) => None,
+            _ if self.state.after_handover() => Some(self.k.ratio[self.gear.other().index()]),
             _ => Some(r),
         };
         let motor_ok = m.omega_m_rad_s.is_finite() && fault != Some(Fault::MotorSensor);
@@ -507,66 +582,25 @@ impl PaperController {
             ],
             accel_m_s2: self.accel.rate() * rw,
             demand_nm,
-            safe_stop: matches!(self.phase, Phase::FaultTorqueOff | Phase::FaultNeutral),
+            safe_stop: self.state.safe_stop(),
             fault: fault.is_some(),
         }
     }
 
     /// The motor's acceleration the actuator model predicts, `(T_m - T_c)/J_m` with each
-    /// clutch at its modelled capacity in the direction of its measured slip, in the phases
+    /// clutch at its modelled capacity in the direction of its measured slip, in the states
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
     fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
-        let slipping = matches!(
-            self.phase,
-            Phase::TorqueHandover
-                | Phase::InertiaFast
-                | Phase::InertiaSmooth
-                | Phase::InertiaForced
-                | Phase::P1FirstSmooth
-                | Phase::P2SecondFast
-                | Phase::P3SecondSmooth
-                | Phase::P4Forced
-        ) || (self.phase == Phase::P0FirstFast && self.substep_done);
-        if !slipping || !m.is_finite() {
+        if !self.state.slipping_by_design() || !m.is_finite() {
             return None;
         }
-        Some(self.response_model_now(m))
-    }
-
-    /// The model's prediction for the monitor at this sample, whatever the phase (the clutch
-    /// released is the one of the gear still carrying: the off-going one until lock-up).
-    fn response_model_now(&self, m: &Measurement) -> ResponseModel {
-        self.act.response_model(
+        Some(self.act.response_model(
             m,
             self.k.ratio,
             self.k.j_m,
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
-        )
-    }
-
-    /// Whether the present shift has handed the torque over to the oncoming clutch (the
-    /// lock-up clamp not counted).
-    fn after_handover(&self) -> bool {
-        matches!(
-            self.phase,
-            Phase::InertiaFast
-                | Phase::InertiaSmooth
-                | Phase::InertiaForced
-                | Phase::P3SecondSmooth
-                | Phase::P4Forced
-        ) || (self.phase == Phase::P2SecondFast && self.substep_done)
-    }
-
-    /// Starts the reaction to `f`, latched at `t_s` by the monitor while another controller
-    /// commanded the machine (see [`Self::observe`]).
-    pub fn react(&mut self, f: Fault, t_s: f64) {
-        fault::enter(self, f, t_s);
-    }
-
-    /// The sensor fault latched, if any.
-    pub fn fault(&self) -> Option<Fault> {
-        self.monitor.fault()
+        ))
     }
 }
 
