@@ -15,9 +15,7 @@
 //! ignores shift requests and says so in its telemetry.
 
 use crate::estimate::RateEstimator;
-use crate::{
-    Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
-};
+use crate::{Command, ConfigError, Controller, Demand, Gear, Measurement, Reason, Telemetry};
 use powershift_plant::MachineParams;
 
 /// Time constant of the acceleration estimate's low-pass filter \[s\].
@@ -82,16 +80,12 @@ impl Controller for HoldGear {
             ..Telemetry::drive(self.gear)
         };
         if !m.is_finite() {
-            tel.phase = Phase::Safe;
-            tel.reason = Reason::MeasurementNotFinite;
-            return (self.last, tel);
+            return crate::guard::hold(self.last, tel, Reason::MeasurementNotFinite);
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
-        if !d.drive_torque_nm.is_finite() {
-            tel.phase = Phase::Safe;
-            tel.reason = Reason::DemandNotFinite;
-            return (self.last, tel);
+        if !d.is_finite() {
+            return crate::guard::hold(self.last, tel, Reason::DemandNotFinite);
         }
         if d.target_gear.is_some_and(|g| g != self.gear) {
             tel.reason = Reason::ShiftNotSupported;
@@ -113,6 +107,7 @@ impl Controller for HoldGear {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Phase;
 
     fn ctrl() -> HoldGear {
         HoldConfig {

@@ -86,6 +86,53 @@ pub enum Step {
     Failed,
 }
 
+/// Where an interrupted shift is, with the data of each phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    /// No shift.
+    Idle,
+    /// `int-ramp-down`.
+    RampDown,
+    /// `int-open`.
+    Open,
+    /// `int-sync`.
+    Sync(Sync),
+    /// `int-engage`.
+    Engage {
+        /// The synchronisation's law, still in force.
+        sync: Sync,
+        /// Estimated wheel acceleration when the engagement started \[rad/s²\].
+        accel_at_engage: f64,
+    },
+    /// `int-ramp-up`.
+    RampUp {
+        /// Drive torque at the start of the ramp up \[N·m\].
+        from_nm: f64,
+    },
+}
+
+/// The synchronisation's law: toward `σ = 0`, fast, then critically damped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sync {
+    /// Sign of the oncoming slip at the start of the synchronisation.
+    sign: f64,
+    /// Still in the fast part (the motor at its bound).
+    fast: bool,
+}
+
+impl State {
+    const fn phase(&self) -> Phase {
+        match self {
+            State::Idle => Phase::Drive,
+            State::RampDown => Phase::InterruptRampDown,
+            State::Open => Phase::InterruptOpen,
+            State::Sync(_) => Phase::InterruptSync,
+            State::Engage { .. } => Phase::InterruptEngage,
+            State::RampUp { .. } => Phase::InterruptRampUp,
+        }
+    }
+}
+
 /// An interrupted shift in progress (or none).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interrupted {
@@ -96,22 +143,15 @@ pub struct Interrupted {
     limits: MotorLimits,
     period_s: f64,
     ramp_s: f64,
-    phase: Phase,
+    eta: f64,
+    j_v: f64,
+    state: State,
     from: Gear,
     t_phase_s: f64,
-    /// Sign of the oncoming slip at the start of the synchronisation.
-    sign: f64,
-    fast: bool,
     slip_rate: RateEstimator,
     last_slip_rad_s: f64,
     /// The gear has been handed over (the oncoming clutch locked).
     engaged: bool,
-    eta: f64,
-    j_v: f64,
-    /// Estimated wheel acceleration when the engagement started \[rad/s²\].
-    accel_at_engage: f64,
-    /// Drive torque at the start of the ramp up \[N·m\].
-    ramp_from_nm: f64,
 }
 
 impl Interrupted {
@@ -125,29 +165,25 @@ impl Interrupted {
             limits: MotorLimits::of(p),
             period_s,
             ramp_s,
-            phase: Phase::Drive,
+            eta: p.eta,
+            j_v: p.j_v_kg_m2(),
+            state: State::Idle,
             from: Gear::First,
             t_phase_s: 0.0,
-            sign: 1.0,
-            fast: true,
             slip_rate: RateEstimator::new(SLIP_RATE_FILTER_S),
             last_slip_rad_s: 0.0,
             engaged: false,
-            eta: p.eta,
-            j_v: p.j_v_kg_m2(),
-            accel_at_engage: 0.0,
-            ramp_from_nm: 0.0,
         }
     }
 
     /// Whether a shift is in progress.
     pub fn active(&self) -> bool {
-        self.phase != Phase::Drive
+        self.state != State::Idle
     }
 
     /// Present phase ([`Phase::Drive`] when idle).
     pub fn phase(&self) -> Phase {
-        self.phase
+        self.state.phase()
     }
 
     /// The gear whose clutch carries the drive: the off-going one until lock-up.
@@ -162,15 +198,17 @@ impl Interrupted {
     /// Starts a shift out of `from` at `t_s`.
     pub fn start(&mut self, t_s: f64, from: Gear) {
         self.from = from;
-        self.phase = Phase::InterruptRampDown;
-        self.t_phase_s = t_s;
         self.engaged = false;
-        self.fast = true;
         self.slip_rate = RateEstimator::new(SLIP_RATE_FILTER_S);
+        self.enter(State::RampDown, t_s);
     }
 
-    fn enter(&mut self, p: Phase, t_s: f64) {
-        self.phase = p;
+    /// The one place the state changes.
+    fn enter(&mut self, to: State, t_s: f64) {
+        if matches!(to, State::RampUp { .. }) {
+            self.engaged = true;
+        }
+        self.state = to;
         self.t_phase_s = t_s;
     }
 
@@ -199,133 +237,181 @@ impl Interrupted {
         let r_on = self.ratio[on.index()];
         let s_on = m.omega_m_rad_s - r_on * m.omega_v_rad_s;
         let rate = self.slip_rate.update(m.t_s, s_on);
-        let elapsed = m.t_s - self.t_phase_s;
-        if matches!(self.phase, Phase::InterruptOpen | Phase::InterruptSync)
-            && elapsed > PHASE_WATCHDOG_S
-        {
-            self.phase = Phase::Drive;
-            return Step::Failed;
+        if let Some(end) = self.transition(m, s_on, rate, demand_nm, act, accel_v_rad_s2) {
+            return end;
         }
-        // Transitions, on this sample.
-        match self.phase {
-            Phase::InterruptRampDown if elapsed + self.period_s >= self.ramp_s => {
-                self.enter(Phase::InterruptOpen, m.t_s)
+        self.last_slip_rad_s = s_on;
+        let elapsed = m.t_s - self.t_phase_s;
+        match self.state {
+            State::Idle => Step::Done,
+            State::RampDown => Step::Drive {
+                gear: self.from,
+                tracked_nm: demand_nm * (1.0 - (elapsed + self.period_s) / self.ramp_s).max(0.0),
+            },
+            State::Open => Step::Own(Command {
+                motor_torque_nm: self
+                    .governed(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
+                capacity_nm: [0.0; 2],
+                brake_nm: 0.0,
+            }),
+            State::Sync(sync) => {
+                Step::Own(self.sync_command(m, s_on, sync, None, demand_nm, act, accel_v_rad_s2))
             }
-            Phase::InterruptOpen
-                if act.capacity_nm(self.from.index(), m.t_s) <= self.open_nm(demand_nm) =>
-            {
-                self.sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
-                self.fast = true;
-                self.enter(Phase::InterruptSync, m.t_s);
+            State::Engage {
+                sync,
+                accel_at_engage,
+            } => Step::Own(self.sync_command(
+                m,
+                s_on,
+                sync,
+                Some(accel_at_engage),
+                demand_nm,
+                act,
+                accel_v_rad_s2,
+            )),
+            State::RampUp { from_nm } => {
+                let x = ((elapsed + self.period_s) / self.ramp_s).min(1.0);
+                Step::Drive {
+                    gear: on,
+                    tracked_nm: from_nm + (demand_nm - from_nm) * x,
+                }
             }
-            Phase::InterruptSync if self.sign * s_on <= ENGAGE_SLIP_RAD_S => {
-                self.accel_at_engage = accel_v_rad_s2;
-                self.enter(Phase::InterruptEngage, m.t_s)
+        }
+    }
+
+    /// Every transition of the shift at this sample; `Some` ends the shift ([`Step::Done`],
+    /// [`Step::Failed`]).
+    fn transition(
+        &mut self,
+        m: &Measurement,
+        s_on: f64,
+        rate: f64,
+        demand_nm: f64,
+        act: &ActuatorModel,
+        accel_v_rad_s2: f64,
+    ) -> Option<Step> {
+        let on = self.from.other();
+        let r_on = self.ratio[on.index()];
+        let elapsed = m.t_s - self.t_phase_s;
+        if matches!(self.state, State::Open | State::Sync(_)) && elapsed > PHASE_WATCHDOG_S {
+            self.enter(State::Idle, m.t_s);
+            return Some(Step::Failed);
+        }
+        match self.state {
+            State::RampDown if elapsed + self.period_s >= self.ramp_s => {
+                self.enter(State::Open, m.t_s)
             }
-            Phase::InterruptEngage
+            State::Open if act.capacity_nm(self.from.index(), m.t_s) <= self.open_nm(demand_nm) => {
+                let sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
+                self.enter(State::Sync(Sync { sign, fast: true }), m.t_s);
+            }
+            State::Sync(sync) if sync.sign * s_on <= ENGAGE_SLIP_RAD_S => self.enter(
+                State::Engage {
+                    sync,
+                    accel_at_engage: accel_v_rad_s2,
+                },
+                m.t_s,
+            ),
+            State::Engage { .. }
                 if lock_seen(
                     s_on,
                     self.last_slip_rad_s,
                     self.period_s * ENGAGE_RATE_RAD_S2,
                 ) || elapsed >= ENGAGE_WATCHDOG_S =>
             {
-                self.engaged = true;
                 // The ramp up starts from the drive torque the engaging clutch delivered just
                 // before it locked, `c K sign(s)`, so that it adds no step of its own.
                 let c = act.capacity_nm(on.index(), m.t_s);
                 let t_c = if self.last_slip_rad_s >= 0.0 { c } else { -c };
-                self.ramp_from_nm =
-                    t_c * crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
-                self.enter(Phase::InterruptRampUp, m.t_s);
+                let from_nm = t_c * crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
+                self.enter(State::RampUp { from_nm }, m.t_s);
             }
-            Phase::InterruptRampUp if elapsed >= self.ramp_s => {
-                self.phase = Phase::Drive;
+            State::RampUp { .. } if elapsed >= self.ramp_s => {
+                self.enter(State::Idle, m.t_s);
                 self.last_slip_rad_s = s_on;
-                return Step::Done;
+                return Some(Step::Done);
             }
             _ => {}
         }
-        self.last_slip_rad_s = s_on;
-        let elapsed = m.t_s - self.t_phase_s;
-        match self.phase {
-            Phase::InterruptRampDown => Step::Drive {
-                gear: self.from,
-                tracked_nm: demand_nm * (1.0 - (elapsed + self.period_s) / self.ramp_s).max(0.0),
-            },
-            Phase::InterruptOpen => Step::Own(Command {
-                motor_torque_nm: self
-                    .governed(m, self.j_m * self.ratio[self.from.index()] * accel_v_rad_s2),
-                capacity_nm: [0.0; 2],
-                brake_nm: 0.0,
-            }),
-            Phase::InterruptSync | Phase::InterruptEngage => {
-                let omega0 = ENGAGE_SLIP_RAD_S - 2.0 * self.theta_m * SYNC_RATE_RAD_S2;
-                let sigma = self.sign * s_on;
-                let sigma_rate = self.sign * rate;
-                if self.fast && sigma + 2.0 * self.theta_m * sigma_rate <= omega0 {
-                    self.fast = false;
-                }
-                let mut caps = [0.0; 2];
-                if self.phase == Phase::InterruptEngage {
-                    // The engaging clutch transmits its capacity in the direction of the slip.
-                    // Where that opposes the demand (a downshift engaged from below, braking,
-                    // while the driver asks for traction again), it gets no more than brakes
-                    // the wheels by a tenth of the demand: the motor moves the slip through
-                    // zero all the same, and the ramp-up clamps the clutch there.
-                    let full = ENGAGE_FRACTION * self.clamp_nm;
-                    caps[on.index()] = if s_on * demand_nm < 0.0 {
-                        full.min(OPPOSING_ENGAGE_FRACTION * libm::fabs(demand_nm) * self.eta / r_on)
-                    } else {
-                        full
-                    };
-                }
-                // The engaging clutch transmits its capacity against the slip, `T_c = c sign(s)`;
-                // the motor pays for it and its rate (eq. ddws with `T_c`), so that the slip
-                // keeps its designed rate into lock-up.
-                let c_sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
-                let t_c = c_sign * act.capacity_nm(on.index(), m.t_s);
-                let t_c_rate = c_sign * act.capacity_rate(on.index(), m.t_s, caps[on.index()]);
-                // The clutch also pushes the vehicle, `J_v Δdw_v = K T_c`, faster than the
-                // acceleration estimate follows: while it engages, the clutch output's
-                // acceleration and jerk come from the acceleration before the engagement and
-                // the modelled clutch torque (eq. ddws keeps `w_p''`).
-                let (w_p_dot, w_p_ddot) = if self.phase == Phase::InterruptEngage {
-                    let k = crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
-                    (
-                        r_on * (self.accel_at_engage + k * t_c / self.j_v),
-                        r_on * k * t_c_rate / self.j_v,
-                    )
-                } else {
-                    (r_on * accel_v_rad_s2, 0.0)
-                };
-                let feed = self.j_m * w_p_dot + t_c;
-                let u = if self.phase == Phase::InterruptEngage {
-                    // Forced: `σ'' + σ'/theta_m = -Γ_e/theta_m` holds `σ' = -Γ_e` through zero.
-                    -ENGAGE_RATE_RAD_S2 / self.theta_m
-                } else {
-                    -(sigma - omega0) / (4.0 * self.theta_m * self.theta_m)
-                };
-                let motor = if self.fast {
-                    feed - self.sign
-                        * SYNC_TORQUE_FRACTION
-                        * self.limits.torque_max_at(m.omega_m_rad_s)
-                } else {
-                    feed + self.theta_m * (self.j_m * (self.sign * u + w_p_ddot) + t_c_rate)
-                };
-                Step::Own(Command {
-                    motor_torque_nm: self.bounded(m, motor),
-                    capacity_nm: caps,
-                    brake_nm: 0.0,
-                })
+        // The synchronisation's law turns from fast to critically damped at the trigger
+        // `σ + 2 theta_m σ' <= Ω0`.
+        let omega0 = ENGAGE_SLIP_RAD_S - 2.0 * self.theta_m * SYNC_RATE_RAD_S2;
+        if let State::Sync(sync) | State::Engage { sync, .. } = &mut self.state {
+            let sigma = sync.sign * s_on;
+            if sync.fast && sigma + 2.0 * self.theta_m * (sync.sign * rate) <= omega0 {
+                sync.fast = false;
             }
-            Phase::InterruptRampUp => {
-                let x = ((elapsed + self.period_s) / self.ramp_s).min(1.0);
-                Step::Drive {
-                    gear: on,
-                    tracked_nm: self.ramp_from_nm + (demand_nm - self.ramp_from_nm) * x,
-                }
+        }
+        None
+    }
+
+    /// The motor command of the synchronisation and, with the acceleration at its start, of
+    /// the engagement (module doc, steps 3 and 4).
+    #[allow(clippy::too_many_arguments)]
+    fn sync_command(
+        &self,
+        m: &Measurement,
+        s_on: f64,
+        sync: Sync,
+        engage: Option<f64>,
+        demand_nm: f64,
+        act: &ActuatorModel,
+        accel_v_rad_s2: f64,
+    ) -> Command {
+        let on = self.from.other();
+        let r_on = self.ratio[on.index()];
+        let omega0 = ENGAGE_SLIP_RAD_S - 2.0 * self.theta_m * SYNC_RATE_RAD_S2;
+        let sigma = sync.sign * s_on;
+        let mut caps = [0.0; 2];
+        if engage.is_some() {
+            // The engaging clutch transmits its capacity in the direction of the slip.
+            // Where that opposes the demand (a downshift engaged from below, braking,
+            // while the driver asks for traction again), it gets no more than brakes
+            // the wheels by a tenth of the demand: the motor moves the slip through
+            // zero all the same, and the ramp-up clamps the clutch there.
+            let full = ENGAGE_FRACTION * self.clamp_nm;
+            caps[on.index()] = if s_on * demand_nm < 0.0 {
+                full.min(OPPOSING_ENGAGE_FRACTION * libm::fabs(demand_nm) * self.eta / r_on)
+            } else {
+                full
+            };
+        }
+        // The engaging clutch transmits its capacity against the slip, `T_c = c sign(s)`;
+        // the motor pays for it and its rate (eq. ddws with `T_c`), so that the slip
+        // keeps its designed rate into lock-up.
+        let c_sign = if s_on >= 0.0 { 1.0 } else { -1.0 };
+        let t_c = c_sign * act.capacity_nm(on.index(), m.t_s);
+        let t_c_rate = c_sign * act.capacity_rate(on.index(), m.t_s, caps[on.index()]);
+        // The clutch also pushes the vehicle, `J_v Δdw_v = K T_c`, faster than the
+        // acceleration estimate follows: while it engages, the clutch output's
+        // acceleration and jerk come from the acceleration before the engagement and
+        // the modelled clutch torque (eq. ddws keeps `w_p''`).
+        let (w_p_dot, w_p_ddot) = match engage {
+            Some(accel_at_engage) => {
+                let k = crate::limits::wheel_gain(self.eta, r_on, t_c, m.omega_v_rad_s);
+                (
+                    r_on * (accel_at_engage + k * t_c / self.j_v),
+                    r_on * k * t_c_rate / self.j_v,
+                )
             }
-            _ => Step::Done,
+            None => (r_on * accel_v_rad_s2, 0.0),
+        };
+        let feed = self.j_m * w_p_dot + t_c;
+        let u = if engage.is_some() {
+            // Forced: `σ'' + σ'/theta_m = -Γ_e/theta_m` holds `σ' = -Γ_e` through zero.
+            -ENGAGE_RATE_RAD_S2 / self.theta_m
+        } else {
+            crate::laws::critically_damped(self.theta_m, sigma, omega0)
+        };
+        let motor = if sync.fast {
+            feed - sync.sign * SYNC_TORQUE_FRACTION * self.limits.torque_max_at(m.omega_m_rad_s)
+        } else {
+            feed + self.theta_m * (self.j_m * (sync.sign * u + w_p_ddot) + t_c_rate)
+        };
+        Command {
+            motor_torque_nm: self.bounded(m, motor),
+            capacity_nm: caps,
+            brake_nm: 0.0,
         }
     }
 
@@ -347,7 +433,7 @@ impl Interrupted {
     /// Whether the speed governor bounds the motor at this sample (only while the off-going
     /// clutch opens: in the other phases of its own the motor is free or engaging).
     pub fn governing(&self, m: &Measurement) -> bool {
-        self.phase == Phase::InterruptOpen && self.governor_fade(m) < 1.0
+        self.state == State::Open && self.governor_fade(m) < 1.0
     }
 
     fn bounded(&self, m: &Measurement, motor_nm: f64) -> f64 {

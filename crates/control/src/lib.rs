@@ -28,6 +28,7 @@ pub mod brake;
 pub mod detect;
 pub mod driver;
 pub mod estimate;
+pub mod guard;
 pub mod hold;
 pub mod interrupted;
 pub mod laws;
@@ -118,6 +119,13 @@ pub struct Demand {
     pub drive_torque_nm: f64,
     /// The gear wanted; `None` keeps the present one.
     pub target_gear: Option<Gear>,
+}
+
+impl Demand {
+    /// Whether the demand is a finite number.
+    pub fn is_finite(&self) -> bool {
+        self.drive_torque_nm.is_finite()
+    }
 }
 
 macro_rules! named_enum {

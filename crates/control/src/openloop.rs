@@ -86,7 +86,7 @@ impl OpenLoopConfig {
             overlap_s: self.overlap_s,
             overpressure: self.overpressure,
             accel: RateEstimator::new(crate::paper::constants::ACCEL_FILTER_TAU_S),
-            phase: Phase::Drive,
+            state: State::Drive,
             gear: self.gear,
             t0_s: 0.0,
             last_slip_rad_s: 0.0,
@@ -107,8 +107,9 @@ pub struct OpenLoop {
     overlap_s: f64,
     overpressure: f64,
     accel: RateEstimator,
-    phase: Phase,
+    state: State,
     gear: Gear,
+    /// Start of the overlap, then of the clamp \[s\].
     t0_s: f64,
     last_slip_rad_s: f64,
     last: Command,
@@ -117,7 +118,7 @@ pub struct OpenLoop {
 impl Controller for OpenLoop {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
         let mut tel = Telemetry {
-            phase: self.phase,
+            phase: self.state.phase(),
             gear: self.gear,
             reason: Reason::None,
             accel_v_est_rad_s2: self.accel.rate(),
@@ -126,48 +127,17 @@ impl Controller for OpenLoop {
             shift: crate::ShiftInfo::NONE,
         };
         if !m.is_finite() {
-            tel.phase = Phase::Safe;
-            tel.reason = Reason::MeasurementNotFinite;
-            return (self.last, tel);
+            return crate::guard::hold(self.last, tel, Reason::MeasurementNotFinite);
         }
         let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
         tel.accel_v_est_rad_s2 = a_v;
-        if !d.drive_torque_nm.is_finite() {
-            tel.phase = Phase::Safe;
-            tel.reason = Reason::DemandNotFinite;
-            return (self.last, tel);
+        if !d.is_finite() {
+            return crate::guard::hold(self.last, tel, Reason::DemandNotFinite);
         }
         let on = self.gear.other();
         let s_on = m.omega_m_rad_s - self.ratio[on.index()] * m.omega_v_rad_s;
-        match self.phase {
-            Phase::Drive => {
-                if d.target_gear.is_some_and(|g| g != self.gear) {
-                    if on == Gear::First
-                        && self.ratio[0] * m.omega_v_rad_s > self.limits.speed_max_rad_s
-                    {
-                        tel.reason = Reason::DownshiftWouldOverspeed;
-                    } else {
-                        self.phase = Phase::Overlap;
-                        self.t0_s = m.t_s;
-                    }
-                }
-            }
-            Phase::Overlap | Phase::Sync => {
-                if m.t_s - self.t0_s >= self.overlap_s {
-                    self.phase = Phase::Sync;
-                }
-                // Lock-up seen at 1 rad/s^2 of slip rate or less.
-                if lock_seen(s_on, self.last_slip_rad_s, self.period_s) && m.t_s > self.t0_s {
-                    self.phase = Phase::Clamp;
-                    self.gear = on;
-                    self.t0_s = m.t_s;
-                }
-            }
-            _ => {
-                if m.t_s - self.t0_s >= CLAMP_S {
-                    self.phase = Phase::Drive;
-                }
-            }
+        if let Some(to) = self.next(m, d, s_on, &mut tel) {
+            self.enter(to, m.t_s);
         }
         self.last_slip_rad_s = s_on;
         let gear = self.gear;
@@ -175,8 +145,8 @@ impl Controller for OpenLoop {
         let t_max = self.limits.torque_max_at(m.omega_m_rad_s);
         let motor = (d.drive_torque_nm / (self.eta * r) + self.j_m * r * a_v).clamp(-t_max, t_max);
         let mut caps = [0.0; 2];
-        match self.phase {
-            Phase::Overlap | Phase::Sync => {
+        match self.state {
+            State::Overlap | State::Sync => {
                 let x = ((m.t_s + self.period_s - self.t0_s) / self.overlap_s).clamp(0.0, 1.0);
                 let demand = d.drive_torque_nm.max(0.0);
                 caps[gear.index()] = (1.0 - x) * demand / (self.eta * r);
@@ -194,8 +164,70 @@ impl Controller for OpenLoop {
             brake_nm: 0.0,
         };
         self.last = cmd;
-        tel.phase = self.phase;
+        tel.phase = self.state.phase();
         tel.gear = self.gear;
         (cmd, tel)
+    }
+}
+
+impl OpenLoop {
+    /// Every transition of the schedule, decided on this sample.
+    fn next(&self, m: &Measurement, d: &Demand, s_on: f64, tel: &mut Telemetry) -> Option<State> {
+        let on = self.gear.other();
+        match self.state {
+            State::Drive if d.target_gear.is_some_and(|g| g != self.gear) => {
+                if on == Gear::First
+                    && self.ratio[0] * m.omega_v_rad_s > self.limits.speed_max_rad_s
+                {
+                    tel.reason = Reason::DownshiftWouldOverspeed;
+                    None
+                } else {
+                    Some(State::Overlap)
+                }
+            }
+            // Lock-up seen at 1 rad/s^2 of slip rate or less.
+            State::Overlap | State::Sync
+                if lock_seen(s_on, self.last_slip_rad_s, self.period_s) && m.t_s > self.t0_s =>
+            {
+                Some(State::Clamp)
+            }
+            State::Overlap if m.t_s - self.t0_s >= self.overlap_s => Some(State::Sync),
+            State::Clamp if m.t_s - self.t0_s >= CLAMP_S => Some(State::Drive),
+            _ => None,
+        }
+    }
+
+    /// The one place the state changes, with its entry actions.
+    fn enter(&mut self, to: State, t_s: f64) {
+        match to {
+            State::Overlap => self.t0_s = t_s,
+            State::Clamp => {
+                // The oncoming gear carries the drive from lock-up on.
+                self.gear = self.gear.other();
+                self.t0_s = t_s;
+            }
+            State::Drive | State::Sync => {}
+        }
+        self.state = to;
+    }
+}
+
+/// Where the schedule is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    Drive,
+    Overlap,
+    Sync,
+    Clamp,
+}
+
+impl State {
+    const fn phase(self) -> Phase {
+        match self {
+            State::Drive => Phase::Drive,
+            State::Overlap => Phase::Overlap,
+            State::Sync => Phase::Sync,
+            State::Clamp => Phase::Clamp,
+        }
     }
 }

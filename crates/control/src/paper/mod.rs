@@ -426,10 +426,8 @@ impl Controller for PaperController {
             let cmd = fault::step(self, f, m, d, &mut tel);
             return self.finish(m, d.drive_torque_nm, cmd, tel);
         }
-        if !d.drive_torque_nm.is_finite() {
-            tel.phase = Phase::Safe;
-            tel.reason = Reason::DemandNotFinite;
-            return (self.last, tel);
+        if !d.is_finite() {
+            return crate::guard::hold(self.last, tel, Reason::DemandNotFinite);
         }
         let slip_rates = [
             self.slip_rates[0].update(m.t_s, m.omega_m_rad_s - self.k.ratio[0] * m.omega_v_rad_s),
