@@ -9,7 +9,7 @@
 //!
 //! * **Speed governor, second stage.** The motor's governor
 //!   ([`crate::limits::governor_fade`]) fades the driving torque over the top
-//!   [`GOVERNOR_BAND`] of the speed limit and brakes with all the motor has at the limit.
+//!   [`GOVERNOR_BAND`](crate::limits::GOVERNOR_BAND) of the speed limit and brakes with all the motor has at the limit.
 //!   Beyond three quarters of that band the brake is asked for, linearly from 0 at
 //!   `w_max (1 - band/4)` to its capacity at `w_max (1 - band/8)`, on the governed speed
 //!   predicted one brake lag ahead, `w + theta_b dw/dt` (the lead damps the loop; it is bounded

@@ -48,9 +48,9 @@
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
-//! Each check is a type of its own: [`range::RangeRate`], [`frozen::FrozenInGear`],
-//! [`cross::CrossCheck`], [`frozen::FrozenInShift`], [`release::Release`] and
-//! [`response::Response`]; [`Monitor`] runs them in that order and latches the first fault.
+//! Each check is a type of its own, in a file of its own (`range.rs`, `frozen.rs`, `cross.rs`,
+//! `release.rs`, `response.rs`); [`Monitor`] runs them in their order and latches the first
+//! fault.
 
 mod cross;
 mod frozen;
