@@ -9,7 +9,7 @@
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
 //! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up ([`super::drag`]) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
 //!
-//! The limp's law is in [`super::limp`]. None of the reactions closes the second clutch,
+//! The limp's law is in `paper/limp.rs`. None of the reactions closes the second clutch,
 //! reverses the motor torque against the demand, or lifts the speed governor.
 
 use super::state::{Limp, Normal, Reaction, State, Transition};

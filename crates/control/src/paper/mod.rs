@@ -39,11 +39,12 @@
 //!
 //! ## Phase selector
 //!
-//! The controller is an explicit state machine ([`state`]): each state carries its own data,
-//! the selector ([`selector`]) holds every transition of the upshift and the downshift, and
-//! [`PaperController::apply`] applies them with their entry actions, the only place the state
-//! is assigned. The torque generator ([`generator`]) computes the commands of the state. The
-//! fault reactions ([`fault`], [`limp`]) are states too, entered through the same function.
+//! The controller is an explicit state machine (`paper/state.rs`): each state carries its own
+//! data, the selector (`paper/selector.rs`) holds every transition of the upshift and the
+//! downshift, and `PaperController::apply` applies them with their entry actions, the only
+//! place the state is assigned. The torque generator (`paper/generator.rs`) computes the
+//! commands of the state. The fault reactions ([`fault`], `paper/limp.rs`) are states too,
+//! entered through the same function.
 //!
 //! Upshift 1 → 2: `torque-release` (clutch 1 down to `c_1*`, still stuck), `torque-slip` (the
 //! motor makes it slip toward the torque-phase slip, sized to pay for the motor's lag and
