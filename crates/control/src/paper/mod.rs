@@ -73,6 +73,7 @@
 //! torque and power limits at the measured speed and a speed governor.
 
 mod bounds;
+mod config;
 pub mod constants;
 mod demand;
 pub mod drag;
@@ -86,141 +87,16 @@ mod state;
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
 use crate::estimate::RateEstimator;
-use crate::limits::MotorLimits;
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
-use crate::{
-    Command, ConfigError, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry,
+use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
+use config::Constants;
+pub use config::{
+    DEFAULT_GAMMA_21, DEFAULT_GAMMA_22, GAMMA_21_RANGE, GAMMA_22_RANGE, PERIOD_RANGE, PaperConfig,
 };
 use demand::Tracking;
 use drag::DragCheck;
-use powershift_plant::{MachineParams, Range};
 use sample::Sample;
 use state::{Normal, Reaction, State, Transition};
-
-/// Default `Γ2,1` \[rad/s²\].
-pub const DEFAULT_GAMMA_21: f64 = 20.0;
-/// Default `Γ2,2` \[rad/s²\].
-pub const DEFAULT_GAMMA_22: f64 = -10.0;
-/// Allowed `Γ2,1` \[rad/s²\].
-pub const GAMMA_21_RANGE: Range = Range::closed(1.0, 200.0);
-/// Allowed `Γ2,2` \[rad/s²\].
-pub const GAMMA_22_RANGE: Range = Range::closed(-200.0, -1.0);
-/// Allowed controller period \[s\].
-pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
-
-/// Settings of the paper's controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PaperConfig {
-    /// The controller's model of the machine (nominal parameters and limits).
-    pub model: MachineParams,
-    /// The gear engaged at start.
-    pub gear: Gear,
-    /// Sample period \[s\].
-    pub period_s: f64,
-    /// `Γ2,1` \[rad/s²\], > 0.
-    pub gamma_21: f64,
-    /// `Γ2,2` \[rad/s²\], < 0.
-    pub gamma_22: f64,
-}
-
-impl PaperConfig {
-    /// Default calibration for `model` starting in `gear` at `period_s`.
-    pub fn new(model: MachineParams, gear: Gear, period_s: f64) -> Self {
-        Self {
-            model,
-            gear,
-            period_s,
-            gamma_21: DEFAULT_GAMMA_21,
-            gamma_22: DEFAULT_GAMMA_22,
-        }
-    }
-
-    /// Checks every setting against its range, and the model.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        crate::check_config(
-            &self.model,
-            &[
-                ("gamma_21", self.gamma_21, GAMMA_21_RANGE),
-                ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
-                ("period_s", self.period_s, PERIOD_RANGE),
-            ],
-        )
-    }
-
-    /// Validates the settings into a runnable controller.
-    pub fn build(&self) -> Result<PaperController, ConfigError> {
-        self.validate()?;
-        let p = &self.model;
-        let theta_m = p.theta_m_s;
-        Ok(PaperController {
-            k: Constants {
-                ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
-                eta: p.eta,
-                j_m: p.j_m_kg_m2,
-                j_v: p.j_v_kg_m2(),
-                theta_m,
-                theta_c: [p.theta_c1_s, p.theta_c2_s],
-                clamp_nm: p.clutch_capacity_max_nm,
-                wheel_radius_m: p.wheel_radius_m,
-                limits: MotorLimits::of(p),
-                period_s: self.period_s,
-                gamma_22: self.gamma_22,
-                omega0_first: constants::CROSS_SHIFT_SLIP_RAD_S + 2.0 * theta_m * self.gamma_21,
-                omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
-            },
-            act: ActuatorModel::new(p, self.period_s),
-            accel: RateEstimator::new(constants::ACCEL_FILTER_TAU_S),
-            slip_rates: [
-                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
-                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
-            ],
-            state: State::Normal(Normal::Drive),
-            gear: self.gear,
-            times: ShiftTimes {
-                phase_s: 0.0,
-                request_s: 0.0,
-                retry_after_s: f64::NEG_INFINITY,
-            },
-            tracking: Tracking::NEW,
-            last_slip_rad_s: [0.0; 2],
-            last: Command::default(),
-            monitor: Monitor::new(p),
-            drag: DragCheck::NEW,
-            brake: BrakeControl {
-                law: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
-                own: true,
-                holding: false,
-                model: BrakeModel::new(
-                    p.theta_b_s,
-                    constants::ACCEL_FILTER_TAU_S,
-                    theta_m / (1.0 + constants::DRIVE_LEAD_GAIN),
-                ),
-                corr: 0.0,
-            },
-        })
-    }
-}
-
-/// Constants of one controller, derived once.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Constants {
-    ratio: [f64; 2],
-    eta: f64,
-    j_m: f64,
-    /// The wheels' inertia, vehicle mass included \[kg·m²\].
-    j_v: f64,
-    theta_m: f64,
-    theta_c: [f64; 2],
-    clamp_nm: f64,
-    wheel_radius_m: f64,
-    limits: MotorLimits,
-    period_s: f64,
-    gamma_22: f64,
-    /// `Ω0` of the first smooth phase, `Ω2,1 + 2 theta_m Γ2,1`.
-    omega0_first: f64,
-    /// `Ω0` of the second smooth phase, `Ω_f + 2 theta_m Γ2,2`.
-    omega0_second: f64,
-}
 
 /// The times a shift keeps.
 #[derive(Debug, Clone, Copy, PartialEq)]
