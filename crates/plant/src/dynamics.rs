@@ -143,7 +143,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
     };
     match m.vehicle {
         VehicleMode::Rolling(dir) => {
-            let road = res.grade_nm + res.rolling_nm * dir.sign() + res.aero_nm(omega_v);
+            let road = res.road_nm(dir, omega_v);
             let brake = inp.brake_nm * dir.sign();
             let ext = road + brake;
             match stuck {

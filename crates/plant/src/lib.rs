@@ -11,7 +11,8 @@
 //! * [`actuator`]: the first-order lags with their exact zero-order-hold update;
 //! * [`modes`] and [`dynamics`]: the discrete stick/slip state and the 2-DOF/1-DOF equations;
 //! * [`model`]: the hybrid system with an FMI-shaped face (derivatives, event indicators,
-//!   event update), which an integrator with event location drives.
+//!   event update, with the mode selection at an event in its own file), which an integrator
+//!   with event location drives.
 //!
 //! The crate is `no_std` (it uses `libm`) and allocates nothing.
 //!
@@ -42,7 +43,6 @@ pub mod modes;
 pub mod params;
 pub mod range;
 pub mod road;
-mod select;
 
 pub use dynamics::{Driveline, Inputs, Solution};
 pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};

@@ -23,6 +23,8 @@ use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 use crate::params::{Gear, MachineParams, ParamError};
 use crate::road::{Resistance, Road};
 
+mod select;
+
 /// Number of continuous states.
 pub const N_STATES: usize = 9;
 /// Number of event indicators: clutch 1, clutch 2, vehicle, final-drive power flow.
@@ -328,12 +330,12 @@ impl Plant {
     }
 
     /// Evaluates the dynamics of a candidate mode (used by the mode selection).
-    pub(crate) fn solve_mode(&self, m: &Modes, x: &State, inp: &Inputs) -> Solution {
+    fn solve_mode(&self, m: &Modes, x: &State, inp: &Inputs) -> Solution {
         dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], inp)
     }
 
     fn select_mode(&mut self, t_s: f64, x: &mut State) {
-        let new = crate::select::select(self, t_s, x);
+        let new = select::select(self, t_s, x);
         for k in 0..2 {
             if new.clutch[k].is_stuck() != self.modes.clutch[k].is_stuck() {
                 self.lock_transitions[k] += 1;
@@ -408,7 +410,7 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
             VehicleMode::Held if self.modes.tie_up() => 1.0,
             VehicleMode::Held => {
                 let inp = self.inputs(t_s, x);
-                crate::select::held_margin(self, &self.modes, x, &inp)
+                select::held_margin(self, &self.modes, x, &inp)
             }
         };
         // The power into the final drive keeps the sign of the flow direction.

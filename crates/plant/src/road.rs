@@ -6,6 +6,7 @@
 //! full value, and at standstill it holds the vehicle with any reaction up to that value
 //! (see [`crate::modes::VehicleMode`]).
 
+use crate::modes::Dir;
 use crate::params::{MachineParams, Range};
 
 /// The road the machine drives on.
@@ -64,6 +65,23 @@ impl Resistance {
     /// Aerodynamic drag torque at wheel speed `omega_v` \[N·m\].
     pub fn aero_nm(&self, omega_v_rad_s: f64) -> f64 {
         self.aero_nm_s2 * omega_v_rad_s * libm::fabs(omega_v_rad_s)
+    }
+
+    /// The road's resistance `T_v` while the vehicle rolls in direction `dir` at wheel speed
+    /// `omega_v`: grade, the full rolling resistance against the motion, and drag \[N·m\].
+    pub fn road_nm(&self, dir: Dir, omega_v_rad_s: f64) -> f64 {
+        self.grade_nm + self.rolling_nm * dir.sign() + self.aero_nm(omega_v_rad_s)
+    }
+
+    /// The resistance a steady motion at wheel speed `omega_v` overcomes \[N·m\]: rolling the way
+    /// the wheels turn ([`Resistance::road_nm`]), and at standstill the grade alone, since the
+    /// rolling contact then holds with whatever reaction it needs.
+    pub fn steady_nm(&self, omega_v_rad_s: f64) -> f64 {
+        if omega_v_rad_s == 0.0 {
+            self.grade_nm
+        } else {
+            self.road_nm(Dir::of(omega_v_rad_s), omega_v_rad_s)
+        }
     }
 }
 

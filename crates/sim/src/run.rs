@@ -271,9 +271,7 @@ pub fn steady_wheel_accel(plant: &Plant, omega_v0: f64, demand_nm: f64) -> f64 {
     if omega_v0 == 0.0 {
         return 0.0;
     }
-    let res = plant.resistance();
-    let t_v = res.grade_nm + res.rolling_nm * omega_v0.signum() + res.aero_nm(omega_v0);
-    (demand_nm - t_v) / plant.driveline().j_v
+    (demand_nm - plant.resistance().steady_nm(omega_v0)) / plant.driveline().j_v
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.

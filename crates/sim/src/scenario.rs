@@ -415,13 +415,7 @@ impl File {
             // The driver starts from the steady motion: the demand that holds the start speed.
             (Some(_), _) => {
                 let res = powershift_plant::road::Resistance::new(&machine, &road);
-                let w0 = self.start.speed_m_s / machine.wheel_radius_m;
-                let d0 = if w0 == 0.0 {
-                    res.grade_nm
-                } else {
-                    res.grade_nm + res.rolling_nm * w0.signum() + res.aero_nm(w0)
-                };
-                Signal::Constant(d0)
+                Signal::Constant(res.steady_nm(self.start.speed_m_s / machine.wheel_radius_m))
             }
             (None, d) => {
                 let d = d.ok_or_else(|| ScenarioError::Missing("demand.drive_torque_nm".into()))?;

@@ -17,12 +17,12 @@
 //! a tolerance of `1e-9` relative ([`crate::dynamics::with_tolerance`]), so that a clutch
 //! commanded to exactly the torque it must carry does not chatter on rounding.
 
+use super::{IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
 use crate::dynamics::{Inputs, Solution, TORQUE_TOL_ABS_NM, with_tolerance};
-use crate::model::{IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
 use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 
 /// Returns the new mode and projects `x` onto the constraints of contacts found at zero.
-pub(crate) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
+pub(super) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
     let old = plant.modes();
     let d = *plant.driveline();
 
@@ -219,7 +219,7 @@ fn violation(
 /// on a downhill by a braking motor torque finds neither flow direction consistent (forward flow
 /// lets it roll forward, where the power would flow back; backward flow brakes it backward,
 /// where the power would flow forward) and the mode selection switches at every step.
-pub(crate) fn held_margin(plant: &Plant, m: &Modes, x: &State, inp: &Inputs) -> f64 {
+pub(super) fn held_margin(plant: &Plant, m: &Modes, x: &State, inp: &Inputs) -> f64 {
     let bound = with_tolerance(plant.resistance().rolling_nm + inp.brake_nm);
     let hold = |flow| {
         let mm = Modes { flow, ..*m };
