@@ -21,9 +21,9 @@ pub struct Study<'a> {
 
 pub fn run(st: &Study) -> Result<()> {
     use std::io::IsTerminal;
-    let flag = |e: String| {
-        let field = e.split(" = ").next().unwrap_or_default().replace('_', "-");
-        anyhow::anyhow!("{e} (flag --{field})")
+    // The spreads' and the sensors' fields are the flags' names.
+    let flag = |e: powershift_plant::RangeError| {
+        anyhow::anyhow!("{e} (flag --{})", e.field.replace('_', "-"))
     };
     st.spread.check().map_err(flag)?;
     st.sensors.check().map_err(flag)?;

@@ -162,17 +162,11 @@ pub fn reason_table() -> String {
 }
 
 fn phase_code(r: &TraceRow) -> f64 {
-    Phase::ALL
-        .iter()
-        .find(|p| p.name() == r.phase)
-        .map_or(-1.0, |p| f64::from(p.code()))
+    f64::from(r.phase.code())
 }
 
 fn reason_code(r: &TraceRow) -> f64 {
-    Reason::ALL
-        .iter()
-        .find(|p| p.name() == r.reason)
-        .map_or(-1.0, |p| f64::from(p.code()))
+    f64::from(r.reason.code())
 }
 
 /// Name, unit, description and accessor of an output.

@@ -104,7 +104,7 @@ impl TraceTable {
             for (i, field) in r.fields().iter().enumerate() {
                 t.numeric[i].push(field.parse::<f64>().unwrap_or(f64::NAN));
             }
-            t.phase.push(r.phase.to_string());
+            t.phase.push(r.phase.name().to_string());
         }
         t
     }

@@ -1,16 +1,5 @@
-//! Work cycles: the inputs that vary along a run (demand or driver, grade) and the figures of a
-//! whole cycle.
-//!
-//! ## Inputs
-//!
-//! Without a driver the demand is the scenario's table against time. With `[driver]` the PI
-//! driver model ([`powershift_control::driver`]) reads the measured output speed (the same
-//! reading the transmission controller gets at that sample; at `t = 0` the start speed) and the
-//! target speed at that time or distance, and its anti-windup sees the drive torque the
-//! controller tracked at the sample before. A grade table sets the road for the period after
-//! each sample, at the distance driven so far.
-//!
-//! ## Cycle figures (`summary.json`, `"cycle"`)
+//! The figures of a whole work cycle (`summary.json`, `"cycle"`): every shift with its
+//! traction interruption, lost impulse and heat, and the run's totals.
 //!
 //! A shift is the span of samples whose telemetry names a shift kind. For each:
 //!
@@ -29,93 +18,13 @@
 //! which leaves out what the motor cannot deliver and the interrupted shift's ramps), the refusals with their reasons, and `tie_up_moving_samples`: samples with both
 //! clutches stuck while the machine moves faster than [`TIE_UP_SPEED_M_S`].
 
-use crate::metrics::EnergyBooks;
+pub use crate::invariants::TIE_UP_SPEED_M_S;
+
+use crate::energy::EnergyBooks;
 use crate::recorder::TraceRow;
-use crate::run::SimError;
-use crate::scenario::{Profile, Scenario};
-use powershift_control::driver::SpeedDriver;
-use powershift_control::{Demand, Measurement};
-use powershift_plant::Road;
+use crate::shift::ShiftDirection;
+use powershift_control::{Decision, ShiftKind};
 use serde::Serialize;
-
-pub use crate::metrics::TIE_UP_SPEED_M_S;
-
-/// The inputs of a run that vary along it.
-#[derive(Debug, Clone)]
-pub struct Inputs {
-    driver: Option<(SpeedDriver, Profile)>,
-    grade: Option<Profile>,
-    rolling: f64,
-    radius_m: f64,
-    /// The driver's present target speed \[m/s\].
-    pub target_m_s: Option<f64>,
-    started: bool,
-}
-
-impl Inputs {
-    /// The inputs of `sc`.
-    pub fn new(sc: &Scenario) -> Result<Self, SimError> {
-        let driver = match &sc.driver {
-            None => None,
-            Some(d) => {
-                let mut dr = d
-                    .config
-                    .build()
-                    .map_err(|e| SimError::Controller(format!("driver: {e}")))?;
-                let target = d.target_speed.value(0.0, 0.0);
-                dr.preset(sc.demand.value(0.0), target, sc.start_speed_m_s);
-                Some((dr, d.target_speed.clone()))
-            }
-        };
-        Ok(Self {
-            driver,
-            grade: sc.grade_profile.clone(),
-            rolling: sc.road.rolling_resistance,
-            radius_m: sc.machine.wheel_radius_m,
-            target_m_s: None,
-            started: false,
-        })
-    }
-
-    /// The demand at `t = 0`, from the start speed.
-    pub fn first(&mut self, sc: &Scenario) -> Demand {
-        let m = Measurement {
-            t_s: 0.0,
-            omega_m_rad_s: 0.0,
-            omega_v_rad_s: sc.start_speed_m_s / self.radius_m,
-        };
-        self.demand(sc, &m, sc.demand.value(0.0), 0.0)
-    }
-
-    /// The demand at the sample of `m`, with `tracked_nm` the torque the controller tracked
-    /// at the sample before and `x_m` the distance so far.
-    pub fn demand(&mut self, sc: &Scenario, m: &Measurement, tracked_nm: f64, x_m: f64) -> Demand {
-        let t = m.t_s;
-        let target_gear = sc.shift.filter(|s| t >= s.at_s).map(|s| s.to_gear);
-        let drive_torque_nm = match self.driver.as_mut() {
-            None => sc.demand.value(t),
-            Some((dr, target)) => {
-                let v_star = target.value(t, x_m);
-                self.target_m_s = Some(v_star);
-                let tracked = self.started.then_some(tracked_nm);
-                self.started = true;
-                dr.step(t, v_star, m.omega_v_rad_s * self.radius_m, tracked)
-            }
-        };
-        Demand {
-            drive_torque_nm,
-            target_gear,
-        }
-    }
-
-    /// The road for the period after time `t_s` at distance `x_m`, if the grade varies.
-    pub fn road(&self, t_s: f64, x_m: f64) -> Option<Road> {
-        self.grade.as_ref().map(|g| Road {
-            grade_percent: g.value(t_s, x_m),
-            rolling_resistance: self.rolling,
-        })
-    }
-}
 
 /// Shifts counted by kind and direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -149,8 +58,8 @@ pub struct ShiftRecord {
     pub from_gear: u8,
     /// Gear after.
     pub to_gear: u8,
-    /// `upshift`, `downshift`, `aborted`, or `unfinished` (still under way at the end).
-    pub direction: &'static str,
+    /// Upshift, downshift, aborted, or unfinished (still under way at the end).
+    pub direction: ShiftDirection,
     /// `power` or `interrupted`.
     pub kind: &'static str,
     /// Why the manager shifted.
@@ -229,6 +138,8 @@ pub struct CycleMetrics {
 #[derive(Debug, Clone)]
 pub struct CycleTracker {
     open: Option<ShiftRecord>,
+    /// The kind of the open shift.
+    open_kind: ShiftKind,
     friction_at_start_j: f64,
     drive_at_start_nm: f64,
     last: Option<TraceRow>,
@@ -245,6 +156,7 @@ impl CycleTracker {
     pub fn new(gear: u8) -> Self {
         Self {
             open: None,
+            open_kind: ShiftKind::None,
             friction_at_start_j: 0.0,
             drive_at_start_nm: 0.0,
             last: None,
@@ -288,30 +200,32 @@ impl CycleTracker {
         if row.locked[0] && row.locked[1] && v.abs() > TIE_UP_SPEED_M_S {
             self.m.tie_up_moving_samples += 1;
         }
-        if row.decision == powershift_control::Decision::Refused.name() {
-            match self.m.refusals.iter_mut().find(|r| r.reason == row.reason) {
+        if row.decision == Decision::Refused {
+            let reason = row.reason.name();
+            match self.m.refusals.iter_mut().find(|r| r.reason == reason) {
                 Some(r) => r.count += 1,
                 None => self.m.refusals.push(Refusal {
-                    reason: row.reason,
+                    reason,
                     count: 1,
                     first_t_s: row.t_s,
                 }),
             }
         }
-        let in_shift = !row.shift_kind.is_empty();
+        let in_shift = row.shift_kind != ShiftKind::None;
         match (&mut self.open, in_shift) {
             (None, true) => {
                 self.friction_at_start_j = self.last.map_or(0.0, |l| l.friction_energy_j);
+                self.open_kind = row.shift_kind;
                 self.open = Some(ShiftRecord {
                     start_s: row.t_s,
                     end_s: row.t_s,
                     duration_s: 0.0,
                     from_gear: self.gear,
                     to_gear: self.gear,
-                    direction: "",
-                    kind: row.shift_kind,
-                    decision: row.decision,
-                    kind_reason: row.kind_reason,
+                    direction: ShiftDirection::Unfinished,
+                    kind: row.shift_kind.name(),
+                    decision: row.decision.name(),
+                    kind_reason: row.kind_reason.name(),
                     speed_m_s: v,
                     distance_m: row.distance_m,
                     grade_percent: row.grade_percent,
@@ -363,22 +277,25 @@ impl CycleTracker {
             return;
         };
         let c = &mut self.m.shifts;
-        let power = rec.kind == powershift_control::ShiftKind::Power.name();
+        let power = self.open_kind == ShiftKind::Power;
         rec.direction = match rec.to_gear.cmp(&rec.from_gear) {
-            _ if !finished => "unfinished",
-            std::cmp::Ordering::Greater => "upshift",
-            std::cmp::Ordering::Less => "downshift",
-            std::cmp::Ordering::Equal => "aborted",
+            _ if !finished => ShiftDirection::Unfinished,
+            std::cmp::Ordering::Greater => ShiftDirection::Upshift,
+            std::cmp::Ordering::Less => ShiftDirection::Downshift,
+            std::cmp::Ordering::Equal => ShiftDirection::Aborted,
         };
         match (rec.direction, power) {
-            ("upshift", true) => c.power_upshifts += 1,
-            ("upshift", false) => c.interrupted_upshifts += 1,
-            ("downshift", true) => c.power_downshifts += 1,
-            ("downshift", false) => c.interrupted_downshifts += 1,
-            ("unfinished", _) => c.unfinished += 1,
-            _ => c.aborted += 1,
+            (ShiftDirection::Upshift, true) => c.power_upshifts += 1,
+            (ShiftDirection::Upshift, false) => c.interrupted_upshifts += 1,
+            (ShiftDirection::Downshift, true) => c.power_downshifts += 1,
+            (ShiftDirection::Downshift, false) => c.interrupted_downshifts += 1,
+            (ShiftDirection::Unfinished, _) => c.unfinished += 1,
+            (ShiftDirection::Aborted, _) => c.aborted += 1,
         }
-        if matches!(rec.direction, "upshift" | "downshift") {
+        if matches!(
+            rec.direction,
+            ShiftDirection::Upshift | ShiftDirection::Downshift
+        ) {
             c.total += 1;
         }
         self.m.traction_interruption_s += rec.traction_interruption_s;

@@ -15,6 +15,15 @@ use serde::Serialize;
 /// emptied clutch (its actuator never reaches exactly zero) stays below it.
 pub const LOADED_CAPACITY_NM: f64 = 1.0;
 
+/// Lock transitions (stick↔slip changes) per clutch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct LockTransitions {
+    /// Clutch 1.
+    pub clutch1: u32,
+    /// Clutch 2.
+    pub clutch2: u32,
+}
+
 /// A change of one contact's mode at an event.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModeEvent {

@@ -1,5 +1,6 @@
-//! Fault injection: the `[[faults]]` entries of a scenario, between the plant and the
-//! controller.
+//! Fault injection between the plant and the controller: what a fault is ([`FaultSpec`]) and
+//! how it acts on the readings ([`SensorFaults`]) and on the commands ([`ActuatorFaults`]). The
+//! scenario's `[[faults]]` entries are checked into [`FaultSpec`]s when the scenario loads.
 //!
 //! Sensor faults change what the controller reads (the plant is untouched); actuator faults
 //! change what reaches the plant (the trace's `*_cmd_*` columns keep what the controller sent,
@@ -20,11 +21,9 @@
 //!
 //! `sensor` is `"motor"` (the motor speed `w_m`) or `"output"` (`w_v`).
 
-use crate::robust::SplitMix64;
-use crate::scenario::{ScenarioError, check};
+use crate::rng::SplitMix64;
 use powershift_control::{Command, Measurement};
-use powershift_plant::{Plant, Range, State};
-use serde::Deserialize;
+use powershift_plant::{Plant, State};
 
 /// Which speed sensor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,12 +155,9 @@ impl FaultSpec {
     }
 }
 
-/// The kind name of the first of `faults` active at `t_s`, or "".
-pub fn active_name(faults: &[FaultSpec], t_s: f64) -> &'static str {
-    faults
-        .iter()
-        .find(|f| f.active(t_s))
-        .map_or("", |f| f.kind.name())
+/// The kind of the first of `faults` active at `t_s`, if any.
+pub fn active_kind(faults: &[FaultSpec], t_s: f64) -> Option<FaultKind> {
+    faults.iter().find(|f| f.active(t_s)).map(|f| f.kind)
 }
 
 /// The names of the fault kinds.
@@ -176,180 +172,6 @@ pub const KINDS: [&str; 9] = [
     "motor-derate",
     "slow-actuator",
 ];
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct FaultSection {
-    kind: String,
-    start_s: f64,
-    end_s: Option<f64>,
-    sensor: Option<String>,
-    value: Option<f64>,
-    reading: Option<String>,
-    std_rad_s: Option<f64>,
-    seed: Option<i64>,
-    offset_rad_s: Option<f64>,
-    factor: Option<f64>,
-    clutch: Option<i64>,
-    fraction: Option<f64>,
-    actuator: Option<String>,
-}
-
-impl FaultSection {
-    /// Checks entry `i` of a run of `duration_s`.
-    pub(crate) fn resolve(self, i: usize, duration_s: f64) -> Result<FaultSpec, ScenarioError> {
-        let path = |k: &str| format!("faults[{i}].{k}");
-        let form = |k: &str, message: String| ScenarioError::Form {
-            path: path(k),
-            message,
-        };
-        check(
-            &path("start_s"),
-            self.start_s,
-            Range::closed(0.0, duration_s),
-        )?;
-        if let Some(e) = self.end_s {
-            check(&path("end_s"), e, Range::closed(self.start_s, 1e9))?;
-        }
-        let given: [(&str, bool); 10] = [
-            ("sensor", self.sensor.is_some()),
-            ("value", self.value.is_some()),
-            ("reading", self.reading.is_some()),
-            ("std_rad_s", self.std_rad_s.is_some()),
-            ("seed", self.seed.is_some()),
-            ("offset_rad_s", self.offset_rad_s.is_some()),
-            ("factor", self.factor.is_some()),
-            ("clutch", self.clutch.is_some()),
-            ("fraction", self.fraction.is_some()),
-            ("actuator", self.actuator.is_some()),
-        ];
-        let takes: &[&str] = match self.kind.as_str() {
-            "sensor-stuck" => &["sensor", "value"],
-            "sensor-dropout" => &["sensor", "reading"],
-            "sensor-noise" => &["sensor", "std_rad_s", "seed"],
-            "sensor-offset" => &["sensor", "offset_rad_s"],
-            "sensor-scale" => &["sensor", "factor"],
-            "clutch-capacity" => &["clutch", "fraction"],
-            "clutch-stuck" => &["clutch"],
-            "motor-derate" => &["fraction"],
-            "slow-actuator" => &["actuator", "factor"],
-            other => {
-                return Err(form(
-                    "kind",
-                    format!(
-                        "unknown fault kind {other:?}; the kinds are: {}",
-                        KINDS.join(", ")
-                    ),
-                ));
-            }
-        };
-        for (k, present) in given {
-            if present && !takes.contains(&k) {
-                return Err(form(
-                    k,
-                    format!(
-                        "not a setting of fault kind {:?}, which takes: {}",
-                        self.kind,
-                        takes.join(", ")
-                    ),
-                ));
-            }
-        }
-        let need = |k: &str, v: Option<f64>| v.ok_or_else(|| ScenarioError::Missing(path(k)));
-        let sensor = || match self.sensor.as_deref() {
-            Some("motor") => Ok(Sensor::Motor),
-            Some("output") => Ok(Sensor::Output),
-            Some(o) => Err(form(
-                "sensor",
-                format!("unknown sensor {o:?}; the sensors are: motor, output"),
-            )),
-            None => Err(ScenarioError::Missing(path("sensor"))),
-        };
-        let clutch = || match self.clutch {
-            Some(c @ 1..=2) => Ok(c as usize - 1),
-            Some(c) => Err(ScenarioError::OutOfRange {
-                field: path("clutch"),
-                value: c as f64,
-                allowed: "{1, 2}".into(),
-            }),
-            None => Err(ScenarioError::Missing(path("clutch"))),
-        };
-        let speed = Range::closed(-1e4, 1e4);
-        let kind = match self.kind.as_str() {
-            "sensor-stuck" => {
-                if let Some(v) = self.value {
-                    check(&path("value"), v, speed)?;
-                }
-                FaultKind::SensorStuck(sensor()?, self.value)
-            }
-            "sensor-dropout" => {
-                let nan = match self.reading.as_deref() {
-                    None | Some("zero") => false,
-                    Some("nan") => true,
-                    Some(o) => {
-                        return Err(form(
-                            "reading",
-                            format!("unknown reading {o:?}; the readings are: zero, nan"),
-                        ));
-                    }
-                };
-                FaultKind::SensorDropout(sensor()?, nan)
-            }
-            "sensor-noise" => {
-                let std = need("std_rad_s", self.std_rad_s)?;
-                check(&path("std_rad_s"), std, Range::closed(0.0, 1e3))?;
-                let seed = self.seed.unwrap_or(1);
-                check(&path("seed"), seed as f64, Range::closed(0.0, 9.0e15))?;
-                FaultKind::SensorNoise(sensor()?, std, seed as u64)
-            }
-            "sensor-offset" => {
-                let o = need("offset_rad_s", self.offset_rad_s)?;
-                check(&path("offset_rad_s"), o, speed)?;
-                FaultKind::SensorOffset(sensor()?, o)
-            }
-            "sensor-scale" => {
-                let f = need("factor", self.factor)?;
-                check(&path("factor"), f, Range::closed(0.0, 10.0))?;
-                FaultKind::SensorScale(sensor()?, f)
-            }
-            "clutch-capacity" => {
-                let f = need("fraction", self.fraction)?;
-                check(&path("fraction"), f, Range::closed(0.0, 1.0))?;
-                FaultKind::ClutchCapacity(clutch()?, f)
-            }
-            "clutch-stuck" => FaultKind::ClutchStuck(clutch()?),
-            "motor-derate" => {
-                let f = need("fraction", self.fraction)?;
-                check(&path("fraction"), f, Range::closed(0.0, 1.0))?;
-                FaultKind::MotorDerate(f)
-            }
-            _ => {
-                let f = need("factor", self.factor)?;
-                check(&path("factor"), f, Range::closed(1.0, 100.0))?;
-                let a = match self.actuator.as_deref() {
-                    Some("motor") => Actuator::Motor,
-                    Some("clutch1") => Actuator::Clutch(0),
-                    Some("clutch2") => Actuator::Clutch(1),
-                    Some(o) => {
-                        return Err(form(
-                            "actuator",
-                            format!(
-                                "unknown actuator {o:?}; the actuators are: motor, clutch1, clutch2"
-                            ),
-                        ));
-                    }
-                    None => return Err(ScenarioError::Missing(path("actuator"))),
-                };
-                FaultKind::SlowActuator(a, f)
-            }
-        };
-        Ok(FaultSpec {
-            kind,
-            start_s: self.start_s,
-            end_s: self.end_s,
-        })
-    }
-}
 
 /// The sensor faults of a run, applied to each reading.
 #[derive(Debug, Clone)]

@@ -13,7 +13,19 @@
 //! [`Fronts`]), one dot a cell, so the figure's size is bounded whatever the number of points.
 
 use crate::recorder::fmt_f64;
-use crate::sweep::Objectives;
+
+/// What the Pareto fronts need of one point; NaN where its shift did not complete.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objectives {
+    /// Its settings.
+    pub settings: Vec<(String, f64)>,
+    /// Shift duration, s.
+    pub duration_s: f64,
+    /// |lock-up torque step|, N·m.
+    pub step_abs_nm: f64,
+    /// Relative RMS tracking error, -.
+    pub rms_rel: f64,
+}
 
 /// A point of a front: its index in the whole grid, its settings and its two objectives.
 #[derive(Debug, Clone, PartialEq)]
@@ -207,10 +219,38 @@ impl Cloud {
     }
 }
 
+/// Indices of the points on the Pareto front of (`x`, `y`), both to be small; points with a
+/// non-finite coordinate are left out.
+pub fn pareto_front(xy: &[(f64, f64)]) -> Vec<usize> {
+    (0..xy.len())
+        .filter(|&i| {
+            let (xi, yi) = xy[i];
+            xi.is_finite()
+                && yi.is_finite()
+                && !xy.iter().any(|&(xj, yj)| {
+                    xj.is_finite() && yj.is_finite() && xj <= xi && yj <= yi && (xj < xi || yj < yi)
+                })
+        })
+        .collect()
+}
+
+/// Both Pareto fronts of the completed shifts among `points` (in grid order).
+pub fn fronts(points: &[Objectives]) -> Fronts {
+    let mut f = Fronts::default();
+    for (i, o) in points.iter().enumerate() {
+        f.add(i, o);
+    }
+    f
+}
+
+/// `pareto.csv`: `front, point`, the settings, `x, y`.
+pub fn pareto_csv(keys: &[String], points: &[Objectives]) -> String {
+    fronts(points).csv(keys)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::pareto_front;
 
     fn objectives(i: usize) -> Objectives {
         // Few distinct values, so that ties and equal coordinates are common; every seventh
@@ -263,5 +303,32 @@ mod tests {
             dots.iter()
                 .any(|&(x, y)| (x - 0.5).abs() <= cx && (y - 0.5).abs() <= cy)
         );
+    }
+
+    #[test]
+    fn the_pareto_front_is_exactly_the_non_dominated_points() {
+        let xy = [
+            (1.0, 5.0),
+            (2.0, 2.0),
+            (3.0, 1.0),
+            (2.5, 2.5),
+            (1.0, 6.0),
+            (f64::NAN, 0.0),
+            (4.0, 1.0),
+        ];
+        // (2.5, 2.5) is beaten by (2, 2); (1, 6) by (1, 5); (4, 1) by (3, 1); NaN is out.
+        assert_eq!(pareto_front(&xy), vec![0, 1, 2]);
+        // Brute force on a grid of random-ish points: each front point is undominated, each
+        // other point dominated.
+        let pts: Vec<(f64, f64)> = (0..200)
+            .map(|i| (((i * 37) % 101) as f64, ((i * 53) % 97) as f64))
+            .collect();
+        let front = pareto_front(&pts);
+        for (i, &(x, y)) in pts.iter().enumerate() {
+            let dominated = pts
+                .iter()
+                .any(|&(a, b)| a <= x && b <= y && (a < x || b < y));
+            assert_eq!(front.contains(&i), !dominated, "point {i}");
+        }
     }
 }

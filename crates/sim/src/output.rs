@@ -5,10 +5,11 @@
 //! leaves no half-written `trace.csv` or `summary.json` behind (at most a `.tmp` file, which
 //! the next run replaces). Existing outputs are kept unless `force` is given.
 
-use crate::metrics::RunSummary;
+use crate::error::SimError;
 use crate::recorder::CsvRecorder;
-use crate::run::{SimError, simulate};
+use crate::run::simulate;
 use crate::scenario::Scenario;
+use crate::summary::RunSummary;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

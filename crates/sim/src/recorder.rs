@@ -12,8 +12,12 @@
 //! ([`crate::faults`], empty when none), `brake_cmd_nm` the service brake's command and
 //! `brake_torque_nm` its torque at the wheels. Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
+//!
+//! A [`TraceRow`] keeps the controller's enums (phase, reason, shift telemetry) and the
+//! injected fault's kind as they are; only the CSV writes their names.
 
-use powershift_control::{Command, Telemetry};
+use crate::faults::FaultKind;
+use powershift_control::{Command, Decision, KindReason, Phase, Reason, ShiftKind, Telemetry};
 use powershift_plant::model::{IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V};
 use powershift_plant::{Plant, State};
 use std::io::Write;
@@ -64,10 +68,10 @@ pub struct TraceRow {
     pub t_s: f64,
     /// Gear the controller considers engaged.
     pub gear: u8,
-    /// Controller phase name.
-    pub phase: &'static str,
-    /// Controller reason name.
-    pub reason: &'static str,
+    /// Controller phase.
+    pub phase: Phase,
+    /// Controller reason ([`Reason::None`] when there is nothing to say).
+    pub reason: Reason,
     /// Motor speed \[rad/s\].
     pub omega_m_rad_s: f64,
     /// Wheel speed \[rad/s\].
@@ -100,12 +104,12 @@ pub struct TraceRow {
     pub friction_energy_j: f64,
     /// Drive torque the controller tracks after its limits \[N·m\].
     pub demand_tracked_nm: f64,
-    /// Kind of the shift under way (`power`, `interrupted`, or empty).
-    pub shift_kind: &'static str,
-    /// The shift manager's decision at this sample (empty when none).
-    pub decision: &'static str,
-    /// Why the present shift has its kind (empty when none).
-    pub kind_reason: &'static str,
+    /// Kind of the shift under way ([`ShiftKind::None`] in gear).
+    pub shift_kind: ShiftKind,
+    /// The shift manager's decision at this sample ([`Decision::None`] when none).
+    pub decision: Decision,
+    /// Why the present shift has its kind ([`KindReason::None`] when none).
+    pub kind_reason: KindReason,
     /// The controller's estimate of the resistance as an equivalent grade \[%\].
     pub resistance_grade_est_percent: f64,
     /// Road grade at the machine \[%\].
@@ -114,8 +118,8 @@ pub struct TraceRow {
     pub distance_m: f64,
     /// The driver model's target speed \[m/s\], if the scenario has a driver.
     pub target_speed_m_s: Option<f64>,
-    /// The injected fault active at this sample (its kind), or empty.
-    pub fault_injected: &'static str,
+    /// The injected fault active at this sample, if any.
+    pub fault_injected: Option<FaultKind>,
     /// Service brake command \[N·m\].
     pub brake_cmd_nm: f64,
     /// Service brake torque at the wheels, opposing forward motion positive \[N·m\].
@@ -139,8 +143,8 @@ impl TraceRow {
         Self {
             t_s,
             gear: tel.gear.number(),
-            phase: tel.phase.name(),
-            reason: tel.reason.name(),
+            phase: tel.phase,
+            reason: tel.reason,
             omega_m_rad_s: x[IDX_OMEGA_M],
             omega_v_rad_s: x[IDX_OMEGA_V],
             slip_rad_s: [plant.slip(x, 0), plant.slip(x, 1)],
@@ -157,14 +161,14 @@ impl TraceRow {
             vehicle_accel_m_s2: s.accel_v * r,
             friction_energy_j: x[IDX_E_FRICTION1] + x[IDX_E_FRICTION2],
             demand_tracked_nm: tel.demand_tracked_nm,
-            shift_kind: tel.shift.kind.name(),
-            decision: tel.shift.decision.name(),
-            kind_reason: tel.shift.kind_reason.name(),
+            shift_kind: tel.shift.kind,
+            decision: tel.shift.decision,
+            kind_reason: tel.shift.kind_reason,
             resistance_grade_est_percent: tel.shift.resistance_grade_percent,
             grade_percent: 0.0,
             distance_m: 0.0,
             target_speed_m_s: None,
-            fault_injected: "",
+            fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: s.brake_torque_nm,
         }
@@ -202,13 +206,15 @@ impl TraceRow {
         ]
     }
 
-    /// The row's CSV fields, in the order of [`COLUMNS`].
+    /// The row's CSV fields, in the order of [`COLUMNS`]: numbers in [`fmt_f64`]'s form, the
+    /// controller's phase, reason and shift telemetry and the fault by their names (empty for
+    /// none).
     pub fn fields(&self) -> [String; 35] {
         let f = fmt_f64;
         [
             f(self.t_s),
             self.gear.to_string(),
-            self.phase.to_string(),
+            self.phase.name().to_string(),
             f(self.omega_m_rad_s),
             f(self.omega_v_rad_s),
             f(self.slip_rad_s[0]),
@@ -228,17 +234,17 @@ impl TraceRow {
             f(self.resistance_torque_nm),
             f(self.vehicle_speed_m_s),
             f(self.vehicle_accel_m_s2),
-            self.reason.to_string(),
+            self.reason.name().to_string(),
             f(self.friction_energy_j),
             f(self.demand_tracked_nm),
-            self.shift_kind.to_string(),
-            self.decision.to_string(),
-            self.kind_reason.to_string(),
+            self.shift_kind.name().to_string(),
+            self.decision.name().to_string(),
+            self.kind_reason.name().to_string(),
             f(self.resistance_grade_est_percent),
             f(self.grade_percent),
             f(self.distance_m),
             self.target_speed_m_s.map(f).unwrap_or_default(),
-            self.fault_injected.to_string(),
+            self.fault_injected.map_or("", |k| k.name()).to_string(),
             f(self.brake_cmd_nm),
             f(self.brake_torque_nm),
         ]

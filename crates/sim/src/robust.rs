@@ -1,7 +1,7 @@
 //! Monte Carlo robustness: the plant's true parameters drawn around the controller's nominal
 //! model, and sensors with noise and encoder quantization.
 //!
-//! The controller is always built from the scenario as written ([`crate::run::controller_model`]);
+//! The controller is always built from the scenario as written ([`crate::controller::controller_model`]);
 //! each sample then runs it against a *true* machine drawn from [`Spread`]:
 //!
 //! * `J_m` (motor inertia) and `J_v` (vehicle inertia: mass and wheel inertias together) scaled
@@ -16,16 +16,18 @@
 //! [`Encoder`]s: pulse-period measurement on a toothed wheel plus Gaussian noise.
 //!
 //! Every sample has its own 64-bit seed, derived from the study's seed and the sample's index,
-//! so the worst one reruns on its own. The generator is SplitMix64 (Vigna, public domain), kept
-//! here because a published seed must give the same machine forever, whatever version of a
-//! random-number crate is current; `rand`'s `StdRng` promises no such stability.
+//! so the worst one reruns on its own. The generator is [`SplitMix64`] ([`crate::rng`]), whose
+//! draws a published seed gives forever.
+pub use crate::rng::SplitMix64;
+
 use crate::Scenario;
+use crate::controller::build_controller;
 use crate::recorder::NullRecorder;
-use crate::run::{build_controller, simulate_sensed};
+use crate::run::simulate_sensed;
 use crate::shift::ShiftMetrics;
 use powershift_control::Measurement;
-use powershift_plant::State;
 use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::{Range, RangeError, State};
 
 /// Half-widths of the draws; see the module doc. Defaults are the calibration issue's.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,39 +105,6 @@ impl SensorSpec {
         motor_noise_rad_s: 0.0,
         wheel_noise_rad_s: 0.0,
     };
-}
-
-/// SplitMix64: 64 bits of state, passes BigCrush, one multiply-xorshift chain a draw.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-    /// The next 64 bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform on `[0, 1)`, 53 bits.
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform on `[-1, 1)`.
-    pub fn sym(&mut self) -> f64 {
-        2.0 * self.unit() - 1.0
-    }
-    /// Standard normal (Box–Muller, one of the pair).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.unit(); // (0, 1]: ln stays finite
-        let u2 = self.unit();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
 }
 
 /// The seed of sample `index` of a study seeded `seed`.
@@ -330,34 +299,41 @@ pub use study::{
     samples_csv, summarize, summary_csv,
 };
 
-fn check(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
-    if v.is_finite() && (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(format!(
-            "{field} = {v} is outside the allowed range [{lo}, {hi}]"
-        ))
-    }
-}
-
 impl Spread {
     /// Every half-width finite and small enough that no drawn parameter reaches zero.
-    pub fn check(&self) -> Result<(), String> {
-        check("inertia_rel", self.inertia_rel, 0.0, 0.9)?;
-        check("theta_rel", self.theta_rel, 0.0, 0.9)?;
-        check("eta_rel", self.eta_rel, 0.0, 0.5)?;
-        check("clutch_gain_rel", self.clutch_gain_rel, 0.0, 0.9)?;
-        check("grade_percent", self.grade_percent, 0.0, 50.0)?;
-        check("rolling", self.rolling, 0.0, 0.5)
+    pub fn check(&self) -> Result<(), RangeError> {
+        RangeError::check("inertia_rel", self.inertia_rel, Range::closed(0.0, 0.9))?;
+        RangeError::check("theta_rel", self.theta_rel, Range::closed(0.0, 0.9))?;
+        RangeError::check("eta_rel", self.eta_rel, Range::closed(0.0, 0.5))?;
+        RangeError::check(
+            "clutch_gain_rel",
+            self.clutch_gain_rel,
+            Range::closed(0.0, 0.9),
+        )?;
+        RangeError::check(
+            "grade_percent",
+            self.grade_percent,
+            Range::closed(0.0, 50.0),
+        )?;
+        RangeError::check("rolling", self.rolling, Range::closed(0.0, 0.5))
     }
 }
 
 impl SensorSpec {
     /// Noise finite and non-negative, at most 100 rad/s; pulses at most 100,000 a revolution.
-    pub fn check(&self) -> Result<(), String> {
-        check("motor_noise", self.motor_noise_rad_s, 0.0, 100.0)?;
-        check("wheel_noise", self.wheel_noise_rad_s, 0.0, 100.0)?;
-        check("motor_ppr", f64::from(self.motor_pulses_per_rev), 0.0, 1e5)?;
-        check("wheel_ppr", f64::from(self.wheel_pulses_per_rev), 0.0, 1e5)
+    pub fn check(&self) -> Result<(), RangeError> {
+        let pulses = Range::closed(0.0, 1e5);
+        RangeError::check(
+            "motor_noise",
+            self.motor_noise_rad_s,
+            Range::closed(0.0, 100.0),
+        )?;
+        RangeError::check(
+            "wheel_noise",
+            self.wheel_noise_rad_s,
+            Range::closed(0.0, 100.0),
+        )?;
+        RangeError::check("motor_ppr", f64::from(self.motor_pulses_per_rev), pulses)?;
+        RangeError::check("wheel_ppr", f64::from(self.wheel_pulses_per_rev), pulses)
     }
 }

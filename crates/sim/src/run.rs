@@ -6,138 +6,27 @@
 //! sees only [`Measurement`]: time, motor speed and output speed. Times are computed as
 //! `k · period`, never accumulated, so a run is bit-for-bit repeatable.
 //!
-//! The run starts in equilibrium (notes, "Initial conditions"). Before `t = 0` the controller
-//! is stepped for [`SETTLE_S`] on the measurements of the steady motion the machine would
-//! have if it delivered the demand exactly (wheel acceleration `a* = (T_d*(0) - T_v)/J_v`, or
-//! standing still when it starts at standstill), so that its estimates have converged; at
-//! `t = 0` the actuators start at rest at its command. The controller sees only those
-//! measurements, never the plant's state.
+//! The run starts in equilibrium, after the controller's pre-roll ([`crate::preroll`]). Each
+//! sample's row goes to the recorder and to the figures: the whole run's ([`Metrics`]), the
+//! requested shift's ([`ShiftTracker`]) and the work cycle's ([`CycleTracker`]), which close
+//! into the [`RunSummary`].
 
-use crate::cycle::{CycleTracker, Inputs};
-use crate::faults::{ActuatorFaults, SensorFaults};
-use crate::integrator::IntegrationError;
-use crate::metrics::{Metrics, RunSummary};
+pub use crate::controller::{AnyController, build_controller, controller_model};
+pub use crate::error::SimError;
+pub use crate::preroll::{SETTLE_S, steady_wheel_accel};
+
+use crate::cycle::CycleTracker;
+use crate::faults::{ActuatorFaults, SensorFaults, active_kind};
+use crate::inputs::Inputs;
+use crate::metrics::Metrics;
 use crate::recorder::Recorder;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::session::Session;
 use crate::shift::ShiftTracker;
-use powershift_control::auto::AutoConfig;
-use powershift_control::hold::HoldConfig;
-use powershift_control::manager::ManagerConfig;
-use powershift_control::openloop::OpenLoopConfig;
-use powershift_control::paper::PaperConfig;
-use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
+use crate::summary::RunSummary;
+use powershift_control::{Controller, Measurement};
+use powershift_plant::State;
 use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
-use powershift_plant::{Plant, PlantError, State};
-
-/// A run that could not finish.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The plant rejected its parameters or a command.
-    #[error("plant: {0}")]
-    Plant(String),
-    /// The controller's settings are invalid.
-    #[error("controller: {0}")]
-    Controller(String),
-    /// The integrator failed.
-    #[error("integration: {0}")]
-    Integration(#[from] IntegrationError),
-    /// Writing the trace failed.
-    #[error("writing the trace: {0}")]
-    Io(#[from] std::io::Error),
-}
-
-impl From<PlantError> for SimError {
-    fn from(e: PlantError) -> Self {
-        SimError::Plant(e.to_string())
-    }
-}
-
-/// Any controller a scenario can name.
-// One is built per run and stepped in place: the size difference between variants costs
-// nothing, and boxing would put a pointer chase in the sample loop.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone)]
-pub enum AnyController {
-    /// The paper's controller.
-    Paper(powershift_control::paper::PaperController),
-    /// The open-loop baseline.
-    OpenLoop(powershift_control::openloop::OpenLoop),
-    /// Hold the engaged gear.
-    Hold(powershift_control::hold::HoldGear),
-    /// Automatic shifting.
-    Auto(powershift_control::auto::AutoShift),
-}
-
-impl Controller for AnyController {
-    fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
-        match self {
-            AnyController::Paper(c) => c.step(m, d),
-            AnyController::OpenLoop(c) => c.step(m, d),
-            AnyController::Hold(c) => c.step(m, d),
-            AnyController::Auto(c) => c.step(m, d),
-        }
-    }
-}
-
-/// The controller's model of the machine: the scenario's machine with the clutch friction
-/// gains at their nominal 1, since those gains describe a friction error the controller does
-/// not know.
-pub fn controller_model(sc: &Scenario) -> powershift_plant::MachineParams {
-    powershift_plant::MachineParams {
-        clutch1_gain: 1.0,
-        clutch2_gain: 1.0,
-        ..sc.machine
-    }
-}
-
-/// Builds the controller a scenario names, with [`controller_model`] as its model.
-pub fn build_controller(sc: &Scenario) -> Result<AnyController, SimError> {
-    let c = &sc.controller;
-    let model = controller_model(sc);
-    let err = |e: &dyn std::fmt::Display| SimError::Controller(e.to_string());
-    match c.kind {
-        ControllerKind::Paper => PaperConfig {
-            gamma_21: c.gamma_21,
-            gamma_22: c.gamma_22,
-            ..PaperConfig::new(model, sc.start_gear, c.period_s)
-        }
-        .build()
-        .map(AnyController::Paper)
-        .map_err(|e| err(&e)),
-        ControllerKind::OpenLoop => OpenLoopConfig {
-            overlap_s: c.overlap_s,
-            overpressure: c.overpressure,
-            ..OpenLoopConfig::new(model, sc.start_gear, c.period_s)
-        }
-        .build()
-        .map(AnyController::OpenLoop)
-        .map_err(|e| err(&e)),
-        ControllerKind::Hold => HoldConfig {
-            model,
-            gear: sc.start_gear,
-            inertia_compensation: sc.controller.inertia_compensation,
-        }
-        .build()
-        .map(AnyController::Hold)
-        .map_err(|e| SimError::Controller(e.to_string())),
-        ControllerKind::Auto => AutoConfig {
-            paper: PaperConfig {
-                gamma_21: c.gamma_21,
-                gamma_22: c.gamma_22,
-                ..PaperConfig::new(model, sc.start_gear, c.period_s)
-            },
-            manager: ManagerConfig {
-                model,
-                ..sc.manager.config
-            },
-            ramp_s: sc.manager.ramp_s,
-        }
-        .build()
-        .map(AnyController::Auto)
-        .map_err(|e| err(&e)),
-    }
-}
 
 /// Number of controller samples after `t = 0` (the run length rounded to whole periods).
 pub fn sample_count(sc: &Scenario) -> usize {
@@ -161,7 +50,8 @@ pub fn simulate_with(
 
 /// Runs `sc` with any controller, which reads the machine through `sense(t, state)` from
 /// `t = 0` on (the pre-roll's steady motion is fed exactly). Monte Carlo studies pass noisy,
-/// quantized sensors ([`crate::robust::Encoder`]); [`simulate_with`] passes the true speeds.
+/// quantized sensors (the robustness study's encoders); [`simulate_with`] passes the true
+/// speeds.
 pub fn simulate_sensed(
     sc: &Scenario,
     ctrl: &mut dyn Controller,
@@ -176,7 +66,7 @@ pub fn simulate_sensed(
     let faults = ActuatorFaults::new(&sc.faults, session.plant());
     session.set_actuator_faults(faults);
     row.target_speed_m_s = inputs.target_m_s;
-    row.fault_injected = crate::faults::active_name(&sc.faults, 0.0);
+    row.fault_injected = active_kind(&sc.faults, 0.0);
     let mut metrics = Metrics::new(session.plant(), session.state());
     let mut tracker = sc
         .shift
@@ -199,7 +89,7 @@ pub fn simulate_sensed(
             let d = inputs.demand(sc, &m, tracked, session.distance_m());
             row = session.control(&d, &mut |_, _| m)?;
             row.target_speed_m_s = inputs.target_m_s;
-            row.fault_injected = crate::faults::active_name(&sc.faults, t);
+            row.fault_injected = active_kind(&sc.faults, t);
         }
         metrics.observe(&row);
         if let Some(tr) = tracker.as_mut() {
@@ -221,57 +111,6 @@ pub fn simulate_sensed(
     summary.shift = tracker.and_then(|tr| tr.finish(&reasons));
     summary.cycle = cycle.map(|c| c.finish(&summary.energy));
     Ok(summary)
-}
-
-/// Length of the pre-roll that lets the controller's estimates converge before `t = 0` \[s\].
-pub const SETTLE_S: f64 = 0.2;
-
-/// Steps `ctrl` on the measurements of steady motion at the start conditions, for
-/// [`SETTLE_S`] up to (not including) `t = 0`, and returns its last command.
-///
-/// The speeds fed are those the machine's sensors would have read had it been delivering the
-/// demand exactly: the wheel acceleration `a* = (T_d*(0) - T_v)/J_v`. This is the initial
-/// condition of the experiment (a machine that has been driving steadily), computed by the
-/// simulator; the controller receives only speeds, as always.
-pub(crate) fn settle(
-    sc: &Scenario,
-    plant: &Plant,
-    x: &State,
-    ctrl: &mut dyn Controller,
-) -> Option<Command> {
-    let period = sc.controller.period_s;
-    let n = (SETTLE_S / period).round() as usize;
-    let omega_v0 = x[IDX_OMEGA_V];
-    let accel = steady_wheel_accel(plant, omega_v0, sc.demand.value(0.0));
-    let ratio = plant.driveline().ratio[sc.start_gear.index()];
-    let d = Demand {
-        drive_torque_nm: sc.demand.value(0.0),
-        target_gear: None,
-    };
-    let mut last = None;
-    for j in 0..n {
-        let t = -((n - j) as f64) * period;
-        let omega_v = omega_v0 + accel * t;
-        let (cmd, _) = ctrl.step(
-            &Measurement {
-                t_s: t,
-                omega_m_rad_s: ratio * omega_v,
-                omega_v_rad_s: omega_v,
-            },
-            &d,
-        );
-        last = Some(cmd);
-    }
-    last
-}
-
-/// The wheel acceleration of the steady motion that delivers `demand_nm` at wheel speed
-/// `omega_v0` (zero at standstill): `a* = (T_d* - T_v)/J_v`, the pre-roll's motion.
-pub fn steady_wheel_accel(plant: &Plant, omega_v0: f64, demand_nm: f64) -> f64 {
-    if omega_v0 == 0.0 {
-        return 0.0;
-    }
-    (demand_nm - plant.resistance().steady_nm(omega_v0)) / plant.driveline().j_v
 }
 
 /// What the machine's sensors read: time, motor speed, output speed.

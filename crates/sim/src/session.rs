@@ -1,18 +1,19 @@
-//! One run, one controller period at a time: the loop of [`crate::run`] opened up so that a
+//! One run, one controller period at a time: the simulator's loop opened up so that a
 //! co-simulation master (the FMU) can drive it with its own inputs.
 //!
 //! [`Session::start`] does what a run does before and at `t = 0` (the pre-roll of
-//! [`crate::run::SETTLE_S`], the first command, the actuators at rest); each
+//! [`crate::preroll::SETTLE_S`], the first command, the actuators at rest); each
 //! [`Session::advance`] integrates the plant across one period, steps the controller at the new
-//! sample with the demand given and returns that sample's [`TraceRow`]. [`crate::simulate`] is
-//! this loop with the scenario's own demand, so a session fed the same demand gives the same
+//! sample with the demand given and returns that sample's [`TraceRow`]. A whole run (`simulate`)
+//! is this loop with the scenario's own demand, so a session fed the same demand gives the same
 //! rows, bit for bit.
 
+use crate::error::SimError;
 use crate::events::EventLog;
 use crate::faults::ActuatorFaults;
 use crate::integrator::{self, Stats};
+use crate::preroll::settle;
 use crate::recorder::TraceRow;
-use crate::run::{SimError, settle};
 use crate::scenario::Scenario;
 use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
 use powershift_plant::model::IDX_OMEGA_V;

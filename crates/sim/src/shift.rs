@@ -27,8 +27,8 @@
 //! A shift that does not complete says so in `completed` and `incomplete_reason`; the figures
 //! that need a lock-up are then `null`.
 
+use crate::events::LockTransitions;
 use crate::events::ModeEvent;
-use crate::metrics::LockTransitions;
 use crate::recorder::TraceRow;
 use crate::scenario::ShiftRequest;
 use serde::Serialize;
@@ -40,6 +40,43 @@ pub const AFTER_LOCKUP_S: f64 = 0.5;
 /// Corner frequency of the jerk filter \[Hz\].
 pub const JERK_FILTER_HZ: f64 = 10.0;
 
+/// Which way a gear change went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShiftDirection {
+    /// To the higher gear.
+    Upshift,
+    /// To the lower gear (a request for the gear already engaged counts as one).
+    Downshift,
+    /// Back in the gear it left (a work cycle's shift only).
+    Aborted,
+    /// Still under way when the run ended (a work cycle's shift only).
+    Unfinished,
+}
+
+impl ShiftDirection {
+    /// The name used in `summary.json` and reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ShiftDirection::Upshift => "upshift",
+            ShiftDirection::Downshift => "downshift",
+            ShiftDirection::Aborted => "aborted",
+            ShiftDirection::Unfinished => "unfinished",
+        }
+    }
+}
+
+impl std::fmt::Display for ShiftDirection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for ShiftDirection {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 /// Shift-quality figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ShiftMetrics {
@@ -47,8 +84,8 @@ pub struct ShiftMetrics {
     pub from_gear: u8,
     /// Gear asked for.
     pub to_gear: u8,
-    /// `upshift` or `downshift`.
-    pub direction: &'static str,
+    /// Upshift or downshift.
+    pub direction: ShiftDirection,
     /// Whether the oncoming clutch locked up.
     pub completed: bool,
     /// Why not, if not.
@@ -235,9 +272,9 @@ impl ShiftTracker {
             from_gear: self.from_gear,
             to_gear: to,
             direction: if to > self.from_gear {
-                "upshift"
+                ShiftDirection::Upshift
             } else {
-                "downshift"
+                ShiftDirection::Downshift
             },
             completed: lockup_s.is_some(),
             incomplete_reason,

@@ -8,7 +8,7 @@
 //! drive_torque_nm = [[0.0, 0.0], [0.5, 10000.0], [3.0, 10000.0]]
 //! ```
 
-use crate::scenario::ScenarioError;
+use crate::error::{ScenarioError, check};
 use powershift_plant::Range;
 use serde::{Deserialize, Deserializer, de::Error as _};
 
@@ -44,37 +44,40 @@ impl Signal {
     }
 
     /// Checks that every value lies in `range` and that the table's times are finite, at least
-    /// zero and strictly increasing.
-    pub fn validate(&self, field: &str, range: Range) -> Result<(), ScenarioError> {
-        self.validate_against(field, range, "t_s")
+    /// zero and strictly increasing; the signal is key `field` of the table at `prefix`.
+    pub fn validate(
+        &self,
+        prefix: &str,
+        field: &'static str,
+        range: Range,
+    ) -> Result<(), ScenarioError> {
+        self.validate_against(prefix, field, range, "t_s")
     }
 
     /// [`Signal::validate`] for a table whose first column is `axis` (`t_s`, `x_m`).
     pub fn validate_against(
         &self,
-        field: &str,
+        prefix: &str,
+        field: &'static str,
         range: Range,
-        axis: &str,
+        axis: &'static str,
     ) -> Result<(), ScenarioError> {
         match self {
-            Signal::Constant(v) => crate::scenario::check(field, *v, range),
+            Signal::Constant(v) => check(prefix, field, *v, range),
             Signal::Table(pts) => {
                 if pts.is_empty() {
                     return Err(ScenarioError::Form {
-                        path: field.into(),
+                        path: format!("{prefix}{field}"),
                         message: format!("a table needs at least one [{axis}, value] point"),
                     });
                 }
                 let mut last_t = f64::NEG_INFINITY;
                 for (i, (t, v)) in pts.iter().enumerate() {
-                    crate::scenario::check(
-                        &format!("{field}[{i}].{axis}"),
-                        *t,
-                        Range::closed(0.0, 1e9),
-                    )?;
+                    let point = format!("{prefix}{field}[{i}].");
+                    check(&point, axis, *t, Range::closed(0.0, 1e9))?;
                     if *t <= last_t {
                         return Err(ScenarioError::Form {
-                            path: format!("{field}[{i}].{axis}"),
+                            path: format!("{point}{axis}"),
                             message: format!(
                                 "{} must increase strictly: {t} follows {last_t}",
                                 if axis == "t_s" { "times" } else { "distances" }
@@ -82,7 +85,7 @@ impl Signal {
                         });
                     }
                     last_t = *t;
-                    crate::scenario::check(&format!("{field}[{i}].value"), *v, range)?;
+                    check(&point, "value", *v, range)?;
                 }
                 Ok(())
             }
@@ -148,7 +151,7 @@ mod tests {
     fn non_increasing_times_are_rejected_with_their_index() {
         let s = Signal::Table(vec![(0.0, 0.0), (1.0, 1.0), (1.0, 2.0)]);
         let e = s
-            .validate("demand.drive_torque_nm", Range::closed(-1.0, 10.0))
+            .validate("demand.", "drive_torque_nm", Range::closed(-1.0, 10.0))
             .unwrap_err();
         assert!(
             e.to_string().contains("demand.drive_torque_nm[2].t_s"),

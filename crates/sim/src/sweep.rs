@@ -11,8 +11,11 @@
 //! both shift duration and the other figure (|lock-up step|, or tracking RMS): smaller is
 //! better in both.
 
+pub use crate::front::{Objectives, fronts, pareto_csv, pareto_front};
+
+use crate::error::ScenarioError;
 use crate::recorder::{NullRecorder, fmt_f64};
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::Scenario;
 use crate::shift::ShiftMetrics;
 use rayon::prelude::*;
 
@@ -131,7 +134,7 @@ pub fn run_point(
     sets.extend(settings.iter().map(|(k, v)| format!("{k}={v:?}")));
     let outcome = Scenario::from_toml_str(text, name, &sets)
         .map_err(|e| e.to_string())
-        .and_then(|sc| crate::simulate(&sc, &mut NullRecorder).map_err(|e| e.to_string()))
+        .and_then(|sc| crate::run::simulate(&sc, &mut NullRecorder).map_err(|e| e.to_string()))
         .map(|r| r.shift);
     PointResult {
         settings: settings.to_vec(),
@@ -284,19 +287,8 @@ pub fn sweep_csv(axes: &[Axis], rows: &[PointResult]) -> String {
     out
 }
 
-/// What the Pareto fronts need of one point; NaN where its shift did not complete.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Objectives {
-    /// Its settings.
-    pub settings: Vec<(String, f64)>,
-    /// Shift duration, s.
-    pub duration_s: f64,
-    /// |lock-up torque step|, N·m.
-    pub step_abs_nm: f64,
-    /// Relative RMS tracking error, -.
-    pub rms_rel: f64,
-}
-
+// The objectives are the fronts' ([`crate::front`]); what a point and a row of `sweep.csv` give
+// of them is this module's.
 impl Objectives {
     /// The objectives of a point that ran.
     pub fn of(r: &PointResult) -> Objectives {
@@ -362,35 +354,6 @@ impl Objectives {
     }
 }
 
-/// Indices of the points on the Pareto front of (`x`, `y`), both to be small; points with a
-/// non-finite coordinate are left out.
-pub fn pareto_front(xy: &[(f64, f64)]) -> Vec<usize> {
-    (0..xy.len())
-        .filter(|&i| {
-            let (xi, yi) = xy[i];
-            xi.is_finite()
-                && yi.is_finite()
-                && !xy.iter().any(|&(xj, yj)| {
-                    xj.is_finite() && yj.is_finite() && xj <= xi && yj <= yi && (xj < xi || yj < yi)
-                })
-        })
-        .collect()
-}
-
-/// Both Pareto fronts of the completed shifts among `points` (in grid order).
-pub fn fronts(points: &[Objectives]) -> crate::front::Fronts {
-    let mut f = crate::front::Fronts::default();
-    for (i, o) in points.iter().enumerate() {
-        f.add(i, o);
-    }
-    f
-}
-
-/// `pareto.csv`: `front, point`, the settings, `x, y`.
-pub fn pareto_csv(keys: &[String], points: &[Objectives]) -> String {
-    fronts(points).csv(keys)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -415,32 +378,5 @@ mod tests {
                 && Axis::parse("k=a:2:3").is_err()
                 && Axis::parse("k=1:2:0").is_err()
         );
-    }
-
-    #[test]
-    fn the_pareto_front_is_exactly_the_non_dominated_points() {
-        let xy = [
-            (1.0, 5.0),
-            (2.0, 2.0),
-            (3.0, 1.0),
-            (2.5, 2.5),
-            (1.0, 6.0),
-            (f64::NAN, 0.0),
-            (4.0, 1.0),
-        ];
-        // (2.5, 2.5) is beaten by (2, 2); (1, 6) by (1, 5); (4, 1) by (3, 1); NaN is out.
-        assert_eq!(pareto_front(&xy), vec![0, 1, 2]);
-        // Brute force on a grid of random-ish points: each front point is undominated, each
-        // other point dominated.
-        let pts: Vec<(f64, f64)> = (0..200)
-            .map(|i| (((i * 37) % 101) as f64, ((i * 53) % 97) as f64))
-            .collect();
-        let front = pareto_front(&pts);
-        for (i, &(x, y)) in pts.iter().enumerate() {
-            let dominated = pts
-                .iter()
-                .any(|&(a, b)| a <= x && b <= y && (a < x || b < y));
-            assert_eq!(front.contains(&i), !dominated, "point {i}");
-        }
     }
 }

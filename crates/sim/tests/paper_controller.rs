@@ -146,8 +146,8 @@ fn phases(sc: &Scenario) -> Vec<&'static str> {
     let (_, rows) = run(sc);
     let mut out: Vec<&'static str> = Vec::new();
     for r in &rows {
-        if out.last() != Some(&r.phase) {
-            out.push(r.phase);
+        if out.last() != Some(&r.phase.name()) {
+            out.push(r.phase.name());
         }
     }
     out

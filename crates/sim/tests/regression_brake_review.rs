@@ -103,5 +103,8 @@ fn a_free_motor_does_not_hide_a_machine_running_away_through_its_gear() {
         "max {} rad/s",
         r.max_motor_speed_rad_s
     );
-    assert!(rows.iter().any(|x| x.reason == "brake-speed-governor"));
+    assert!(
+        rows.iter()
+            .any(|x| x.reason.name() == "brake-speed-governor")
+    );
 }

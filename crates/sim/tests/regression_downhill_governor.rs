@@ -48,10 +48,18 @@ fn after_an_upshift_handover_the_governor_watches_the_oncoming_gear() {
     let r2 = sc.machine.total_ratio(powershift_plant::Gear::Second);
     // The governor's band starts at 95 % of the limit: after the handover, with both the motor
     // and gear 2's speed below it, the governor has nothing to do.
-    for x in rows.iter().filter(|x| x.phase.starts_with("inertia")) {
+    for x in rows
+        .iter()
+        .filter(|x| x.phase.name().starts_with("inertia"))
+    {
         let w = x.omega_m_rad_s.max(r2 * x.omega_v_rad_s);
         if w < 0.95 * w_max {
-            assert_ne!(x.reason, "motor-speed-governor", "at {}: {x:?}", x.t_s);
+            assert_ne!(
+                x.reason.name(),
+                "motor-speed-governor",
+                "at {}: {x:?}",
+                x.t_s
+            );
         }
     }
     assert!(r.invariants.hold(), "{:?}", r.invariants);
@@ -72,7 +80,7 @@ fn an_interrupted_upshift_downhill_keeps_the_motor_below_its_limit_while_the_clu
     let sc = Scenario::from_toml_str(BASE, "governor", &sets).unwrap();
     let (r, rows) = run(&sc);
     assert!(
-        rows.iter().any(|x| x.phase == "int-open"),
+        rows.iter().any(|x| x.phase.name() == "int-open"),
         "no interrupted shift"
     );
     let w_max = sc.machine.motor_speed_max_rad_s;
@@ -80,7 +88,7 @@ fn an_interrupted_upshift_downhill_keeps_the_motor_below_its_limit_while_the_clu
     assert!(top <= w_max, "{top} rad/s over {w_max}");
     assert!(
         rows.iter()
-            .any(|x| x.phase == "int-open" && x.reason == "motor-speed-governor"),
+            .any(|x| x.phase.name() == "int-open" && x.reason.name() == "motor-speed-governor"),
         "the governor did not act in the opening"
     );
     assert!(r.invariants.hold(), "{:?}", r.invariants);

@@ -33,7 +33,7 @@ fn a_small_demand_upshift_locks_up_at_the_calibrated_rate_before_the_watchdog() 
         let m = r.shift.as_ref().unwrap();
         assert!(m.completed, "{demand}: {m:?}");
         assert!(
-            rows.iter().all(|x| x.reason != "shift-watchdog"),
+            rows.iter().all(|x| x.reason.name() != "shift-watchdog"),
             "{demand}: the watchdog ended the shift"
         );
         let duration = m.shift_duration_s.unwrap();
@@ -41,7 +41,7 @@ fn a_small_demand_upshift_locks_up_at_the_calibrated_rate_before_the_watchdog() 
         // The fast phase met its deadline: the smooth phase starts by then.
         let smooth = rows
             .iter()
-            .find(|x| x.phase == "inertia-smooth")
+            .find(|x| x.phase.name() == "inertia-smooth")
             .unwrap()
             .t_s;
         assert!(

@@ -23,7 +23,7 @@ fn the_load_and_carry_cycle_keeps_every_invariant_on_grades_either_way() {
         let sc = Scenario::load(&path, &[format!("road.grade_percent={grade}")]).unwrap();
         let (r, rows) = run(&sc);
         assert!(
-            rows.iter().any(|x| x.phase == "int-engage"),
+            rows.iter().any(|x| x.phase.name() == "int-engage"),
             "{grade}: no interrupted shift"
         );
         assert!(r.invariants.hold(), "{grade} %: {:?}", r.invariants);

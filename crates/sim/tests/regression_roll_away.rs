@@ -28,7 +28,7 @@ fn a_clutch_at_30_percent_in_gear_ends_braked_to_a_stand_not_rolling_away() {
     let sc = downshift_with_fault("kind = \"clutch-capacity\"\nclutch = 2\nfraction = 0.3");
     let (r, rows) = run(&sc);
     assert!(r.invariants.hold(), "{:?}", r.invariants);
-    assert!(rows.iter().any(|x| x.phase == "fault-torque-off"));
+    assert!(rows.iter().any(|x| x.phase.name() == "fault-torque-off"));
     // It never rolls back faster than a walking pace, and ends standing, held by the brake.
     let v_min = rows
         .iter()
@@ -96,7 +96,10 @@ duration_s = 10.0
     );
     let (r, rows) = run(&sc);
     assert_eq!(r.overspeed_samples, 0, "max {}", r.max_motor_speed_rad_s);
-    assert!(rows.iter().any(|x| x.reason == "brake-speed-governor"));
+    assert!(
+        rows.iter()
+            .any(|x| x.reason.name() == "brake-speed-governor")
+    );
     // It settles below the limit: the brake takes what the motor cannot.
     let last = rows.last().unwrap();
     assert!(last.omega_m_rad_s > 0.97 * m.motor_speed_max_rad_s);

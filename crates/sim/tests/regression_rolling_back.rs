@@ -41,11 +41,17 @@ fn an_upshift_on_a_grade_the_demand_cannot_hold_is_aborted_and_the_demand_delive
     let sc =
         Scenario::from_toml_str(HILL, "rollback", &["sim.duration_s=3.2".to_string()]).unwrap();
     let (r, rows) = run(&sc);
-    assert!(rows.iter().any(|x| x.reason == "aborted-rolling-back"));
-    assert!(rows.iter().any(|x| x.reason == "refused-rolling-back"));
     assert!(
         rows.iter()
-            .all(|x| x.gear == 1 && !x.phase.starts_with("inertia"))
+            .any(|x| x.reason.name() == "aborted-rolling-back")
+    );
+    assert!(
+        rows.iter()
+            .any(|x| x.reason.name() == "refused-rolling-back")
+    );
+    assert!(
+        rows.iter()
+            .all(|x| x.gear == 1 && !x.phase.name().starts_with("inertia"))
     );
     // The machine rolls back, as the demand cannot hold it, until the roll-back stop brakes
     // it to a stand (`powershift_control::brake`) and holds it there...
@@ -64,7 +70,7 @@ fn an_upshift_on_a_grade_the_demand_cannot_hold_is_aborted_and_the_demand_delive
     // half a second.
     let t_abort = rows
         .iter()
-        .find(|x| x.reason == "aborted-rolling-back")
+        .find(|x| x.reason.name() == "aborted-rolling-back")
         .unwrap()
         .t_s;
     // (While the brake decelerates the machine, the motor's inertia, coupled through gear 1,

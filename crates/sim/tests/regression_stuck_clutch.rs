@@ -32,7 +32,7 @@ fn nominal(name: &str) -> Scenario {
 }
 
 fn first(rows: &[TraceRow], phase: &str) -> f64 {
-    rows.iter().find(|r| r.phase == phase).unwrap().t_s
+    rows.iter().find(|r| r.phase.name() == phase).unwrap().t_s
 }
 
 /// The case, its checks: found as a clutch that holds, limp in its gear, the machine keeps
@@ -48,14 +48,14 @@ fn check(sc: &Scenario, rows: &[TraceRow], t0: f64, clutch: u8, steady_demand: b
     let r_g = p.total_ratio(gear);
     let found = rows
         .iter()
-        .find(|r| r.reason == "fault-clutch-not-released")
+        .find(|r| r.reason.name() == "fault-clutch-not-released")
         .unwrap_or_else(|| panic!("{}: not found", sc.name));
     assert!(found.t_s >= t0);
     let after: Vec<&TraceRow> = rows.iter().filter(|r| r.t_s >= found.t_s).collect();
     assert!(
         after
             .iter()
-            .all(|r| r.phase == "fault-limp" && r.gear == clutch),
+            .all(|r| r.phase.name() == "fault-limp" && r.gear == clutch),
         "{}",
         sc.name
     );
@@ -164,9 +164,13 @@ fn a_clutch_stuck_before_an_interrupted_upshift_is_found_in_the_synchronisation(
     // The synchronisation found it: the motor never left gear 1's speed.
     let found = rows
         .iter()
-        .find(|r| r.reason == "fault-clutch-not-released")
+        .find(|r| r.reason.name() == "fault-clutch-not-released")
         .unwrap();
-    let sync = rows.iter().find(|r| r.phase == "int-sync").unwrap().t_s;
+    let sync = rows
+        .iter()
+        .find(|r| r.phase.name() == "int-sync")
+        .unwrap()
+        .t_s;
     assert!(
         found.t_s >= sync && found.t_s <= sync + 0.2,
         "{} vs {sync}",

@@ -67,7 +67,7 @@ fn on_the_flat_the_manager_interrupts_and_saves_almost_all_the_friction() {
         * p10.clutch_capacity_max_nm
         * i::ENGAGE_SLIP_RAD_S
         * (i::ENGAGE_SLIP_RAD_S / i::ENGAGE_RATE_RAD_S2);
-    let in_shift = rows.iter().filter(|r| !r.shift_kind.is_empty());
+    let in_shift = rows.iter().filter(|r| !r.shift_kind.name().is_empty());
     let max_slip = in_shift
         .map(|r| r.slip_rad_s[0].abs().max(r.slip_rad_s[1].abs()))
         .fold(0.0, f64::max);
@@ -124,7 +124,10 @@ fn the_interrupted_engagement_locks_up_at_its_designed_slip_rate() {
 #[test]
 fn during_the_synchronisation_no_clutch_carries_torque() {
     let (_, rows) = run(&scenario(FLAT));
-    let sync: Vec<&TraceRow> = rows.iter().filter(|r| r.phase == "int-sync").collect();
+    let sync: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| r.phase.name() == "int-sync")
+        .collect();
     assert!(sync.len() > 50, "{} sync samples", sync.len());
     for r in &sync {
         for k in 0..2 {

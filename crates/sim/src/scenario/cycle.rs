@@ -2,13 +2,15 @@
 //! `auto`), `[driver]` (a target speed followed by the PI driver model) and the road's grade
 //! as a table against time or distance.
 
-use super::{Result, ScenarioError, check};
+use super::controller::{ControllerKind, ControllerSpec, controller_model};
+use crate::error::ScenarioError;
 use crate::signal::Signal;
-use powershift_control::ConfigError;
 use powershift_control::driver::DriverConfig;
 use powershift_control::manager::{KindRule, ManagerConfig};
-use powershift_plant::MachineParams;
+use powershift_plant::{Gear, MachineParams};
 use serde::Deserialize;
+
+type Result<T> = std::result::Result<T, ScenarioError>;
 
 /// What a table's first column is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -110,22 +112,15 @@ pub(super) struct DriverSection {
     demand_min_nm: Option<f64>,
 }
 
-fn config_error(section: &str, e: ConfigError) -> ScenarioError {
-    match e {
-        ConfigError::OutOfRange(e) => ScenarioError::OutOfRange {
-            field: format!("{section}.{}", e.field),
-            value: e.value,
-            allowed: e.range.to_string(),
-        },
-        e => ScenarioError::Form {
-            path: "machine".into(),
-            message: e.to_string(),
-        },
-    }
-}
-
 impl ManagerSection {
-    pub(super) fn resolve(self, model: MachineParams) -> Result<ManagerSpec> {
+    /// The shift manager of a scenario on `model` whose controller is `controller`, starting
+    /// in `gear`.
+    pub(super) fn resolve(
+        self,
+        model: MachineParams,
+        controller: &ControllerSpec,
+        gear: Gear,
+    ) -> Result<ManagerSpec> {
         let d = ManagerConfig::new(model);
         let kind_rule = match self.kind.as_deref() {
             None | Some("auto") => KindRule::Auto,
@@ -159,17 +154,23 @@ impl ManagerSection {
             power_speed_max_m_s: self.power_speed_max_m_s.unwrap_or(d.power_speed_max_m_s),
         };
         config
-            .build(powershift_plant::Gear::First)
-            .map_err(|e| config_error("manager", e))?;
-        let ramp_s = self
-            .ramp_s
-            .unwrap_or(powershift_control::interrupted::DEFAULT_RAMP_S);
-        check(
-            "manager.ramp_s",
-            ramp_s,
-            powershift_control::auto::RAMP_RANGE,
-        )?;
-        Ok(ManagerSpec { config, ramp_s })
+            .validate()
+            .map_err(|e| ScenarioError::of_config("manager.", e))?;
+        let spec = ManagerSpec {
+            config,
+            ramp_s: self
+                .ramp_s
+                .unwrap_or(powershift_control::interrupted::DEFAULT_RAMP_S),
+        };
+        if controller.kind == ControllerKind::Auto {
+            // The power-shift settings and the manager's have passed: what the whole automatic
+            // controller adds is the interrupted shift's ramp, which the scenario keeps here.
+            controller
+                .auto(controller_model(&model), gear, &spec)
+                .validate()
+                .map_err(|e| ScenarioError::of_config("manager.", e))?;
+        }
+        Ok(spec)
     }
 }
 
@@ -177,7 +178,8 @@ impl DriverSection {
     pub(super) fn resolve(self, model: MachineParams) -> Result<DriverSpec> {
         let against = Axis::parse("driver.against", &self.against)?;
         self.target_speed_m_s.validate_against(
-            "driver.target_speed_m_s",
+            "driver.",
+            "target_speed_m_s",
             powershift_plant::Range::closed(0.0, 60.0),
             against.column(),
         )?;
@@ -188,7 +190,9 @@ impl DriverSection {
             demand_max_nm: self.demand_max_nm.unwrap_or(d.demand_max_nm),
             demand_min_nm: self.demand_min_nm.unwrap_or(d.demand_min_nm),
         };
-        config.build().map_err(|e| config_error("driver", e))?;
+        config
+            .validate()
+            .map_err(|e| ScenarioError::of_config("driver.", e))?;
         Ok(DriverSpec {
             target_speed: Profile {
                 signal: self.target_speed_m_s,
@@ -206,7 +210,8 @@ pub(super) fn grade_profile(
 ) -> Result<(f64, Option<Profile>)> {
     let against = Axis::parse("road.grade_against", against)?;
     grade.validate_against(
-        "road.grade_percent",
+        "road.",
+        "grade_percent",
         powershift_plant::road::GRADE_RANGE,
         against.column(),
     )?;

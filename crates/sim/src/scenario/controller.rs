@@ -1,0 +1,243 @@
+//! The `[controller]` section: which controller, its period and its settings, and the
+//! controller configurations they give.
+//!
+//! The settings' ranges are the controllers' own: the loader fills each kind's configuration
+//! and asks it to [validate](powershift_control::paper::PaperConfig::validate) itself, naming a
+//! setting out of range under `controller.`. The run builds the controller from the same
+//! configuration ([`ControllerSpec::paper`] and its siblings).
+
+use super::{ManagerSpec, PERIOD_RANGE};
+use crate::error::{ScenarioError, check};
+use powershift_control::ConfigError;
+use powershift_control::auto::AutoConfig;
+use powershift_control::hold::HoldConfig;
+use powershift_control::manager::ManagerConfig;
+use powershift_control::openloop::OpenLoopConfig;
+use powershift_control::paper::PaperConfig;
+use powershift_plant::{Gear, MachineParams};
+use serde::Deserialize;
+
+/// Kinds of controller a scenario can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// The paper's power-shift controller ([`powershift_control::paper::PaperController`]).
+    Paper,
+    /// The conventional open-loop overlapping shift ([`powershift_control::openloop::OpenLoop`]).
+    OpenLoop,
+    /// Hold the start gear ([`powershift_control::hold::HoldGear`]).
+    Hold,
+    /// Automatic shifting: the shift manager over the paper's controller and the interrupted
+    /// shift ([`powershift_control::auto::AutoShift`]).
+    Auto,
+}
+
+impl ControllerKind {
+    /// The name used in scenario files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Paper => "paper",
+            ControllerKind::OpenLoop => "open-loop",
+            ControllerKind::Hold => "hold",
+            ControllerKind::Auto => "auto",
+        }
+    }
+    /// Every kind.
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::Paper,
+        ControllerKind::OpenLoop,
+        ControllerKind::Hold,
+        ControllerKind::Auto,
+    ];
+
+    /// The settings a kind takes besides `kind` and `period_s`.
+    pub const fn settings(self) -> &'static [&'static str] {
+        match self {
+            ControllerKind::Paper => &["gamma_21", "gamma_22"],
+            ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
+            ControllerKind::Hold => &["inertia_compensation"],
+            ControllerKind::Auto => &["gamma_21", "gamma_22"],
+        }
+    }
+}
+
+/// The controller of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerSpec {
+    /// Which controller.
+    pub kind: ControllerKind,
+    /// Its sample period \[s\].
+    pub period_s: f64,
+    /// Hold controller: add the motor-inertia term to the motor command.
+    pub inertia_compensation: bool,
+    /// Paper controller: `Γ2,1` \[rad/s²\].
+    pub gamma_21: f64,
+    /// Paper controller: `Γ2,2` \[rad/s²\].
+    pub gamma_22: f64,
+    /// Open-loop baseline: overlap time \[s\].
+    pub overlap_s: f64,
+    /// Open-loop baseline: overpressure factor \[-\].
+    pub overpressure: f64,
+}
+
+/// The controller's model of `machine`: the machine with the clutch friction gains at their
+/// nominal 1, since those gains describe a friction error the controller does not know.
+pub fn controller_model(machine: &MachineParams) -> MachineParams {
+    MachineParams {
+        clutch1_gain: 1.0,
+        clutch2_gain: 1.0,
+        ..*machine
+    }
+}
+
+impl ControllerSpec {
+    /// The paper's controller with these settings, for `model` starting in `gear` (also the
+    /// power-shift part of kind `auto`).
+    pub fn paper(&self, model: MachineParams, gear: Gear) -> PaperConfig {
+        PaperConfig {
+            gamma_21: self.gamma_21,
+            gamma_22: self.gamma_22,
+            ..PaperConfig::new(model, gear, self.period_s)
+        }
+    }
+
+    /// The open-loop baseline with these settings.
+    pub fn open_loop(&self, model: MachineParams, gear: Gear) -> OpenLoopConfig {
+        OpenLoopConfig {
+            overlap_s: self.overlap_s,
+            overpressure: self.overpressure,
+            ..OpenLoopConfig::new(model, gear, self.period_s)
+        }
+    }
+
+    /// The hold controller with these settings.
+    pub fn hold(&self, model: MachineParams, gear: Gear) -> HoldConfig {
+        HoldConfig {
+            model,
+            gear,
+            inertia_compensation: self.inertia_compensation,
+        }
+    }
+
+    /// Automatic shifting: the paper's controller with these settings under the shift manager
+    /// of `manager`, all on `model`.
+    pub fn auto(&self, model: MachineParams, gear: Gear, manager: &ManagerSpec) -> AutoConfig {
+        AutoConfig {
+            paper: self.paper(model, gear),
+            manager: ManagerConfig {
+                model,
+                ..manager.config
+            },
+            ramp_s: manager.ramp_s,
+        }
+    }
+
+    /// Checks the settings of this kind's controller for `model` in `gear`; kind `auto`'s
+    /// manager and ramp are checked with the `[manager]` section.
+    fn validate(&self, model: MachineParams, gear: Gear) -> Result<(), ConfigError> {
+        match self.kind {
+            ControllerKind::Paper | ControllerKind::Auto => self.paper(model, gear).validate(),
+            ControllerKind::OpenLoop => self.open_loop(model, gear).validate(),
+            ControllerKind::Hold => self.hold(model, gear).validate(),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ControllerSection {
+    #[serde(default = "default_kind")]
+    kind: String,
+    #[serde(default = "default_period")]
+    period_s: f64,
+    inertia_compensation: Option<bool>,
+    gamma_21: Option<f64>,
+    gamma_22: Option<f64>,
+    overlap_s: Option<f64>,
+    overpressure: Option<f64>,
+}
+
+fn default_kind() -> String {
+    ControllerKind::Paper.name().to_string()
+}
+fn default_period() -> f64 {
+    1e-3
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            kind: default_kind(),
+            period_s: default_period(),
+            inertia_compensation: None,
+            gamma_21: None,
+            gamma_22: None,
+            overlap_s: None,
+            overpressure: None,
+        }
+    }
+}
+
+impl ControllerSection {
+    /// The controller of a scenario whose machine is `machine` and start gear `gear`.
+    pub(super) fn resolve(
+        self,
+        machine: &MachineParams,
+        gear: Gear,
+    ) -> Result<ControllerSpec, ScenarioError> {
+        let kind = ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == self.kind)
+            .ok_or_else(|| ScenarioError::Form {
+                path: "controller.kind".into(),
+                message: format!(
+                    "unknown controller {:?}; the kinds are: {}",
+                    self.kind,
+                    ControllerKind::ALL.map(|k| k.name()).join(", ")
+                ),
+            })?;
+        // Every kind needs its period, the hold controller too (the run's sample period).
+        check("controller.", "period_s", self.period_s, PERIOD_RANGE)?;
+        let given: [(&str, bool); 5] = [
+            ("inertia_compensation", self.inertia_compensation.is_some()),
+            ("gamma_21", self.gamma_21.is_some()),
+            ("gamma_22", self.gamma_22.is_some()),
+            ("overlap_s", self.overlap_s.is_some()),
+            ("overpressure", self.overpressure.is_some()),
+        ];
+        for (key, present) in given {
+            if present && !kind.settings().contains(&key) {
+                let owner = ControllerKind::ALL
+                    .into_iter()
+                    .find(|k| k.settings().contains(&key));
+                return Err(ScenarioError::Form {
+                    path: format!("controller.{key}"),
+                    message: format!(
+                        "a setting of controller kind {:?}, not of {:?}",
+                        owner.map(|k| k.name()).unwrap_or(""),
+                        kind.name()
+                    ),
+                });
+            }
+        }
+        let spec = ControllerSpec {
+            kind,
+            period_s: self.period_s,
+            inertia_compensation: self.inertia_compensation.unwrap_or(true),
+            gamma_21: self
+                .gamma_21
+                .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_21),
+            gamma_22: self
+                .gamma_22
+                .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22),
+            overlap_s: self
+                .overlap_s
+                .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S),
+            overpressure: self
+                .overpressure
+                .unwrap_or(powershift_control::openloop::DEFAULT_OVERPRESSURE),
+        };
+        spec.validate(controller_model(machine), gear)
+            .map_err(|e| ScenarioError::of_config("controller.", e))?;
+        Ok(spec)
+    }
+}

@@ -1,0 +1,58 @@
+//! The `[machine]` section: a preset, then any of its parameters overridden by name, checked
+//! by the parameters' own validation ([`MachineParams::validate`]).
+
+use super::DEFAULT_PRESET;
+use crate::error::ScenarioError;
+use powershift_plant::{FIELDS, MachineParams, PRESETS, preset};
+
+/// The preset's name and the machine of the `[machine]` table `t`.
+pub(super) fn resolve(t: &toml::Table) -> Result<(String, MachineParams), ScenarioError> {
+    let name = match t.get("preset") {
+        None => DEFAULT_PRESET.to_string(),
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(v) => {
+            return Err(ScenarioError::Form {
+                path: "machine.preset".into(),
+                message: format!("expected a preset name (a string), found {v}"),
+            });
+        }
+    };
+    let mut p = preset(&name)
+        .ok_or_else(|| ScenarioError::Form {
+            path: "machine.preset".into(),
+            message: format!(
+                "unknown preset {name:?}; the presets are: {}",
+                PRESETS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?
+        .params();
+    for (key, value) in t {
+        if key == "preset" {
+            continue;
+        }
+        let field = MachineParams::field(key).ok_or_else(|| ScenarioError::UnknownKey {
+            path: format!("machine.{key}"),
+            hint: format!(
+                "; the machine keys are: preset, {}",
+                FIELDS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
+            ),
+        })?;
+        let v = match value {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            other => {
+                return Err(ScenarioError::Form {
+                    path: format!("machine.{key}"),
+                    message: format!("expected a number (unit {}), found {other}", field.unit),
+                });
+            }
+        };
+        (field.set)(&mut p, v);
+    }
+    p.validate().map_err(ScenarioError::of_machine)?;
+    Ok((name, p))
+}
