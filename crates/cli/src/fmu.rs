@@ -13,7 +13,33 @@ use std::path::{Path, PathBuf};
 /// The shipped upshift, the default scenario of an FMU.
 const UPSHIFT: &str = include_str!("../../../scenarios/upshift.toml");
 
-/// What the command was asked.
+/// The arguments of `powershift fmu`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The FMU file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The controller alone (inputs: measured speeds, demand, target gear; outputs:
+    /// commands and phase) instead of drivetrain and controller.
+    #[arg(long)]
+    pub controller_only: bool,
+    /// Scenario whose machine, calibration, period and start give the parameters' start
+    /// values (default: the shipped upshift).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Override a scenario key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// The FMU's shared library (default: libpowershift_fmu.so beside this executable,
+    /// built by `cargo build --release -p powershift-fmu`).
+    #[arg(long)]
+    pub lib: Option<PathBuf>,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// What the command was asked, typed.
 pub struct Build<'a> {
     pub out: &'a Path,
     pub controller_only: bool,
@@ -33,8 +59,20 @@ fn default_lib() -> Option<PathBuf> {
         .find(|p| p.exists())
 }
 
+/// Builds the FMU asked for.
+pub fn run(a: &Args) -> Result<()> {
+    build(&Build {
+        out: &a.out,
+        controller_only: a.controller_only,
+        scenario: a.scenario.as_deref(),
+        sets: &a.sets,
+        lib: a.lib.as_deref(),
+        force: a.force,
+    })
+}
+
 /// Writes the FMU.
-pub fn build(b: &Build) -> Result<()> {
+fn build(b: &Build) -> Result<()> {
     anyhow::ensure!(
         b.force || !b.out.exists(),
         "{} exists; pass --force to overwrite it",

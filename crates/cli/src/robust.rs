@@ -2,9 +2,70 @@
 use anyhow::{Context, Result};
 use powershift_sim::robust::{self as mc, Limits, MetricSummary, SensorSpec, Spread};
 use powershift_sim::shard::{Manifest, Shard, fingerprint};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// What the command was asked.
+/// The arguments of `powershift robust`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML); its machine is the controller's nominal model.
+    pub scenario: PathBuf,
+    /// Number of samples.
+    #[arg(long, default_value_t = 200)]
+    pub samples: u64,
+    /// Seed of the study (each sample's own seed is derived from it).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run only shard K of N of the samples (index i with i % N == K-1); join with `merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
+    #[arg(long, value_name = "SAMPLE_SEED")]
+    pub rerun: Option<u64>,
+    /// Output folder (not needed with --rerun).
+    #[arg(long, required_unless_present = "rerun")]
+    pub out: Option<PathBuf>,
+    /// Threads [default: all cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Override a scenario key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Relative half-width of J_m and J_v.
+    #[arg(long, default_value_t = 0.2)]
+    pub inertia_rel: f64,
+    /// Relative half-width of the actuator time constants.
+    #[arg(long, default_value_t = 0.3)]
+    pub theta_rel: f64,
+    /// Relative half-width of eta.
+    #[arg(long, default_value_t = 0.05)]
+    pub eta_rel: f64,
+    /// Relative half-width of the clutch friction gains.
+    #[arg(long, default_value_t = 0.15)]
+    pub clutch_gain_rel: f64,
+    /// Half-width of the road grade [%].
+    #[arg(long, default_value_t = 3.0)]
+    pub grade_percent: f64,
+    /// Half-width of the rolling resistance coefficient.
+    #[arg(long, default_value_t = 0.01)]
+    pub rolling: f64,
+    /// Pulses per motor revolution (0: no quantization).
+    #[arg(long, default_value_t = 60)]
+    pub motor_ppr: u32,
+    /// Pulses per wheel revolution (0: no quantization).
+    #[arg(long, default_value_t = 1000)]
+    pub wheel_ppr: u32,
+    /// Motor speed noise, one standard deviation [rad/s].
+    #[arg(long, default_value_t = 0.2)]
+    pub motor_noise: f64,
+    /// Wheel speed noise, one standard deviation [rad/s].
+    #[arg(long, default_value_t = 0.005)]
+    pub wheel_noise: f64,
+    /// Overwrite existing outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// What the command was asked, typed.
 pub struct Study<'a> {
     pub scenario: &'a Path,
     pub sets: &'a [String],
@@ -19,7 +80,37 @@ pub struct Study<'a> {
     pub force: bool,
 }
 
-pub fn run(st: &Study) -> Result<()> {
+/// Runs the study, or reruns one sample, as asked.
+pub fn run(a: &Args) -> Result<()> {
+    study(&Study {
+        scenario: &a.scenario,
+        sets: &a.sets,
+        samples: a.samples,
+        seed: a.seed,
+        shard: a.shard.as_deref(),
+        rerun: a.rerun,
+        out: a.out.as_deref(),
+        jobs: a.jobs,
+        spread: Spread {
+            inertia_rel: a.inertia_rel,
+            theta_rel: a.theta_rel,
+            eta_rel: a.eta_rel,
+            clutch_gain_rel: a.clutch_gain_rel,
+            grade_percent: a.grade_percent,
+            rolling: a.rolling,
+        },
+        sensors: SensorSpec {
+            motor_pulses_per_rev: a.motor_ppr,
+            wheel_pulses_per_rev: a.wheel_ppr,
+            motor_noise_rad_s: a.motor_noise,
+            wheel_noise_rad_s: a.wheel_noise,
+        },
+        force: a.force,
+    })
+}
+
+/// Runs the study `st` and writes its files, or reruns its one sample and prints it.
+fn study(st: &Study) -> Result<()> {
     use std::io::IsTerminal;
     // The spreads' and the sensors' fields are the flags' names.
     let flag = |e: powershift_plant::RangeError| {
@@ -32,7 +123,7 @@ pub fn run(st: &Study) -> Result<()> {
         "--samples = {} is outside the allowed range [1, 10000000]",
         st.samples
     );
-    let nominal = crate::load(st.scenario, st.sets)?;
+    let nominal = crate::files::load(st.scenario, st.sets)?;
     anyhow::ensure!(
         nominal.shift.is_some(),
         "{}: the scenario requests no shift, so there is nothing to measure",
@@ -74,7 +165,7 @@ pub fn run(st: &Study) -> Result<()> {
     } else {
         &["samples.csv", "summary.csv", "histograms.svg"]
     };
-    crate::refuse_overwrite(out, files, st.force)?;
+    crate::files::refuse_overwrite(out, files, st.force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let threads = st.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -100,7 +191,7 @@ pub fn run(st: &Study) -> Result<()> {
     );
     bar.finish_and_clear();
     if let Some(s) = shard {
-        crate::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+        crate::files::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
         let text = std::fs::read_to_string(st.scenario)
             .with_context(|| format!("reading {}", st.scenario.display()))?;
         let settings = vec![format!(
@@ -113,7 +204,7 @@ pub fn run(st: &Study) -> Result<()> {
             points: st.samples as usize,
             fingerprint: fingerprint(&text, &settings, st.sets),
         };
-        crate::write_atomic(out, "shard.toml", crate::toml_string(&m)?)?;
+        crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
         println!(
             "powershift robust: {} (shard {}/{}: {} of {} samples); join with powershift merge",
             nominal.name,
@@ -131,7 +222,7 @@ pub fn run(st: &Study) -> Result<()> {
     let summary = mc::summarize(&rows);
     let verdicts: Vec<Option<String>> = samples.iter().map(|s| limits.verdict(s)).collect();
     let ok = verdicts.iter().filter(|v| v.is_none()).count();
-    crate::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
+    crate::files::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
     write_summary(out, &summary)?;
     println!(
         "powershift robust: {} ({} samples, seed {}, {threads} threads)",
@@ -182,8 +273,8 @@ pub fn run(st: &Study) -> Result<()> {
 }
 
 fn write_summary(out: &Path, summary: &[MetricSummary]) -> Result<()> {
-    crate::write_atomic(out, "summary.csv", mc::summary_csv(summary))?;
-    crate::write_atomic(
+    crate::files::write_atomic(out, "summary.csv", mc::summary_csv(summary))?;
+    crate::files::write_atomic(
         out,
         "histograms.svg",
         powershift_report::histogram::histograms_svg(summary)
@@ -195,9 +286,9 @@ fn write_summary(out: &Path, summary: &[MetricSummary]) -> Result<()> {
 pub fn merge(shards: &[(String, String, String)], out: &Path, force: bool) -> Result<()> {
     let (csv, rows) = powershift_sim::shard::merge_study(shards).map_err(|e| anyhow::anyhow!(e))?;
     let files = ["samples.csv", "summary.csv", "histograms.svg"];
-    crate::refuse_overwrite(out, &files, force)?;
+    crate::files::refuse_overwrite(out, &files, force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    crate::write_atomic(out, "samples.csv", csv)?;
+    crate::files::write_atomic(out, "samples.csv", csv)?;
     write_summary(out, &mc::summarize(&rows))?;
     let ok = rows.len();
     println!(

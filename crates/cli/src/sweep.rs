@@ -5,10 +5,49 @@ use powershift_sim::front::Fronts;
 use powershift_sim::shard::{Manifest, Shard, fingerprint};
 use powershift_sim::sweep::{self, Grid, Objectives};
 use std::io::{BufRead, BufReader, BufWriter, IsTerminal, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Runs the sweep and writes its files into `out`.
-pub fn run(
+/// The arguments of `powershift sweep`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// A grid axis KEY=START:STOP:N, e.g. controller.gamma_22=-5:-60:12 (repeatable).
+    #[arg(long = "grid", value_name = "KEY=START:STOP:N", required = true)]
+    pub grid: Vec<String>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Threads [default: all cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Override a scenario key at every point (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Run only shard K of N (points i with i % N == K-1): DIR/sweep.csv holds its rows and
+    /// DIR/shard.toml says what it was cut from; join shards with `powershift merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Overwrite existing outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Runs the sweep and writes its files.
+pub fn run(a: &Args) -> Result<()> {
+    sweep_into(
+        &a.scenario,
+        &a.grid,
+        &a.out,
+        a.jobs,
+        &a.sets,
+        a.shard.as_deref(),
+        a.force,
+    )
+}
+
+/// Runs the sweep of the scenario at `path` over `grid` and writes its files into `out`.
+fn sweep_into(
     path: &Path,
     grid: &[String],
     out: &Path,
@@ -26,7 +65,7 @@ pub fn run(
         .transpose()
         .map_err(|e| anyhow::anyhow!(e))?;
     // The base scenario must load on its own, so that a typo fails at once and not per point.
-    let base = crate::load(path, sets)?;
+    let base = crate::files::load(path, sets)?;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let g = Grid { axes };
@@ -46,7 +85,7 @@ pub fn run(
     } else {
         &["sweep.csv", "pareto.csv", "pareto.svg"]
     };
-    crate::refuse_overwrite(out, files, force)?;
+    crate::files::refuse_overwrite(out, files, force)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let s = shard.unwrap_or(Shard::ALL);
     let owned = (0..g.len()).filter(|&i| s.owns(i)).count();
@@ -106,7 +145,7 @@ pub fn run(
             points: g.len(),
             fingerprint: fingerprint(&text, grid, sets),
         };
-        crate::write_atomic(out, "shard.toml", crate::toml_string(&m)?)?;
+        crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
     } else {
         let keys: Vec<String> = g.axes.iter().map(|a| a.key.clone()).collect();
         write_fronts_streamed(out, &keys, &fronts)?;
@@ -128,7 +167,7 @@ pub fn run(
 /// `pareto.csv` from the fronts, and `pareto.svg` with its grey cloud read back row by row from
 /// the `sweep.csv` just written, so that no point is held for the figure either.
 pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Result<()> {
-    crate::write_atomic(out, "pareto.csv", fronts.csv(keys))?;
+    crate::files::write_atomic(out, "pareto.csv", fronts.csv(keys))?;
     let csv = out.join("sweep.csv");
     let reader = BufReader::new(
         std::fs::File::open(&csv).with_context(|| format!("reading {}", csv.display()))?,
@@ -151,7 +190,7 @@ pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Re
             c.add(o.duration_s, f.y_of(&o));
         }
     }
-    crate::write_atomic(
+    crate::files::write_atomic(
         out,
         "pareto.svg",
         powershift_report::pareto::pareto_svg_of(&fs, &clouds)
