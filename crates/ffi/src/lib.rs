@@ -72,6 +72,8 @@ pub struct PsMachine {
     pub theta_b_s: f64,
 }
 
+// Both conversions are struct literals without `..`, so a field of either struct missing from
+// this list is a compile error; tests/header.rs ties the list to the plant's `FIELDS`.
 macro_rules! convert {
     ($($f:ident),*) => {
         impl From<&PsMachine> for MachineParams {
