@@ -9,6 +9,7 @@
 //! before it. A communication point between two samples holds the outputs of the last sample
 //! before it (zero-order hold), and inputs set there act from the next sample on.
 
+use powershift_sim::SimError;
 use powershift_sim::recorder::TraceRow;
 
 /// Input values, compared bit for bit to tell whether a pending sample must be redone.
@@ -36,13 +37,46 @@ impl Inputs {
     }
 }
 
+/// Why the run of an instance cannot go on.
+#[derive(Debug)]
+pub enum RunError {
+    /// The simulation failed (the plant, the controller's settings, the integrator).
+    Sim(SimError),
+    /// A step out of order, which the engine never asks for (a bug): what was out of order.
+    Internal(&'static str),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Sim(e) => e.fmt(f),
+            RunError::Internal(what) => write!(f, "internal: {what}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            RunError::Sim(e) => Some(e),
+            RunError::Internal(_) => None,
+        }
+    }
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(e)
+    }
+}
+
 /// What is stepped: the closed loop or the controller alone.
 pub trait Stepper: Clone {
     /// The sample at time `t_s` with `inputs`: the controller's step (and its command
     /// applied); returns the sample's row.
-    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, String>;
+    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, RunError>;
     /// From one sample to the next, under the held command.
-    fn integrate(&mut self) -> Result<(), String>;
+    fn integrate(&mut self) -> Result<(), RunError>;
 }
 
 /// Fraction of a period within which a communication point counts as a sample time.
@@ -97,7 +131,7 @@ impl<S: Stepper> Engine<S> {
 
     /// The row of the last sample at or before the present communication point, computed now
     /// if it is pending or its inputs changed.
-    pub fn row(&mut self, inputs: &Inputs) -> Result<TraceRow, String> {
+    pub fn row(&mut self, inputs: &Inputs) -> Result<TraceRow, RunError> {
         match &self.done {
             Some((_, row, used)) if used.same(inputs) || !self.at_sample => return Ok(*row),
             _ => {}
@@ -109,14 +143,14 @@ impl<S: Stepper> Engine<S> {
     }
 
     /// The communication step `[time, time + h]`.
-    pub fn step(&mut self, h_s: f64, inputs: &Inputs) -> Result<(), String> {
+    pub fn step(&mut self, h_s: f64, inputs: &Inputs) -> Result<(), RunError> {
         let end = self.time_s + h_s;
         let k_end = ((end - self.t0_s) / self.period_s + SAMPLE_TOLERANCE).floor() as i64;
         if k_end > self.k {
             // Complete the present sample (with the inputs held now), then run to k_end.
             self.row(inputs)?;
             let Some((mut s, _, _)) = self.done.take() else {
-                return Err("internal: no sample to step from".into());
+                return Err(RunError::Internal("no sample to step from"));
             };
             for j in self.k + 1..=k_end {
                 s.integrate()?;

@@ -11,7 +11,7 @@
 //! that cannot go on (the integrator fails) puts the instance in `Failed`, from which only
 //! `fmi2Reset` and `fmi2FreeInstance` lead out.
 
-use crate::engine::{Engine, Inputs, Stepper};
+use crate::engine::{Engine, Inputs, RunError, Stepper};
 use crate::vars::{Causality, Role, Type, Var, Variant, variables};
 use powershift_control::{Controller, Demand, Measurement};
 use powershift_plant::{FIELDS, Gear};
@@ -24,6 +24,14 @@ use powershift_sim::session::Session;
 /// Why a call was refused: the message for the importer's log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refused(pub String);
+
+impl std::fmt::Display for Refused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Refused {}
 
 /// The state of an instance in the FMI 2.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,15 +69,14 @@ pub enum ClosedLoop {
 }
 
 impl Stepper for ClosedLoop {
-    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, String> {
+    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, RunError> {
         let d = demand_of(inputs);
         let mut row = match self {
             ClosedLoop::Fresh(sc) => {
                 let mut sc = (**sc).clone();
                 sc.road.grade_percent = inputs.grade_percent;
-                let ctrl = build_controller(&sc).map_err(|e| e.to_string())?;
-                let (s, row) =
-                    Session::start(&sc, ctrl, &d, &mut measure).map_err(|e| e.to_string())?;
+                let ctrl = build_controller(&sc)?;
+                let (s, row) = Session::start(&sc, ctrl, &d, &mut measure)?;
                 *self = ClosedLoop::Running(Box::new(s), sc.road.rolling_resistance);
                 row
             }
@@ -78,17 +85,17 @@ impl Stepper for ClosedLoop {
                     grade_percent: inputs.grade_percent,
                     rolling_resistance: *rolling,
                 });
-                s.control(&d, &mut measure).map_err(|e| e.to_string())?
+                s.control(&d, &mut measure)?
             }
         };
         row.t_s = t_s;
         Ok(row)
     }
 
-    fn integrate(&mut self) -> Result<(), String> {
+    fn integrate(&mut self) -> Result<(), RunError> {
         match self {
-            ClosedLoop::Running(s, _) => s.integrate().map_err(|e| e.to_string()),
-            ClosedLoop::Fresh(_) => Err("internal: the closed loop has not started".into()),
+            ClosedLoop::Running(s, _) => Ok(s.integrate()?),
+            ClosedLoop::Fresh(_) => Err(RunError::Internal("the closed loop has not started")),
         }
     }
 }
@@ -98,7 +105,7 @@ impl Stepper for ClosedLoop {
 pub struct ControllerOnly(pub AnyController);
 
 impl Stepper for ControllerOnly {
-    fn control(&mut self, t_s: f64, i: &Inputs) -> Result<TraceRow, String> {
+    fn control(&mut self, t_s: f64, i: &Inputs) -> Result<TraceRow, RunError> {
         let m = Measurement {
             t_s,
             omega_m_rad_s: i.omega_m_rad_s,
@@ -139,7 +146,7 @@ impl Stepper for ControllerOnly {
         })
     }
 
-    fn integrate(&mut self) -> Result<(), String> {
+    fn integrate(&mut self) -> Result<(), RunError> {
         Ok(())
     }
 }
