@@ -47,6 +47,6 @@ pub fn build_controller(sc: &Scenario) -> Result<AnyController, SimError> {
         ControllerKind::Paper => AnyController::Paper(c.paper(model, gear).build()?),
         ControllerKind::OpenLoop => AnyController::OpenLoop(c.open_loop(model, gear).build()?),
         ControllerKind::Hold => AnyController::Hold(c.hold(model, gear).build()?),
-        ControllerKind::Auto => AnyController::Auto(c.auto(model, gear, &sc.manager).build()?),
+        ControllerKind::Auto => AnyController::Auto(sc.manager.auto(c.paper(model, gear)).build()?),
     })
 }

@@ -9,7 +9,7 @@
 
 use crate::integrator::IntegrationError;
 use powershift_control::ConfigError;
-use powershift_plant::{PlantError, Range, RangeError, ShownValue};
+use powershift_plant::{ParamError, PlantError, Range, RangeError, ShownValue};
 
 /// A scenario that failed to load.
 #[derive(Debug, thiserror::Error)]
@@ -124,12 +124,10 @@ impl ScenarioError {
     }
 
     /// The error of the scenario's machine parameters, named under `machine.`.
-    pub fn of_machine(e: powershift_plant::ParamError) -> Self {
+    pub fn of_machine(e: ParamError) -> Self {
         match e {
-            powershift_plant::ParamError::OutOfRange(e) => {
-                ScenarioError::out_of_range("machine.", e)
-            }
-            powershift_plant::ParamError::Relation { field, value, rule } => ScenarioError::Rule {
+            ParamError::OutOfRange(e) => ScenarioError::out_of_range("machine.", e),
+            ParamError::Relation { field, value, rule } => ScenarioError::Rule {
                 path: format!("machine.{field}"),
                 value,
                 rule,

@@ -3,11 +3,12 @@
 //! The simulator of the powershift toolkit: scenario file → validated [`Scenario`] →
 //! simulator loop (plant ⇄ controller at a fixed period, [`run`]) → [`recorder`] →
 //! [`metrics`] and output files ([`output`]). Data walks that way and never back: a module
-//! imports only modules before it in this list.
+//! imports only modules before it in this list (`scripts/import-cycles` checks that no
+//! module imports back).
 //!
+//! * [`integrator`]: fixed-step RK4 with event location for the hybrid plant;
 //! * [`error`]: the errors of loading ([`ScenarioError`]) and of running ([`SimError`]);
 //! * [`rng`]: SplitMix64, the random numbers of noise faults and Monte Carlo draws;
-//! * [`integrator`]: fixed-step RK4 with event location for the hybrid plant;
 //! * [`signal`]: time signals, a constant or a table;
 //! * [`faults`]: what a fault is and how it acts between plant and controller;
 //! * [`scenario`]: TOML scenarios, `--set` overrides, validation;
@@ -26,9 +27,9 @@
 //! * [`run`]: the fixed-period loop;
 //! * [`output`]: writing `trace.csv` and `summary.json` all or nothing;
 //! * [`baseline`]: tuning the open-loop baseline;
-//! * [`robust`]: Monte Carlo robustness studies;
 //! * [`front`]: Pareto fronts, kept as a sweep streams past;
 //! * [`sweep`]: parameter sweeps in parallel;
+//! * [`robust`]: Monte Carlo robustness studies;
 //! * [`shard`]: sweeps and studies cut into shards, and merged.
 
 pub mod baseline;

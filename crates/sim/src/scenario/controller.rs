@@ -4,14 +4,13 @@
 //! The settings' ranges are the controllers' own: the loader fills each kind's configuration
 //! and asks it to [validate](powershift_control::paper::PaperConfig::validate) itself, naming a
 //! setting out of range under `controller.`. The run builds the controller from the same
-//! configuration ([`ControllerSpec::paper`] and its siblings).
+//! configuration ([`ControllerSpec::paper`] and its siblings; kind `auto` puts the paper's under
+//! the scenario's shift manager, `ManagerSpec::auto`).
 
-use super::{ManagerSpec, PERIOD_RANGE};
+use super::PERIOD_RANGE;
 use crate::error::{ScenarioError, check};
 use powershift_control::ConfigError;
-use powershift_control::auto::AutoConfig;
 use powershift_control::hold::HoldConfig;
-use powershift_control::manager::ManagerConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
 use powershift_plant::{Gear, MachineParams};
@@ -115,19 +114,6 @@ impl ControllerSpec {
             model,
             gear,
             inertia_compensation: self.inertia_compensation,
-        }
-    }
-
-    /// Automatic shifting: the paper's controller with these settings under the shift manager
-    /// of `manager`, all on `model`.
-    pub fn auto(&self, model: MachineParams, gear: Gear, manager: &ManagerSpec) -> AutoConfig {
-        AutoConfig {
-            paper: self.paper(model, gear),
-            manager: ManagerConfig {
-                model,
-                ..manager.config
-            },
-            ramp_s: manager.ramp_s,
         }
     }
 

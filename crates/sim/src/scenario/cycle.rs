@@ -5,8 +5,10 @@
 use super::controller::{ControllerKind, ControllerSpec, controller_model};
 use crate::error::ScenarioError;
 use crate::signal::Signal;
+use powershift_control::auto::AutoConfig;
 use powershift_control::driver::DriverConfig;
 use powershift_control::manager::{KindRule, ManagerConfig};
+use powershift_control::paper::PaperConfig;
 use powershift_plant::{Gear, MachineParams};
 use serde::Deserialize;
 
@@ -165,8 +167,7 @@ impl ManagerSection {
         if controller.kind == ControllerKind::Auto {
             // The power-shift settings and the manager's have passed: what the whole automatic
             // controller adds is the interrupted shift's ramp, which the scenario keeps here.
-            controller
-                .auto(controller_model(&model), gear, &spec)
+            spec.auto(controller.paper(controller_model(&model), gear))
                 .validate()
                 .map_err(|e| ScenarioError::of_config("manager.", e))?;
         }
@@ -228,6 +229,19 @@ pub(super) fn grade_profile(
 }
 
 impl ManagerSpec {
+    /// Automatic shifting: the power-shift controller `paper` under this shift manager, with
+    /// this ramp for the interrupted shift; the manager's model is the paper's.
+    pub fn auto(&self, paper: PaperConfig) -> AutoConfig {
+        AutoConfig {
+            paper,
+            manager: ManagerConfig {
+                model: paper.model,
+                ..self.config
+            },
+            ramp_s: self.ramp_s,
+        }
+    }
+
     /// As JSON, keys in a fixed order.
     pub fn to_json(&self) -> serde_json::Value {
         let c = &self.config;
