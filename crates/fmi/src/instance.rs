@@ -11,7 +11,7 @@
 //! that cannot go on (the integrator fails) puts the instance in `Failed`, from which only
 //! `fmi2Reset` and `fmi2FreeInstance` lead out.
 
-use crate::engine::{Engine, Inputs, Stepper};
+use crate::engine::{Engine, Inputs, RunError, Stepper};
 use crate::vars::{Causality, Role, Type, Var, Variant, variables};
 use powershift_control::{Controller, Demand, Measurement};
 use powershift_plant::{FIELDS, Gear};
@@ -24,6 +24,14 @@ use powershift_sim::session::Session;
 /// Why a call was refused: the message for the importer's log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refused(pub String);
+
+impl std::fmt::Display for Refused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Refused {}
 
 /// The state of an instance in the FMI 2.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,15 +69,14 @@ pub enum ClosedLoop {
 }
 
 impl Stepper for ClosedLoop {
-    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, String> {
+    fn control(&mut self, t_s: f64, inputs: &Inputs) -> Result<TraceRow, RunError> {
         let d = demand_of(inputs);
         let mut row = match self {
             ClosedLoop::Fresh(sc) => {
                 let mut sc = (**sc).clone();
                 sc.road.grade_percent = inputs.grade_percent;
-                let ctrl = build_controller(&sc).map_err(|e| e.to_string())?;
-                let (s, row) =
-                    Session::start(&sc, ctrl, &d, &mut measure).map_err(|e| e.to_string())?;
+                let ctrl = build_controller(&sc)?;
+                let (s, row) = Session::start(&sc, ctrl, &d, &mut measure)?;
                 *self = ClosedLoop::Running(Box::new(s), sc.road.rolling_resistance);
                 row
             }
@@ -78,17 +85,17 @@ impl Stepper for ClosedLoop {
                     grade_percent: inputs.grade_percent,
                     rolling_resistance: *rolling,
                 });
-                s.control(&d, &mut measure).map_err(|e| e.to_string())?
+                s.control(&d, &mut measure)?
             }
         };
         row.t_s = t_s;
         Ok(row)
     }
 
-    fn integrate(&mut self) -> Result<(), String> {
+    fn integrate(&mut self) -> Result<(), RunError> {
         match self {
-            ClosedLoop::Running(s, _) => s.integrate().map_err(|e| e.to_string()),
-            ClosedLoop::Fresh(_) => Err("internal: the closed loop has not started".into()),
+            ClosedLoop::Running(s, _) => Ok(s.integrate()?),
+            ClosedLoop::Fresh(_) => Err(RunError::Internal("the closed loop has not started")),
         }
     }
 }
@@ -98,7 +105,7 @@ impl Stepper for ClosedLoop {
 pub struct ControllerOnly(pub AnyController);
 
 impl Stepper for ControllerOnly {
-    fn control(&mut self, t_s: f64, i: &Inputs) -> Result<TraceRow, String> {
+    fn control(&mut self, t_s: f64, i: &Inputs) -> Result<TraceRow, RunError> {
         let m = Measurement {
             t_s,
             omega_m_rad_s: i.omega_m_rad_s,
@@ -108,8 +115,8 @@ impl Stepper for ControllerOnly {
         Ok(TraceRow {
             t_s,
             gear: tel.gear.number(),
-            phase: tel.phase.name(),
-            reason: tel.reason.name(),
+            phase: tel.phase,
+            reason: tel.reason,
             omega_m_rad_s: i.omega_m_rad_s,
             omega_v_rad_s: i.omega_v_rad_s,
             slip_rad_s: [0.0; 2],
@@ -126,20 +133,20 @@ impl Stepper for ControllerOnly {
             vehicle_accel_m_s2: 0.0,
             friction_energy_j: 0.0,
             demand_tracked_nm: tel.demand_tracked_nm,
-            shift_kind: tel.shift.kind.name(),
-            decision: tel.shift.decision.name(),
-            kind_reason: tel.shift.kind_reason.name(),
+            shift_kind: tel.shift.kind,
+            decision: tel.shift.decision,
+            kind_reason: tel.shift.kind_reason,
             resistance_grade_est_percent: tel.shift.resistance_grade_percent,
             grade_percent: 0.0,
             distance_m: 0.0,
             target_speed_m_s: None,
-            fault_injected: "",
+            fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: 0.0,
         })
     }
 
-    fn integrate(&mut self) -> Result<(), String> {
+    fn integrate(&mut self) -> Result<(), RunError> {
         Ok(())
     }
 }
