@@ -31,11 +31,11 @@ named_enum! {
     ///
     /// | controller | phases it enters |
     /// | --- | --- |
-    /// | [`crate::paper::PaperController`] | `Drive`, the upshift's `Torque*` and `Inertia*`, the downshift's `P0`–`P4`, `Clamp`, the fault reactions `Fault*`; `Safe` for a non-finite demand |
-    /// | [`crate::openloop::OpenLoop`] | `Drive`, `Overlap`, `Sync`, `Clamp`; `Safe` |
-    /// | [`crate::hold::HoldGear`] | `Drive`; `Safe` |
-    /// | [`crate::interrupted::Interrupted`] (inside [`crate::auto::AutoShift`]) | `Interrupt*` |
-    /// | [`crate::auto::AutoShift`] | the paper controller's and the interrupted shift's, and `FaultNeutral` of its own |
+    /// | `PaperController` | `Drive`, the upshift's `Torque*` and `Inertia*`, the downshift's `P0`–`P4`, `Clamp`, the fault reactions `Fault*`; `Safe` for a non-finite demand |
+    /// | `OpenLoop` | `Drive`, `Overlap`, `Sync`, `Clamp`; `Safe` |
+    /// | `HoldGear` | `Drive`; `Safe` |
+    /// | `Interrupted` (inside `AutoShift`) | `Interrupt*` |
+    /// | `AutoShift` | the paper controller's and the interrupted shift's, and `FaultNeutral` of its own |
     Phase {
         /// Driving in gear, one clutch clamped.
         Drive => "drive",
@@ -235,10 +235,10 @@ named_enum! {
         /// roll back against the demand.
         ShiftAbortedRollingBack => "aborted-rolling-back",
         /// The motor's braking at its speed limit is not enough: the service brake holds the
-        /// speed ([`crate::brake`]).
+        /// speed (the brake module).
         BrakeSpeedGovernor => "brake-speed-governor",
         /// The machine rolled back against the demand and gained speed: the service brake stops
-        /// and holds it ([`crate::brake`]).
+        /// and holds it (the brake module).
         BrakeRollBackStop => "brake-roll-back-stop",
     }
 }

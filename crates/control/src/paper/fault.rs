@@ -7,7 +7,7 @@
 //! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: stay in gear, clutch clamped, the motor torque ramped to zero over [`FAULT_RAMP_S`]; no more shifts |
 //! | the motor does not respond as modelled | in a shift before the handover | `fault-limp`, the motor speed taken from the output speed through the off-going gear |
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
-//! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up ([`super::drag`]) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
+//! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up (`paper/drag.rs`) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
 //!
 //! The limp's law is in `paper/limp.rs`. None of the reactions closes the second clutch,
 //! reverses the motor torque against the demand, or lifts the speed governor.

@@ -1,4 +1,4 @@
-//! The limp reaction: driving on in one gear after a fault ([`super::fault`]), with the lost
+//! The limp reaction: driving on in one gear after a fault (`paper/fault.rs`), with the lost
 //! speed substituted from the other through that gear's ratio.
 //!
 //! While the other clutch lets go, the motor carries what that clutch takes, so that the limp
@@ -10,7 +10,7 @@
 //! keeps what it has if it drives the wheels, and the motor catches up with all it has; the
 //! motor torque never opposes the demand (the governor aside). If the motor cannot catch up
 //! and the other clutch drags it to its own gear's speed, the limp continues in that gear.
-//! Once engaged it drives with the drive law of drive ([`super::generator::drive_motor_led`]).
+//! Once engaged it drives with the drive law of drive (the generator's `drive_motor_led`).
 
 use super::PaperController;
 use super::constants as c;
@@ -206,7 +206,7 @@ fn engaging(
         };
         let target = t_cl + t_co + k.j_m * r * a_fed;
         // Once the other clutch has let go, the drive law's lead over the motor's lag, as in
-        // drive ([`super::generator::drive_motor_led`]).
+        // drive (the generator's `drive_motor_led`).
         let law = if c_o > crate::interrupted::OPEN_NM {
             target
         } else {

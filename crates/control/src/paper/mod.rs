@@ -115,12 +115,12 @@ pub(crate) struct BrakeControl {
     /// The brake's law.
     law: ServiceBrake,
     /// Whether this controller commands the brake (not when it runs inside
-    /// [`crate::auto::AutoShift`], which does).
+    /// `AutoShift`, which does).
     pub(crate) own: bool,
     /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
     /// starts.
     pub(crate) holding: bool,
-    /// The brake it (or [`crate::auto::AutoShift`]) commands, for the drive law's feed-forward.
+    /// The brake it (or `AutoShift`) commands, for the drive law's feed-forward.
     pub(crate) model: BrakeModel,
     /// This sample's correction to the acceleration estimate for the brake \[rad/s²\].
     corr: f64,
@@ -164,7 +164,7 @@ impl PaperController {
     }
 
     /// Feeds a sample to the monitor and the estimators only, while another controller
-    /// commands the machine (the interrupted shift of [`crate::auto::AutoShift`]), so that they
+    /// commands the machine (the interrupted shift of `AutoShift`), so that they
     /// are converged when this controller takes over again; `motor_accel` is the motor's
     /// acceleration the other controller's model predicts, for the response check. Returns the
     /// latched fault.

@@ -1,9 +1,9 @@
 //! The paper controller's states, each with the data that belongs to it alone, and the
 //! transitions between them.
 //!
-//! The selector ([`super::selector`]) decides a [`Transition`]; the controller applies it in
-//! one place ([`super::PaperController::apply`]), with every entry action. The public phase
-//! ([`crate::Phase`]) is derived from the state ([`State::phase`]): a phase the paper names
+//! The selector (`paper/selector.rs`) decides a [`Transition`]; the controller applies it in
+//! one place (`PaperController::apply`), with every entry action. The public phase
+//! (`Phase`) is derived from the state ([`State::phase`]): a phase the paper names
 //! once may be two states here (P0's release and its fast phase, P2's cross-shift and its
 //! fast reduction), so that no state carries a flag that says which half it is in.
 
@@ -15,7 +15,7 @@ use crate::{Command, Gear, Phase, Reason};
 pub(super) enum State {
     /// Driving and shifting: the phase selector's states.
     Normal(Normal),
-    /// A fault reaction ([`super::fault`]).
+    /// A fault reaction (`paper/fault.rs`).
     Reaction(Reaction),
 }
 
@@ -57,7 +57,7 @@ pub(super) enum Normal {
 /// The fault reactions' states, with the data of each.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Reaction {
-    /// Driving on in one gear ([`super::limp`]).
+    /// Driving on in one gear (`paper/limp.rs`).
     Limp(Limp),
     /// The motor torque ramped to zero in gear, from the command then.
     TorqueOff {
@@ -131,7 +131,7 @@ pub(super) enum Transition {
     /// gear carries the drive from now on.
     Next(Normal),
     /// The shift is given up for `reason`, in this state (drive in the off-going gear, or the
-    /// clamp after the handover); the gear is held [`super::constants::RETRY_HOLD_S`] before
+    /// clamp after the handover); the gear is held `RETRY_HOLD_S` before
     /// the next try.
     Abort {
         /// Where the shift ends.
@@ -147,7 +147,7 @@ pub(super) enum Transition {
         gear: Gear,
     },
     /// Drive in `gear` again after another controller has commanded the machine (the
-    /// interrupted shift of [`crate::auto::AutoShift`]).
+    /// interrupted shift of `AutoShift`).
     Resume(Gear),
 }
 
