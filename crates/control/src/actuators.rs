@@ -19,6 +19,9 @@ pub struct ActuatorModel {
     motor: FirstOrderLag,
     clutch: [FirstOrderLag; 2],
     decay: [f64; 3],
+    /// Each lag's mean-value factor over one period ([`FirstOrderLag::mean_factor`]).
+    mean_factor: [f64; 3],
+    period_s: f64,
     /// A first command has been recorded ([`Self::record`]).
     primed: bool,
 }
@@ -34,6 +37,12 @@ impl ActuatorModel {
                 FirstOrderLag::at_rest(p.theta_c2_s, 0.0, 0.0),
             ],
             decay: [d(p.theta_m_s), d(p.theta_c1_s), d(p.theta_c2_s)],
+            mean_factor: [
+                FirstOrderLag::mean_factor(period_s, p.theta_m_s),
+                FirstOrderLag::mean_factor(period_s, p.theta_c1_s),
+                FirstOrderLag::mean_factor(period_s, p.theta_c2_s),
+            ],
+            period_s,
             primed: false,
         }
     }
@@ -54,6 +63,22 @@ impl ActuatorModel {
     /// Modelled capacity of clutch `k` at `t_s` \[N·m\].
     pub fn capacity_nm(&self, k: usize, t_s: f64) -> f64 {
         self.clutch[k].value(t_s)
+    }
+
+    /// The mean modelled motor torque and capacities over `[a_s, b_s]`, with the commands in
+    /// force since before `a_s`: what drove the machine over the sample just ended.
+    pub fn mean(&self, a_s: f64, b_s: f64) -> (f64, [f64; 2]) {
+        let lags = [&self.motor, &self.clutch[0], &self.clutch[1]];
+        let mut out = [0.0; 3];
+        for (i, lag) in lags.iter().enumerate() {
+            out[i] = if b_s - a_s == self.period_s {
+                let xa = lag.value(a_s);
+                lag.target + (xa - lag.target) * self.mean_factor[i]
+            } else {
+                lag.mean(a_s, b_s)
+            };
+        }
+        (out[0], [out[1], out[2]])
     }
 
     /// Rate of change of clutch `k`'s capacity just after commanding `cmd` at `t_s`.

@@ -14,7 +14,6 @@
 
 use crate::actuators::ActuatorModel;
 use crate::brake::ServiceBrake;
-use crate::estimate::RateEstimator;
 use crate::interrupted::{self, Interrupted, Step};
 use crate::manager::{ManagerConfig, ShiftManager};
 use crate::paper::{PaperConfig, PaperController};
@@ -72,7 +71,6 @@ impl AutoConfig {
             manager,
             int: Interrupted::new(p, self.paper.period_s, self.ramp_s),
             act: ActuatorModel::new(p, self.paper.period_s),
-            accel: RateEstimator::new(crate::paper::constants::ACCEL_FILTER_TAU_S),
             kind: ShiftKind::None,
             decision: Decision::None,
             kind_reason: KindReason::None,
@@ -98,7 +96,6 @@ pub struct AutoShift {
     manager: ShiftManager,
     int: Interrupted,
     act: ActuatorModel,
-    accel: RateEstimator,
     kind: ShiftKind,
     decision: Decision,
     kind_reason: KindReason,
@@ -160,7 +157,7 @@ impl AutoShift {
                         let from = self.int.gear();
                         self.act.response_model(m, self.ratio, self.j_m, from, open)
                     });
-                    if let Some(f) = self.paper.observe(m, model) {
+                    if let Some(f) = self.paper.observe(m, model, &self.act) {
                         if let crate::monitor::Fault::ClutchHolds(g) = f {
                             // A clutch holds that this shift has opened: the machine is in
                             // its gear, and the paper's limp reaction drives in it.
@@ -192,7 +189,7 @@ impl AutoShift {
                     (cmd, tel)
                 }
                 Step::Failed => {
-                    self.paper.observe(m, None);
+                    self.paper.observe(m, None, &self.act);
                     self.neutral = Some((crate::monitor::Fault::Response, m.t_s, self.last));
                     self.end_shift(m.t_s);
                     self.neutral_step(m)
@@ -258,7 +255,7 @@ impl AutoShift {
             phase: Phase::FaultNeutral,
             gear: self.paper.gear(),
             reason: crate::paper::fault::reason(f),
-            accel_v_est_rad_s2: self.accel.rate(),
+            accel_v_est_rad_s2: self.paper.estimate_now().accel_v_rad_s2,
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: 0.0,
             shift: ShiftInfo::NONE,
@@ -282,12 +279,9 @@ impl AutoShift {
 
 impl Controller for AutoShift {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
-        // A NaN would stay in the estimate for good: the monitor deals with the reading.
-        let a_v = if m.t_s.is_finite() && m.omega_v_rad_s.is_finite() {
-            self.accel.update(m.t_s, m.omega_v_rad_s)
-        } else {
-            self.accel.rate()
-        };
+        // The paper controller's estimate of the last sample: its estimator is stepped inside
+        // its own step (or, while this shift commands, its observation), which comes later.
+        let a_v = self.paper.estimate_now().accel_v_rad_s2;
         let in_shift = self.kind != ShiftKind::None;
         let (cmd, mut tel) = if self.neutral.is_some() {
             self.neutral_step(m)
@@ -365,7 +359,7 @@ impl Controller for AutoShift {
         i.fault |= self.neutral.is_some();
         let (brake_nm, cause) = self.brake.step(&i);
         self.paper.brake.holding = self.brake.holding();
-        self.paper.brake.model.command(brake_nm);
+        self.paper.brake.model.command(m.t_s, brake_nm);
         crate::paper::brake_reason(&mut tel, cause);
         let cmd = Command { brake_nm, ..cmd };
         self.act.record(m.t_s, &cmd);

@@ -13,6 +13,15 @@ pub fn lock_seen(now: f64, last: f64, rate_tol: f64) -> bool {
         || (libm::fabs(now) < LOCK_SLIP_RAD_S && libm::fabs(now - last) < rate_tol)
 }
 
+/// Whether a slip that was `last` one sample ago and is `now` has settled at zero: below
+/// [`LOCK_SLIP_RAD_S`] and changed by less than `rate_tol` over the sample (a sign change alone
+/// is no lock-up where the slip is an estimate with noise: see the paper controller's
+/// `LOCK_SIGMAS`).
+#[inline]
+pub fn lock_steady(now: f64, last: f64, rate_tol: f64) -> bool {
+    libm::fabs(now) < LOCK_SLIP_RAD_S && libm::fabs(now - last) < rate_tol
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

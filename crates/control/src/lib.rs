@@ -28,6 +28,7 @@ pub mod brake;
 pub mod detect;
 pub mod driver;
 pub mod estimate;
+pub mod estimator;
 pub mod guard;
 pub mod hold;
 pub mod interrupted;

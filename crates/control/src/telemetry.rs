@@ -240,6 +240,9 @@ named_enum! {
         /// The machine rolled back against the demand and gained speed: the service brake stops
         /// and holds it (the brake module).
         BrakeRollBackStop => "brake-roll-back-stop",
+        /// A shift was refused: the estimator has not settled since power-up (its road load is
+        /// not yet known to hand torque over on).
+        ShiftRefusedEstimatorSettling => "refused-estimator-settling",
     }
 }
 

@@ -125,6 +125,23 @@ fn a_nan_motor_speed_before_the_handover_returns_to_the_off_going_gear_on_one_se
         target_gear: Some(Gear::Second),
     };
     let speed = |t: f64| 3.25 + 0.9 * t;
+    // The estimator settles on the steady motion first, as after power-up (the simulator's
+    // pre-roll does the same): a shift requested before that is refused.
+    let hold = Demand {
+        target_gear: None,
+        ..d
+    };
+    for k in -300..0 {
+        let t = k as f64 * 1e-3;
+        c.step(
+            &Measurement {
+                t_s: t,
+                omega_m_rad_s: 57.7 * speed(t),
+                omega_v_rad_s: speed(t),
+            },
+            &hold,
+        );
+    }
     for k in 0..50 {
         let t = k as f64 * 1e-3;
         let (_, tel) = c.step(

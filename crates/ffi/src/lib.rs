@@ -248,11 +248,9 @@ pub unsafe extern "C" fn ps_controller_new(
             return PsStatus::OutOfRange;
         };
         let cfg = PaperConfig {
-            model: (&cal.model).into(),
-            gear,
-            period_s: cal.period_s,
             gamma_21: cal.gamma_21,
             gamma_22: cal.gamma_22,
+            ..PaperConfig::new((&cal.model).into(), gear, cal.period_s)
         };
         let finite = [cal.period_s, cal.gamma_21, cal.gamma_22]
             .iter()

@@ -46,6 +46,26 @@ impl FirstOrderLag {
         (self.target - self.value(t_s)) / self.theta_s
     }
 
+    /// Mean output over `[a_s, b_s]`, both at or after `t0_s`:
+    /// `x' + (x(a) - x') (theta / h) (1 - exp(-h/theta))`, `h = b - a` (the output itself for
+    /// `h = 0`).
+    #[inline]
+    pub fn mean(&self, a_s: f64, b_s: f64) -> f64 {
+        let h = b_s - a_s;
+        let xa = self.value(a_s);
+        if xa == self.target || h <= 0.0 {
+            return xa;
+        }
+        self.target + (xa - self.target) * Self::mean_factor(h, self.theta_s)
+    }
+
+    /// `(theta / h) (1 - exp(-h/theta))`, the fraction of the initial distance to the command
+    /// a lag keeps on average over `h`.
+    #[inline]
+    pub fn mean_factor(h_s: f64, theta_s: f64) -> f64 {
+        theta_s / h_s * -libm::expm1(-h_s / theta_s)
+    }
+
     /// Applies a new command at `t_s`; the output is continuous across the change.
     pub fn command(&mut self, t_s: f64, target: f64) {
         self.x0 = self.value(t_s);
@@ -91,6 +111,24 @@ mod tests {
         assert_eq!(lag.value(0.013), before);
         // The rate jumps with the command: (u - x)/theta.
         assert!((lag.rate(0.013) - (-5.0 - before) / 0.08).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_mean_over_a_sample_is_the_integral_of_the_closed_form() {
+        // Simpson's rule on 2000 panels against the closed-form mean.
+        let mut lag = FirstOrderLag::at_rest(0.08, 0.0, 30.0);
+        lag.command(0.0, 250.0);
+        let (a, b) = (0.004, 0.014);
+        let n = 2000;
+        let h = (b - a) / n as f64;
+        let mut sum = lag.value(a) + lag.value(b);
+        for i in 1..n {
+            let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+            sum += w * lag.value(a + i as f64 * h);
+        }
+        let simpson = sum * h / 3.0 / (b - a);
+        assert!((lag.mean(a, b) - simpson).abs() < 1e-10);
+        assert_eq!(lag.mean(a, a), lag.value(a));
     }
 
     #[test]

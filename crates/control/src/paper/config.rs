@@ -6,7 +6,7 @@ use super::{
 };
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeModel, ServiceBrake};
-use crate::estimate::RateEstimator;
+use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
 use crate::limits::MotorLimits;
 use crate::monitor::Monitor;
 use crate::{Command, ConfigError, Gear};
@@ -36,6 +36,12 @@ pub struct PaperConfig {
     pub gamma_21: f64,
     /// `Γ2,2` \[rad/s²\], < 0.
     pub gamma_22: f64,
+    /// The estimator: the speed sensors as the controller knows them, and its tuning. Default:
+    /// ideal sensors ([`EstimatorConfig::IDEAL`]).
+    pub estimator: EstimatorConfig,
+    /// The clutches' adapted friction-gain errors at power-up, `g_k` of
+    /// [`crate::estimator`] (what a TCU keeps in non-volatile memory). Default 0.
+    pub gain_error: [f64; 2],
 }
 
 impl PaperConfig {
@@ -47,6 +53,8 @@ impl PaperConfig {
             period_s,
             gamma_21: DEFAULT_GAMMA_21,
             gamma_22: DEFAULT_GAMMA_22,
+            estimator: EstimatorConfig::IDEAL,
+            gain_error: [0.0; 2],
         }
     }
 
@@ -84,11 +92,17 @@ impl PaperConfig {
                 omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
             },
             act: ActuatorModel::new(p, self.period_s),
-            accel: RateEstimator::new(constants::ACCEL_FILTER_TAU_S),
-            slip_rates: [
-                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
-                RateEstimator::new(constants::SLIP_RATE_FILTER_TAU_S),
-            ],
+            est: Estimator::new(
+                p,
+                self.period_s,
+                self.estimator,
+                Coupling::Locked(self.gear),
+                self.gain_error,
+            ),
+            now: Estimate::default(),
+            t_last_s: None,
+            t_first_s: None,
+            settled: false,
             state: State::Normal(Normal::Drive),
             gear: self.gear,
             times: ShiftTimes {
@@ -105,12 +119,7 @@ impl PaperConfig {
                 law: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
                 own: true,
                 holding: false,
-                model: BrakeModel::new(
-                    p.theta_b_s,
-                    constants::ACCEL_FILTER_TAU_S,
-                    theta_m / (1.0 + constants::DRIVE_LEAD_GAIN),
-                ),
-                corr: 0.0,
+                model: BrakeModel::new(p.theta_b_s, theta_m / (1.0 + constants::DRIVE_LEAD_GAIN)),
             },
         })
     }

@@ -31,8 +31,15 @@ pub const HANDOVER_THETA_C: f64 = 3.0;
 /// latest: the off-going target falls at least along a ramp that reaches zero then.
 pub const HANDOVER_DEADLINE_THETA_C: f64 = 6.0;
 
-/// A release is done when the capacity is within this fraction of its target.
-pub const RELEASE_TOLERANCE: f64 = 0.02;
+/// A release is done when the capacity is within this fraction of its target: the last part
+/// of a release approaches its target at the actuator's own pace (the generator's
+/// `release`), and the torque phase that follows lets the motor break the clutch away.
+pub const RELEASE_TOLERANCE: f64 = 0.1;
+
+/// A release goes as fast as the actuator allows down to this many times its target, then
+/// approaches the target at the actuator's own pace: an actuator up to `1 - 1/2^(1/1.43)`
+/// ≈ 38 % faster than modelled reaches the target from above.
+pub const RELEASE_FAST_FACTOR: f64 = 2.0;
 
 /// A handover is done when the off-going capacity is below this \[N·m\]: a reversal of its slip
 /// afterwards moves the drive torque by at most `2 eta R_1` times this, 52 N m in gear 1 of the
@@ -84,6 +91,11 @@ pub const FORCED_BANDWIDTH_FACTOR: f64 = 4.0;
 /// less than this fraction of `|Γ2,2| T` over the last sample.
 pub const LOCK_RATE_FRACTION: f64 = 0.3;
 
+/// Lock-up is taken as seen once the estimated slip is past zero by this many of its standard
+/// deviations: raising the clamp on a clutch that still slips would push extra torque to the
+/// wheels, and a stuck clutch's slip estimate keeps falling past zero until its model follows.
+pub const LOCK_SIGMAS: f64 = 3.0;
+
 /// Absolute allowance on the release test \[N·m\]: it keeps a release that converges
 /// exponentially from waiting for its last fraction of a newton metre.
 pub const RELEASE_ALLOWANCE_NM: f64 = 1.0;
@@ -92,6 +104,10 @@ pub const RELEASE_ALLOWANCE_NM: f64 = 1.0;
 /// that the motor keeps at least this rate of slip reduction on the oncoming clutch
 /// \[rad/s²\].
 pub const DOWNSHIFT_MIN_SYNC_RATE_RAD_S2: f64 = 20.0;
+
+/// Time constant of the filter on the tracked torque's bound during a shift \[s\]: the clutch
+/// lag's own, so that the bound moves no faster than a clutch can follow.
+pub const BOUND_FILTER_S: f64 = 0.04;
 
 /// Once bounded, a shift goes on at the bounded torque until lock-up; then the tracked drive
 /// torque returns to the demand at this fraction of the demand per second (a ramp over 0.2 s
@@ -112,6 +128,10 @@ pub const FAST_PHASE_DEADLINE_S: f64 = 0.5 * SHIFT_WATCHDOG_S;
 /// the shift is tried again \[s\]: long enough for the speed cross-check in gear
 /// ([`crate::monitor::CROSS_HOLD_S`]) to see a sensor that misled the shift.
 pub const RETRY_HOLD_S: f64 = 0.5;
+
+/// After power-up a shift waits this long, until the estimator has learnt the road load the
+/// handover's clutch torques are judged against \[s\] (the simulator's pre-roll is 0.2 s).
+pub const ESTIMATOR_SETTLE_S: f64 = 0.1;
 
 /// Wheel speed backwards above which a power shift is refused, or aborted before its
 /// handover \[rad/s\] (about 1 cm/s at the wheel's rim): the shift's phases assume the

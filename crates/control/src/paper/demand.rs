@@ -22,6 +22,11 @@ pub(super) struct Tracking {
     pub last_nm: f64,
     /// A bound has held the tracked torque below the demand, and it has not caught up yet.
     pub recovering: bool,
+    /// The bound, low-passed over [`c::BOUND_FILTER_S`] \[N·m\]: it is computed from
+    /// estimates (the wheels' acceleration, the motor's disturbance), whose noise would
+    /// otherwise pass through the tracked torque to the clutch commands, which the deadbeat
+    /// inverse of their lag amplifies.
+    pub bound_nm: Option<f64>,
 }
 
 impl Tracking {
@@ -29,6 +34,7 @@ impl Tracking {
     pub const NEW: Tracking = Tracking {
         last_nm: 0.0,
         recovering: false,
+        bound_nm: None,
     };
 
     /// The drive torque to track at this sample in `state`, the oncoming gear `on`, for the
@@ -61,6 +67,12 @@ impl Tracking {
                 }
                 _ => c::MOTOR_MARGIN * s.motor_max_nm * k.eta * k.ratio[on.index()],
             };
+            let alpha = (k.period_s / c::BOUND_FILTER_S).min(1.0);
+            let bound = match self.bound_nm {
+                Some(b) if bound.is_finite() => b + alpha * (bound - b),
+                _ => bound,
+            };
+            self.bound_nm = bound.is_finite().then_some(bound);
             let mut t = demand.min(bound.max(0.0));
             if t < demand {
                 tel.reason = Reason::DemandBoundedByMotor;
@@ -85,12 +97,14 @@ impl Tracking {
             self.recovering |= t < demand;
             t
         } else if self.recovering {
+            self.bound_nm = None;
             // After a bounded shift the drive torque returns to the demand along a ramp.
             let ramp = self.last_nm + c::BOUND_RECOVERY_PER_S * libm::fabs(demand_nm) * k.period_s;
             let t = demand_nm.min(ramp);
             self.recovering = t < demand_nm;
             t
         } else {
+            self.bound_nm = None;
             demand_nm
         };
         self.last_nm = tracked;

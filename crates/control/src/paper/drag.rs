@@ -14,8 +14,8 @@
 
 use super::PaperController;
 use super::state::Normal;
+use crate::Measurement;
 use crate::monitor::Fault;
-use crate::{Gear, Measurement};
 
 /// The check starts this long after the lock-up, past its torque step \[s\].
 pub const DRAG_SETTLE_S: f64 = 0.1;
@@ -57,28 +57,15 @@ impl DragCheck {
     }
 }
 
-/// The resistance estimate at the wheels in gear `g`, `T_L = K (T̂_m - J_m R_g a_v) - J_v a_v`
+/// The resistance estimate at the wheels: the estimator's road load ([`crate::estimator`])
 /// \[N·m\].
-pub(super) fn load_nm(
-    ctl: &PaperController,
-    m: &Measurement,
-    g: Gear,
-    a_v: f64,
-    drive_nm: f64,
-) -> f64 {
-    let k = &ctl.k;
-    let r = k.ratio[g.index()];
-    let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, m.omega_v_rad_s);
-    gain * (ctl.act.motor_nm(m.t_s) - k.j_m * r * a_v) - k.j_v * a_v
+pub(super) fn load_nm(ctl: &PaperController) -> f64 {
+    ctl.now.load_nm
 }
 
 /// One sample of the check; returns the fault it finds.
-pub(super) fn check(
-    ctl: &mut PaperController,
-    m: &Measurement,
-    a_v: f64,
-    drive_nm: f64,
-) -> Option<Fault> {
+pub(super) fn check(ctl: &mut PaperController, m: &Measurement, drive_nm: f64) -> Option<Fault> {
+    let _ = drive_nm;
     let (load_ref, drive_ref) = ctl.drag.reference?;
     if !(ctl.state.is(Normal::Drive) || ctl.state.is(Normal::Clamp)) || !m.is_finite() {
         return None;
@@ -93,7 +80,7 @@ pub(super) fn check(
         ctl.drag.since_s = None;
         return None;
     }
-    let jump = load_nm(ctl, m, ctl.gear, a_v, drive_nm) - load_ref;
+    let jump = load_nm(ctl) - load_ref;
     if jump <= libm::fabs(drive_ref) + DRAG_MARGIN_NM {
         ctl.drag.since_s = None;
         return None;

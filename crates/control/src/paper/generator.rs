@@ -36,10 +36,8 @@ pub(super) fn commands(
     let s_on = s.slip[on.index()];
     let s_off = s.slip[off.index()];
     let c_off = tracking_capacity(k, off, tracked);
-    let deadbeat = |g: Gear, target: f64| {
-        act.deadbeat_capacity(g.index(), s.t_s, target)
-            .clamp(0.0, k.clamp_nm)
-    };
+    // Each clutch is commanded what makes it transmit its target, at its estimated gain.
+    let deadbeat = |g: Gear, target: f64| command_for(k, act, s, g, target);
     let mut caps = [0.0; 2];
     let motor = match state {
         Normal::Drive | Normal::Clamp => {
@@ -47,14 +45,14 @@ pub(super) fn commands(
             drive_motor_led(k, s, off, tracked)
         }
         Normal::TorqueRelease | Normal::P0Release => {
-            caps[off.index()] = deadbeat(off, c_off);
+            caps[off.index()] = release(k, act, s, off, c_off);
             drive_motor(k, s, off, tracked)
         }
         Normal::TorqueSlip => {
             caps[off.index()] = deadbeat(off, c_off);
             let target = torque_phase_slip(k, s, tracking_capacity(k, on, tracked), on);
             let wn = c::TORQUE_PHASE_BANDWIDTH_FACTOR / (2.0 * k.theta_m);
-            let u = critically_damped_at(k.theta_m, s_off, slip_rate(k, s, off), target, wn);
+            let u = critically_damped_at(k.theta_m, s_off, slip_rate(s, off), target, wn);
             slip_motor(k, act, s, off, u, caps)
         }
         Normal::TorqueHandover(h) => {
@@ -102,6 +100,21 @@ pub(super) fn commands(
     }
 }
 
+/// The capacity command that releases the clutch of gear `g`, still stuck, down to `target`
+/// transmitted \[N·m\] without ever passing below it, whatever its actuator's true lag: as
+/// fast as the actuator allows (the deadbeat command, clipped) while the modelled capacity is
+/// above [`c::RELEASE_FAST_FACTOR`] times the target, then the target itself, which a
+/// first-order lag approaches from above at its own pace. A deadbeat command all the way down
+/// would pass below the target on an actuator faster than modelled, and the clutch would slip
+/// away with less torque than the demand needs.
+fn release(k: &Constants, act: &ActuatorModel, s: &Sample, g: Gear, target: f64) -> f64 {
+    if s.transmitted(g.index()) > c::RELEASE_FAST_FACTOR * target {
+        command_for(k, act, s, g, target)
+    } else {
+        (target / s.gain[g.index()]).clamp(0.0, k.clamp_nm)
+    }
+}
+
 /// Capacity that delivers `drive_nm` at the wheels through gear `g` alone, `T_d / (eta R_g)`.
 pub(super) fn tracking_capacity(k: &Constants, g: Gear, drive_nm: f64) -> f64 {
     drive_nm / (k.eta * k.ratio[g.index()])
@@ -138,9 +151,11 @@ pub(super) fn slip_motor(
     let r = k.ratio[g.index()];
     let mut tc_rate = 0.0;
     for (c, cmd) in cap_cmd.iter().enumerate() {
-        tc_rate += sgn(s.slip[c]) * act.capacity_rate(c, s.t_s, *cmd);
+        tc_rate += sgn(s.slip[c]) * s.gain[c] * act.capacity_rate(c, s.t_s, *cmd);
     }
-    let t = s.clutch_torque() + k.j_m * r * s.accel_v + k.theta_m * (k.j_m * u + tc_rate);
+    let t = s.clutch_torque()
+        + k.j_m * (r * s.accel_v - s.motor_dist)
+        + k.theta_m * (k.j_m * u + tc_rate);
     t.clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
@@ -152,10 +167,22 @@ pub(super) fn bound_shift_motor(s: &Sample, t: f64) -> f64 {
     )
 }
 
-/// The controller's estimate of the rate of the slip of the clutch of gear `g`, from the
-/// motor balance `J_m w_m' = T_m - T_c`: `ṡ = (T̂_m - T_c)/J_m - R â_v`.
-pub(super) fn slip_rate(k: &Constants, s: &Sample, g: Gear) -> f64 {
-    (s.motor_nm - s.clutch_torque()) / k.j_m - k.ratio[g.index()] * s.accel_v
+/// The estimated rate of the slip of the clutch of gear `g` ([`crate::estimator`]).
+pub(super) fn slip_rate(s: &Sample, g: Gear) -> f64 {
+    s.slip_rate[g.index()]
+}
+
+/// The capacity command that makes the clutch of gear `g` transmit `target` \[N·m\] one
+/// sample later at its estimated gain: the deadbeat inverse of its actuator, clipped.
+pub(super) fn command_for(
+    k: &Constants,
+    act: &ActuatorModel,
+    s: &Sample,
+    g: Gear,
+    target: f64,
+) -> f64 {
+    act.deadbeat_capacity(g.index(), s.t_s, target / s.gain[g.index()])
+        .clamp(0.0, k.clamp_nm)
 }
 
 /// The forced phase's slip-rate loop: `u = Γ2,2/theta_m + K_p e + ∫ K_i e`, `e = Γ2,2 - ṡ`
@@ -164,7 +191,13 @@ pub(super) fn slip_rate(k: &Constants, s: &Sample, g: Gear) -> f64 {
 /// clutch that grips less than modelled, say) is integrated away instead of stalling the slip.
 fn forced_rate_loop(k: &Constants, s: &Sample, on: Gear, f: &mut Forced) -> f64 {
     let wf = c::FORCED_BANDWIDTH_FACTOR / (2.0 * k.theta_m);
-    let e = k.gamma_22 - s.slip_rate_meas[on.index()];
+    // Once the estimator has the clutch stuck its slip rate is zero by the model: the loop
+    // holds what it has integrated instead of winding up against a locked clutch.
+    let e = if s.stuck[on.index()] {
+        0.0
+    } else {
+        k.gamma_22 - s.slip_rate[on.index()]
+    };
     let kp = 2.0 * wf - 1.0 / k.theta_m;
     f.integral += wf * wf * e * k.period_s;
     k.gamma_22 / k.theta_m + kp * e + f.integral
@@ -204,9 +237,7 @@ fn ramped_handover(
         x.emptying = true;
     }
     let off_target = x.phi * tracked / (k.eta * k.ratio[off.index()]);
-    let off_cmd = act
-        .deadbeat_capacity(off.index(), s.t_s, off_target)
-        .clamp(0.0, k.clamp_nm);
+    let off_cmd = command_for(k, act, s, off, off_target);
     complement(k, act, s, off, off_cmd, tracked)
 }
 
@@ -222,7 +253,8 @@ fn fast_motor(k: &Constants, s: &Sample, on: Gear, since_request_s: f64) -> f64 
     let base = bound_shift_motor(s, c::SHIFT_MOTOR_TORQUE_MIN_NM);
     let left = (c::FAST_PHASE_DEADLINE_S - since_request_s).max(k.period_s);
     let rate = -(s_on - k.omega0_second) / left;
-    let needed = s.clutch_torque() + k.j_m * (k.ratio[on.index()] * s.accel_v + rate);
+    let needed =
+        s.clutch_torque() + k.j_m * (k.ratio[on.index()] * s.accel_v + rate - s.motor_dist);
     if (needed - base) * rate > 0.0 {
         needed.clamp(s.motor_min_nm, s.motor_max_nm.max(s.motor_min_nm))
     } else {
@@ -261,7 +293,7 @@ fn handover(
     let (r_reg, i_off, i_on) = (k.ratio[0], k.ratio[off.index()], k.ratio[on.index()]);
     let c_on = tracked / (k.eta * i_on);
     let lead = |goal: f64| goal + c::DRIVE_LEAD_GAIN * (goal - s.motor_nm);
-    let goal = c_on + k.j_m * r_reg * s.accel_v;
+    let goal = c_on + k.j_m * (r_reg * s.accel_v - s.motor_dist);
     let motor = bound_shift_motor(s, lead(goal));
     let motor_next = act
         .predict_motor(s.t_s, motor)
@@ -269,7 +301,7 @@ fn handover(
     let tau = 2.0 * k.theta_m / c::TORQUE_PHASE_BANDWIDTH_FACTOR;
     // The motor cannot carry the oncoming clutch's torque at all at this speed.
     let saturated = goal >= s.motor_max_nm;
-    let sum = motor_next - k.j_m * (r_reg * s.accel_v + (target - slip) / tau);
+    let sum = motor_next - k.j_m * (r_reg * s.accel_v + (target - slip) / tau - s.motor_dist);
     // Gearbox output torque to deliver, in units of clutch torque times total ratio.
     let g = tracked / k.eta;
     // c_on + c_off = sum, R_on c_on + R_off c_off = g.
@@ -284,7 +316,7 @@ fn handover(
     // ramp to zero in `HANDOVER_DEADLINE_THETA_C theta_c`, and the slip bank pays.
     let deadline = c::HANDOVER_DEADLINE_THETA_C * k.theta_c[off.index()];
     let ramp = (g / i_off) * (1.0 - (s.t_s - t_start_s) / deadline).max(0.0);
-    off_t = off_t.min(ramp);
+    off_t = off_t.min(ramp).min(h.off_target_nm);
     // Open the off-going clutch at once if its slip nears zero while it still carries torque
     // (the notes' weak spot): a reversed residual torque would dip the drive.
     let guard = slip <= c::HANDOVER_GUARD_FRACTION * target;
@@ -294,9 +326,8 @@ fn handover(
         off_t = 0.0;
         h.emptying = true;
     }
-    let off_cmd = act
-        .deadbeat_capacity(off.index(), s.t_s, off_t.max(0.0))
-        .clamp(0.0, k.clamp_nm);
+    h.off_target_nm = off_t;
+    let off_cmd = command_for(k, act, s, off, off_t.max(0.0));
     // The oncoming clutch completes what the off-going one will really carry next sample.
     let caps = complement(k, act, s, off, off_cmd, tracked);
     (motor, caps)
@@ -304,8 +335,8 @@ fn handover(
 
 /// Capacity commands with the off-going clutch at `off_cmd` and the oncoming clutch completing
 /// the wheel torque: `c_on = (T_d*/eta - R_off ĉ_off(t + T) sign(s_off)) / R_on`, with
-/// `ĉ_off(t + T)` what the off-going clutch will really have one sample later (its actuator
-/// may lag its command), transmitted in the direction of its slip. With `off_cmd = 0` the
+/// `ĉ_off(t + T)` what the off-going clutch will really transmit one sample later (its actuator
+/// may lag its command; its estimated gain), in the direction of its slip. With `off_cmd = 0` the
 /// oncoming clutch carries the drive alone and completes what the off-going one's decaying
 /// residual still transmits.
 fn complement(
@@ -317,14 +348,12 @@ fn complement(
     tracked: f64,
 ) -> [f64; 2] {
     let on = off.other();
-    let off_next = act.predict_capacity(off.index(), s.t_s, off_cmd);
+    let off_next = s.gain[off.index()] * act.predict_capacity(off.index(), s.t_s, off_cmd);
     let sign = if s.slip[off.index()] < 0.0 { -1.0 } else { 1.0 };
     let need =
         ((tracked / k.eta - k.ratio[off.index()] * sign * off_next) / k.ratio[on.index()]).max(0.0);
     let mut caps = [0.0; 2];
     caps[off.index()] = off_cmd;
-    caps[on.index()] = act
-        .deadbeat_capacity(on.index(), s.t_s, need)
-        .clamp(0.0, k.clamp_nm);
+    caps[on.index()] = command_for(k, act, s, on, need);
     caps
 }

@@ -113,13 +113,14 @@ fn drive(
             brake_nm: 0.0,
         });
     }
-    // With the brake's feed-forward ([`crate::brake::BrakeModel`]), as in drive.
-    let a_v = super::with_correction(ctl.accel.update(sub.t_s, sub.omega_v_rad_s), ctl.brake.corr);
+    // With the brake's lead ([`crate::brake::BrakeModel`]), as in drive.
+    let a_v = ctl.law_accel(m.t_s);
     let other = ctl.gear.other().index();
     // Engaging until the other clutch has let go and the motor has reached the limp gear's
     // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch
-    // before the motor has come to it.
-    let slip_l = sub.omega_m_rad_s - r * sub.omega_v_rad_s;
+    // before the motor has come to it. The slip is the estimator's, which carries a lost
+    // reading on the model.
+    let slip_l = ctl.now.slip_rad_s[ctl.gear.index()];
     l.engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM
         || (l.engaging && libm::fabs(slip_l) > crate::monitor::CROSS_TOL_RAD_S);
     // On a clutch that holds the limp stays with this law: it never commands that clutch
@@ -130,9 +131,18 @@ fn drive(
     if l.engaging || holds {
         return Outcome::Command(engaging(ctl, l, f, &sub, d.drive_torque_nm, a_v));
     }
-    // The drive law of drive, on the substituted reading, the limp gear's clutch clamped.
+    // The drive law of drive on the estimate, the limp gear's clutch clamped.
     let k = &ctl.k;
-    let s = Sample::new(k, &ctl.act, &sub, a_v, [0.0; 2], k.ratio[ctl.gear.index()]);
+    let s = Sample::new(
+        k,
+        &ctl.act,
+        m.t_s,
+        &ctl.now,
+        ctl.est.stuck(),
+        ctl.trusted_motor(m),
+        a_v,
+        k.ratio[ctl.gear.index()],
+    );
     let mut caps = [0.0; 2];
     caps[ctl.gear.index()] = k.clamp_nm;
     Outcome::Command(Command {
@@ -157,7 +167,16 @@ fn engaging(
     let k = &k;
     let (l, o) = (ctl.gear.index(), ctl.gear.other().index());
     let (r, r_o) = (k.ratio[l], k.ratio[o]);
-    let s = Sample::new(k, &ctl.act, m, a_v, [0.0; 2], r);
+    let s = Sample::new(
+        k,
+        &ctl.act,
+        m.t_s,
+        &ctl.now,
+        ctl.est.stuck(),
+        ctl.trusted_motor(m),
+        a_v,
+        r,
+    );
     let c_o = ctl.act.capacity_nm(o, m.t_s);
     let t_co = if s.slip[o] < 0.0 { -c_o } else { c_o };
     let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, m.omega_v_rad_s);

@@ -86,7 +86,7 @@ mod state;
 
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
-use crate::estimate::RateEstimator;
+use crate::estimator::{Coupling, Estimate, Estimator, Inputs};
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
 use config::Constants;
@@ -120,10 +120,9 @@ pub(crate) struct BrakeControl {
     /// The brake holds the machine against a roll-back ([`ServiceBrake::holding`]): no shift
     /// starts.
     pub(crate) holding: bool,
-    /// The brake it (or `AutoShift`) commands, for the drive law's feed-forward.
+    /// The brake it (or `AutoShift`) commands: an input of the estimator, and the drive law's
+    /// lead.
     pub(crate) model: BrakeModel,
-    /// This sample's correction to the acceleration estimate for the brake \[rad/s²\].
-    corr: f64,
 }
 
 /// Runtime form of the paper's controller. Its state is a few hundred bytes and its `step`
@@ -132,9 +131,16 @@ pub(crate) struct BrakeControl {
 pub struct PaperController {
     k: Constants,
     act: ActuatorModel,
-    accel: RateEstimator,
-    /// Measured slip rates of clutch 1 and 2.
-    slip_rates: [RateEstimator; 2],
+    /// The drivetrain estimator ([`crate::estimator`]).
+    est: Estimator,
+    /// Its estimate at this sample, with the present modelled torques.
+    now: Estimate,
+    /// The last sample's time.
+    t_last_s: Option<f64>,
+    /// The first sample's time: shifts wait [`constants::ESTIMATOR_SETTLE_S`] after it.
+    t_first_s: Option<f64>,
+    /// The estimator has settled since power-up: shifts may start.
+    settled: bool,
     state: State,
     /// The gear whose clutch carries the drive: the off-going one until lock-up.
     gear: Gear,
@@ -163,24 +169,25 @@ impl PaperController {
         &self.act
     }
 
-    /// Feeds a sample to the monitor and the estimators only, while another controller
-    /// commands the machine (the interrupted shift of `AutoShift`), so that they
-    /// are converged when this controller takes over again; `motor_accel` is the motor's
-    /// acceleration the other controller's model predicts, for the response check. Returns the
-    /// latched fault.
-    pub fn observe(&mut self, m: &Measurement, model: Option<ResponseModel>) -> Option<Fault> {
+    /// Feeds a sample to the monitor and the estimator only, while another controller
+    /// commands the machine (the interrupted shift of `AutoShift`) with the
+    /// actuators as `act` models them, so that they are converged when this
+    /// controller takes over again; `model` is what that controller's model predicts, for the
+    /// response check. Returns the latched fault.
+    pub fn observe(
+        &mut self,
+        m: &Measurement,
+        model: Option<ResponseModel>,
+        act: &ActuatorModel,
+    ) -> Option<Fault> {
         self.monitor
             .check_response(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, model);
         let f = self
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, None);
-        if f.is_none() {
-            self.accel.update(m.t_s, m.omega_v_rad_s);
-            for k in 0..2 {
-                self.slip_rates[k]
-                    .update(m.t_s, m.omega_m_rad_s - self.k.ratio[k] * m.omega_v_rad_s);
-            }
-        }
+        // The model's mode is the estimator's own meanwhile: the clutch being opened stays stuck
+        // in it until it breaks away, and the engaging one sticks when its slip reaches zero.
+        self.estimate(m, act);
         f
     }
 
@@ -190,6 +197,16 @@ impl PaperController {
         self.act = *act;
         self.last = last;
         self.apply(Transition::Resume(gear), self.times.phase_s);
+    }
+
+    /// The estimator's state (its estimate at the last sample: [`Self::estimate_now`]).
+    pub fn estimator(&self) -> &Estimator {
+        &self.est
+    }
+
+    /// The estimate at the last sample.
+    pub fn estimate_now(&self) -> &Estimate {
+        &self.now
     }
 
     /// Starts the reaction to `f`, latched at `t_s` by the monitor while another controller
@@ -239,6 +256,59 @@ impl PaperController {
         }
         self.state = to;
         self.times.phase_s = t_s;
+        self.est.set_coupling(self.coupling());
+    }
+
+    /// Which clutch the present state has stuck, for the estimator's model.
+    fn coupling(&self) -> Coupling {
+        match self.state {
+            State::Normal(
+                Normal::Drive | Normal::TorqueRelease | Normal::P0Release | Normal::Clamp,
+            )
+            | State::Reaction(Reaction::TorqueOff { .. }) => Coupling::Locked(self.gear),
+            State::Reaction(Reaction::Limp(l)) if !l.engaging => Coupling::Locked(self.gear),
+            // A limp that starts with its gear's clutch stuck keeps it so while the other lets
+            // go (a lost reading cannot show a break-away, and nothing slips it).
+            State::Reaction(Reaction::Limp(_))
+                if self.est.coupling() == Coupling::Locked(self.gear) =>
+            {
+                Coupling::Locked(self.gear)
+            }
+            _ => Coupling::Slipping,
+        }
+    }
+
+    /// Steps the estimator to this sample with the actuators as `act` models them: the mean
+    /// torques since the last sample drive it, the readings the monitor trusts correct it.
+    fn estimate(&mut self, m: &Measurement, act: &ActuatorModel) {
+        let t = m.t_s;
+        if self.t_last_s == Some(t) {
+            return;
+        }
+        let t0 = self.t_last_s.unwrap_or(t);
+        let (motor_nm, capacity_nm) = act.mean(t0, t);
+        let fault = self.monitor.fault();
+        let motor = (fault != Some(Fault::MotorSensor)).then_some(m.omega_m_rad_s);
+        let output = (fault != Some(Fault::OutputSensor)).then_some(m.omega_v_rad_s);
+        let u = Inputs {
+            motor_nm,
+            capacity_nm,
+            brake_nm: self.brake.model.mean_nm(t0, t),
+        };
+        self.est.step(t, &u, motor, output);
+        let now = Inputs {
+            motor_nm: act.motor_nm(t),
+            capacity_nm: [act.capacity_nm(0, t), act.capacity_nm(1, t)],
+            brake_nm: self.brake.model.torque_nm(t),
+        };
+        self.now = self.est.estimate(&now);
+        if t.is_finite() {
+            let t0 = *self.t_first_s.get_or_insert(t);
+            self.settled |= t - t0 >= constants::ESTIMATOR_SETTLE_S;
+        }
+        if t.is_finite() {
+            self.t_last_s = Some(t);
+        }
     }
 }
 
@@ -248,28 +318,10 @@ impl Controller for PaperController {
             phase: self.state.phase(),
             gear: self.gear,
             reason: Reason::None,
-            accel_v_est_rad_s2: self.accel.rate(),
+            accel_v_est_rad_s2: self.now.accel_v_rad_s2,
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
-        };
-        self.brake.corr = if !self.brake.model.is_active() {
-            self.brake.model.idle(m.t_s);
-            0.0
-        } else {
-            // In a clamped gear the motor's torque and inertia reach the wheels; otherwise the
-            // clutches' capacities do, which the brake does not change.
-            let (j_eq, drive_nm) = if self.state.clamped() {
-                let r = self.k.ratio[self.gear.index()];
-                let t_m = self.act.motor_nm(m.t_s);
-                let gain = crate::limits::wheel_gain(self.k.eta, r, t_m, m.omega_v_rad_s);
-                (self.k.j_v + self.k.eta * self.k.j_m * r * r, gain * t_m)
-            } else {
-                (self.k.j_v, 0.0)
-            };
-            self.brake
-                .model
-                .accel_correction(m.t_s, m.omega_v_rad_s, j_eq, drive_nm)
         };
         // The sensors' plausibility; a latched fault takes over with its reaction.
         // Right after an aborted shift the clamped gear may still be closing a slip the shift
@@ -282,22 +334,20 @@ impl Controller for PaperController {
         let model = self.response_model(m);
         self.monitor
             .check_response(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, model);
-        if let Some(f) = self
+        let fault = self
             .monitor
-            .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped)
-        {
+            .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped);
+        let act = self.act;
+        self.estimate(m, &act);
+        tel.accel_v_est_rad_s2 = self.now.accel_v_rad_s2;
+        if let Some(f) = fault {
             if let State::Normal(_) = self.state {
                 fault::enter(self, f, m.t_s);
             }
             let cmd = fault::step(self, f, m, d, &mut tel);
             return self.finish(m, d.drive_torque_nm, cmd, tel);
         }
-        let a_v = self.accel.update(m.t_s, m.omega_v_rad_s);
-        tel.accel_v_est_rad_s2 = a_v;
-        // The drive law gets the acceleration the commanded brake causes ([`BrakeModel`]); the
-        // checks keep the measured estimate.
-        let a_v_law = with_correction(a_v, self.brake.corr);
-        if let Some(f) = drag::check(self, m, a_v, d.drive_torque_nm) {
+        if let Some(f) = drag::check(self, m, d.drive_torque_nm) {
             self.monitor.latch(f);
             fault::enter(self, f, m.t_s);
             let cmd = fault::step(self, f, m, d, &mut tel);
@@ -306,26 +356,33 @@ impl Controller for PaperController {
         if !d.is_finite() {
             return crate::guard::hold(self.last, tel, Reason::DemandNotFinite);
         }
-        let slip_rates = [
-            self.slip_rates[0].update(m.t_s, m.omega_m_rad_s - self.k.ratio[0] * m.omega_v_rad_s),
-            self.slip_rates[1].update(m.t_s, m.omega_m_rad_s - self.k.ratio[1] * m.omega_v_rad_s),
-        ];
-        let cmd = self.shift(m, d, a_v_law, slip_rates, &mut tel);
+        let cmd = self.shift(m, d, self.law_accel(m.t_s), &mut tel);
         self.finish(m, d.drive_torque_nm, cmd, tel)
+    }
+}
+
+impl PaperController {
+    /// The wheels' acceleration the drive laws are given: the estimate, led by what the brake
+    /// will add over the drive law's settling time ([`BrakeModel::lead_correction`]).
+    fn law_accel(&self, t_s: f64) -> f64 {
+        let j_eq = if self.state.clamped() {
+            let r = self.k.ratio[self.gear.index()];
+            self.k.j_v + self.k.eta * self.k.j_m * r * r
+        } else {
+            self.k.j_v
+        };
+        let corr = self
+            .brake
+            .model
+            .lead_correction(t_s, self.now.omega_v_rad_s, j_eq);
+        with_correction(self.now.accel_v_rad_s2, corr)
     }
 }
 
 impl PaperController {
     /// One sample of driving and shifting: the selector's transitions, the tracked demand,
     /// the generator's commands.
-    fn shift(
-        &mut self,
-        m: &Measurement,
-        d: &Demand,
-        accel_v: f64,
-        slip_rates: [f64; 2],
-        tel: &mut Telemetry,
-    ) -> Command {
+    fn shift(&mut self, m: &Measurement, d: &Demand, accel_v: f64, tel: &mut Telemetry) -> Command {
         let k = self.k;
         // The gear whose speed the governor also watches: after the handover the oncoming
         // gear, which carries the drive and whose speed the motor is being brought to (the
@@ -336,7 +393,16 @@ impl PaperController {
         } else {
             k.ratio[self.gear.index()]
         };
-        let s = Sample::new(&k, &self.act, m, accel_v, slip_rates, guard);
+        let s = Sample::new(
+            &k,
+            &self.act,
+            m.t_s,
+            &self.now,
+            self.est.stuck(),
+            self.trusted_motor(m),
+            accel_v,
+            guard,
+        );
         if let Some(t) = selector::request(self, m, d, &s, tel) {
             self.apply(t, m.t_s);
         }
@@ -356,16 +422,30 @@ impl PaperController {
             self.apply(t, m.t_s);
         }
         self.last_slip_rad_s = s.slip;
+        let on = self.gear.other().index();
+        let doubt = self.state.after_handover() && s.stuck[on] && !s.stuck_sure[on];
         let State::Normal(n) = &mut self.state else {
             return self.last;
         };
-        let cmd = generator::commands(&k, &self.act, n, self.gear, &self.times, &s, tracked);
+        let cmd = if doubt {
+            // The estimator has the oncoming clutch stuck, but its slip estimate crossed zero
+            // within its own uncertainty: the commands are held, so that a clutch still
+            // slipping closes at the rate it had, and a stuck one carries what it did.
+            self.last
+        } else {
+            generator::commands(&k, &self.act, n, self.gear, &self.times, &s, tracked)
+        };
         tel.slip_rate_est_rad_s2 = if self.state.is(Normal::Drive) {
             0.0
         } else {
-            generator::slip_rate(&k, &s, self.gear.other())
+            s.slip_rate[self.gear.other().index()]
         };
         cmd
+    }
+
+    /// The motor's measured speed, unless the monitor has found its sensor faulty.
+    pub(super) fn trusted_motor(&self, m: &Measurement) -> Option<f64> {
+        (self.monitor.fault() != Some(Fault::MotorSensor)).then_some(m.omega_m_rad_s)
     }
 
     /// Bounds the command, records it in the actuator model, fills the telemetry.
@@ -380,7 +460,7 @@ impl PaperController {
             let i = self.brake_inputs(m, d_nm, self.state.clamped(), true);
             let (b, cause) = self.brake.law.step(&i);
             self.brake.holding = self.brake.law.holding();
-            self.brake.model.command(b);
+            self.brake.model.command(m.t_s, b);
             brake_reason(&mut tel, cause);
             b
         } else {
@@ -455,7 +535,7 @@ impl PaperController {
                     f64::NAN
                 },
             ],
-            accel_m_s2: self.accel.rate() * rw,
+            accel_m_s2: self.now.accel_v_rad_s2 * rw,
             demand_nm,
             safe_stop: self.state.safe_stop(),
             fault: fault.is_some(),

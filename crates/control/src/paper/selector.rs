@@ -23,7 +23,6 @@ use super::generator::{slip_rate, torque_phase_slip, tracking_capacity};
 use super::sample::Sample;
 use super::state::{CrossShift, Forced, Handover, Normal, State, Transition};
 use super::{PaperController, constants as c, drag};
-use crate::detect::lock_seen;
 use crate::{Demand, Gear, Measurement, Reason, Telemetry};
 
 /// A shift request in drive: the shift's start, or the reason it is refused (named in `tel`);
@@ -49,6 +48,8 @@ pub(super) fn request(
         Some(Reason::ShiftRetryWait)
     } else if d.drive_torque_nm <= 0.0 {
         Some(Reason::ShiftNeedsPositiveDemand)
+    } else if !ctl.settled {
+        Some(Reason::ShiftRefusedEstimatorSettling)
     } else if rolling_back(m) || ctl.brake.holding {
         // (Or stopped and held by the brake against a roll-back: the same machine.)
         Some(Reason::ShiftRefusedRollingBack)
@@ -69,7 +70,7 @@ pub(super) fn request(
         } else {
             Normal::P0Release
         },
-        load_nm: drag::load_nm(ctl, m, ctl.gear, s.accel_v, d.drive_torque_nm),
+        load_nm: drag::load_nm(ctl),
         demand_nm: d.drive_torque_nm,
     })
 }
@@ -90,17 +91,19 @@ pub(super) fn next(
     let two_theta = 2.0 * k.theta_m;
     let c_off = tracking_capacity(k, off, tracked);
     let released = |g: Gear, target: f64| {
-        s.capacity[g.index()] <= target * (1.0 + c::RELEASE_TOLERANCE) + c::RELEASE_ALLOWANCE_NM
+        s.transmitted(g.index()) <= target * (1.0 + c::RELEASE_TOLERANCE) + c::RELEASE_ALLOWANCE_NM
             || s.slip[g.index()] >= 0.5 * c::TORQUE_PHASE_SLIP_RAD_S
     };
     let emptied = |emptying: bool| emptying && s.capacity[off.index()] <= c::EMPTY_NM;
     let s_on = s.slip[on.index()];
     let s_off = s.slip[off.index()];
     let last_on = ctl.last_slip_rad_s[on.index()];
-    let rate_on = slip_rate(k, s, on);
-    let measured_rate_on = s.slip_rate_meas[on.index()];
-    let lock_rate = c::LOCK_RATE_FRACTION * libm::fabs(k.gamma_22) * k.period_s;
-    let locked = s_on <= 0.0 || lock_seen(s_on, last_on, lock_rate);
+    let rate_on = slip_rate(s, on);
+    let measured_rate_on = s.slip_rate[on.index()];
+    // The estimator's model has the oncoming clutch stuck, and past the doubt of its slip
+    // estimate; or the estimate is past zero by that doubt.
+    let past_zero = -c::LOCK_SIGMAS * s.slip_sd[on.index()];
+    let locked = s.stuck_sure[on.index()] || (!s.stuck[on.index()] && s_on <= past_zero);
     let in_phase_s = m.t_s - ctl.times.phase_s;
     let stalled_fast =
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > -libm::fabs(k.gamma_22);
@@ -112,7 +115,7 @@ pub(super) fn next(
         // Lock-up seen in the speeds, whichever state it comes in after the handover.
         _ if n.after_handover() && locked => go(Normal::Clamp),
         // The cross-shift of a downshift locked up clutch 1 early: it carries the drive.
-        Normal::P2CrossShift(_) if s_on <= 0.0 && last_on > 0.0 => go(Normal::Clamp),
+        Normal::P2CrossShift(_) if locked && last_on > past_zero => go(Normal::Clamp),
         // The watchdog: before the handover, back to the off-going gear; after it, clamp.
         _ if n.in_shift() && m.t_s - ctl.times.request_s > c::SHIFT_WATCHDOG_S => {
             let to = if n.after_handover() {
@@ -140,7 +143,7 @@ pub(super) fn next(
                 >= c::HANDOVER_START_FRACTION
                     * torque_phase_slip(k, s, tracking_capacity(k, on, tracked), on) =>
         {
-            go(Normal::TorqueHandover(Handover::default()))
+            go(Normal::TorqueHandover(Handover::START))
         }
         Normal::TorqueHandover(h) if emptied(h.emptying) => go(Normal::InertiaFast),
         Normal::InertiaFast if s_on + two_theta * rate_on <= k.omega0_second || stalled_fast => {

@@ -72,10 +72,21 @@ pub(super) enum Reaction {
 }
 
 /// The upshift's motor-led handover.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Handover {
     /// The off-going clutch's target has reached zero: it empties.
     pub emptying: bool,
+    /// The off-going clutch's last target \[N·m\]: it only falls, so that a handover never
+    /// loads the clutch it is emptying again.
+    pub off_target_nm: f64,
+}
+
+impl Handover {
+    /// At the start of the handover.
+    pub const START: Handover = Handover {
+        emptying: false,
+        off_target_nm: f64::INFINITY,
+    };
 }
 
 /// The downshift's clutch-led cross-shift.
