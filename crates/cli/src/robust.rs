@@ -1,6 +1,6 @@
 //! `powershift robust`: a Monte Carlo study of the nominal controller against drawn machines.
 use anyhow::{Context, Result};
-use powershift_sim::robust::{self as mc, Limits, MetricSummary, SensorSpec, Spread};
+use powershift_sim::robust::{self as mc, Limits, MetricSummary, SensorsSpec, Spread};
 use powershift_sim::shard::{Manifest, Shard, fingerprint};
 use std::path::{Path, PathBuf};
 
@@ -48,18 +48,16 @@ pub struct Args {
     /// Half-width of the rolling resistance coefficient.
     #[arg(long, default_value_t = 0.01)]
     pub rolling: f64,
-    /// Pulses per motor revolution (0: no quantization).
-    #[arg(long, default_value_t = 60)]
-    pub motor_ppr: u32,
-    /// Pulses per wheel revolution (0: no quantization).
-    #[arg(long, default_value_t = 1000)]
-    pub wheel_ppr: u32,
-    /// Motor speed noise, one standard deviation [rad/s].
+    /// The speed pickups: `scenario` (its `[sensors]`; the realistic preset if it has none),
+    /// `realistic` or `ideal`. Change one setting with --set sensors.motor.noise_rad_s=0.3.
+    #[arg(long, default_value = "scenario", value_parser = ["scenario", "realistic", "ideal"])]
+    pub sensors: String,
+    /// Latency each real pickup adds, unknown to the controller: uniform up to this [s].
+    #[arg(long, default_value_t = 0.001)]
+    pub latency_s: f64,
+    /// The task's jitter: each command acts late by up to this fraction of the period.
     #[arg(long, default_value_t = 0.2)]
-    pub motor_noise: f64,
-    /// Wheel speed noise, one standard deviation [rad/s].
-    #[arg(long, default_value_t = 0.005)]
-    pub wheel_noise: f64,
+    pub jitter_rel: f64,
     /// Overwrite existing outputs.
     #[arg(long)]
     pub force: bool,
@@ -76,7 +74,7 @@ pub struct Study<'a> {
     pub out: Option<&'a Path>,
     pub jobs: Option<usize>,
     pub spread: Spread,
-    pub sensors: SensorSpec,
+    pub sensors: &'a str,
     pub force: bool,
 }
 
@@ -98,13 +96,10 @@ pub fn run(a: &Args) -> Result<()> {
             clutch_gain_rel: a.clutch_gain_rel,
             grade_percent: a.grade_percent,
             rolling: a.rolling,
+            latency_s: a.latency_s,
+            jitter_rel: a.jitter_rel,
         },
-        sensors: SensorSpec {
-            motor_pulses_per_rev: a.motor_ppr,
-            wheel_pulses_per_rev: a.wheel_ppr,
-            motor_noise_rad_s: a.motor_noise,
-            wheel_noise_rad_s: a.wheel_noise,
-        },
+        sensors: &a.sensors,
         force: a.force,
     })
 }
@@ -117,13 +112,18 @@ fn study(st: &Study) -> Result<()> {
         anyhow::anyhow!("{e} (flag --{})", e.field.replace('_', "-"))
     };
     st.spread.check().map_err(flag)?;
-    st.sensors.check().map_err(flag)?;
     anyhow::ensure!(
         (1..=10_000_000).contains(&st.samples),
         "--samples = {} is outside the allowed range [1, 10000000]",
         st.samples
     );
     let nominal = crate::files::load(st.scenario, st.sets)?;
+    let sensors = match st.sensors {
+        "ideal" => SensorsSpec::IDEAL,
+        "realistic" => SensorsSpec::REALISTIC,
+        _ if nominal.sensors.is_ideal() => SensorsSpec::REALISTIC,
+        _ => nominal.sensors,
+    };
     anyhow::ensure!(
         nominal.shift.is_some(),
         "{}: the scenario requests no shift, so there is nothing to measure",
@@ -148,7 +148,7 @@ fn study(st: &Study) -> Result<()> {
                 st.seed, st.samples
             );
         }
-        let s = mc::run_sample(&nominal, &st.spread, &st.sensors, index.unwrap_or(0), seed);
+        let s = mc::run_sample(&nominal, &st.spread, &sensors, index.unwrap_or(0), seed);
         print!("{}", mc::samples_csv(&[s], &limits));
         return Ok(());
     }
@@ -181,13 +181,7 @@ fn study(st: &Study) -> Result<()> {
     };
     let tick = || bar.inc(1);
     let samples = mc::run_study(
-        &nominal,
-        &st.spread,
-        &st.sensors,
-        st.seed,
-        &idx,
-        threads,
-        &tick,
+        &nominal, &st.spread, &sensors, st.seed, &idx, threads, &tick,
     );
     bar.finish_and_clear();
     if let Some(s) = shard {
@@ -196,7 +190,7 @@ fn study(st: &Study) -> Result<()> {
             .with_context(|| format!("reading {}", st.scenario.display()))?;
         let settings = vec![format!(
             "samples={} seed={} {:?} {:?}",
-            st.samples, st.seed, st.spread, st.sensors
+            st.samples, st.seed, st.spread, sensors
         )];
         let m = Manifest {
             kind: "robust".into(),
@@ -259,7 +253,7 @@ fn study(st: &Study) -> Result<()> {
             s.index, s.seed
         );
         println!(
-            "  rerun it alone: powershift robust {} --seed {} --samples {} --rerun {} (with the same spread and sensor flags)",
+            "  rerun it alone: powershift robust {} --seed {} --samples {} --rerun {} (with the same spread, sensors and --set flags)",
             st.scenario.display(),
             st.seed,
             st.samples,

@@ -14,11 +14,12 @@
 use crate::engine::{Engine, Inputs, RunError, Stepper};
 use crate::vars::{Causality, Role, Type, Var, Variant, variables};
 use powershift_control::{Controller, Demand, Measurement};
-use powershift_plant::{FIELDS, Gear};
+use powershift_plant::{FIELDS, Gear, State};
 use powershift_sim::Scenario;
 use powershift_sim::recorder::TraceRow;
 use powershift_sim::run::{AnyController, build_controller, measure};
 use powershift_sim::scenario::ControllerKind;
+use powershift_sim::sensors::Readings;
 use powershift_sim::session::Session;
 
 /// Why a call was refused: the message for the importer's log.
@@ -65,7 +66,7 @@ pub enum ClosedLoop {
     /// Before the first sample.
     Fresh(Box<Scenario>),
     /// Running.
-    Running(Box<Session<AnyController>>, f64),
+    Running(Box<Session<AnyController>>, f64, Box<Readings>),
 }
 
 impl Stepper for ClosedLoop {
@@ -76,16 +77,23 @@ impl Stepper for ClosedLoop {
                 let mut sc = (**sc).clone();
                 sc.road.grade_percent = inputs.grade_percent;
                 let ctrl = build_controller(&sc)?;
-                let (s, row) = Session::start(&sc, ctrl, &d, &mut measure)?;
-                *self = ClosedLoop::Running(Box::new(s), sc.road.rolling_resistance);
+                // The scenario's pickups read the machine for the controller, as in a run.
+                let mut readings = Readings::new(&sc.sensors, &sc.machine);
+                let mut sense = |t: f64, x: &State| readings.read(measure(t, x));
+                let (s, row) = Session::start(&sc, ctrl, &d, &mut sense)?;
+                *self = ClosedLoop::Running(
+                    Box::new(s),
+                    sc.road.rolling_resistance,
+                    Box::new(readings),
+                );
                 row
             }
-            ClosedLoop::Running(s, rolling) => {
+            ClosedLoop::Running(s, rolling, readings) => {
                 s.set_road(powershift_plant::Road {
                     grade_percent: inputs.grade_percent,
                     rolling_resistance: *rolling,
                 });
-                s.control(&d, &mut measure)?
+                s.control(&d, &mut |t, x| readings.read(measure(t, x)))?
             }
         };
         row.t_s = t_s;
@@ -94,7 +102,7 @@ impl Stepper for ClosedLoop {
 
     fn integrate(&mut self) -> Result<(), RunError> {
         match self {
-            ClosedLoop::Running(s, _) => Ok(s.integrate()?),
+            ClosedLoop::Running(s, _, _) => Ok(s.integrate()?),
             ClosedLoop::Fresh(_) => Err(RunError::Internal("the closed loop has not started")),
         }
     }

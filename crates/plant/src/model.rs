@@ -226,6 +226,11 @@ impl Plant {
         Ok(())
     }
 
+    /// The error [`Plant::apply_command`] would give for `cmd`, without applying it.
+    pub fn check_command(&self, cmd: &ActuatorCommand) -> Result<(), PlantError> {
+        self.clamp_command(cmd).map(|_| ())
+    }
+
     /// Changes the actuators' time constants from `t_s` on, `[theta_m, theta_c1, theta_c2]`
     /// \[s\] (fault injection: a slower actuator). Each lag keeps its value at `t_s` and goes on
     /// toward its command with the new time constant; non-positive or non-finite values are

@@ -44,9 +44,11 @@ pub fn build_controller(sc: &Scenario) -> Result<AnyController, SimError> {
     let model = controller_model(sc);
     let gear = sc.start_gear;
     Ok(match c.kind {
-        ControllerKind::Paper => AnyController::Paper(c.paper(model, gear).build()?),
+        ControllerKind::Paper => AnyController::Paper(c.paper(model, gear, &sc.sensors).build()?),
         ControllerKind::OpenLoop => AnyController::OpenLoop(c.open_loop(model, gear).build()?),
         ControllerKind::Hold => AnyController::Hold(c.hold(model, gear).build()?),
-        ControllerKind::Auto => AnyController::Auto(sc.manager.auto(c.paper(model, gear)).build()?),
+        ControllerKind::Auto => {
+            AnyController::Auto(sc.manager.auto(c.paper(model, gear, &sc.sensors)).build()?)
+        }
     })
 }

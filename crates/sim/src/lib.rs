@@ -9,6 +9,7 @@
 //! * [`integrator`]: fixed-step RK4 with event location for the hybrid plant;
 //! * [`error`]: the errors of loading ([`ScenarioError`]) and of running ([`SimError`]);
 //! * [`rng`]: SplitMix64, the random numbers of noise faults and Monte Carlo draws;
+//! * [`sensors`]: the speed pickups, toothed wheels read by a timer;
 //! * [`signal`]: time signals, a constant or a table;
 //! * [`faults`]: what a fault is and how it acts between plant and controller;
 //! * [`scenario`]: TOML scenarios, `--set` overrides, validation;
@@ -51,6 +52,7 @@ pub mod rng;
 pub mod robust;
 pub mod run;
 pub mod scenario;
+pub mod sensors;
 pub mod session;
 pub mod shard;
 pub mod shift;

@@ -12,8 +12,10 @@
 //! * the road's grade by `+ u·grade_percent` and rolling resistance by `+ u·rolling`
 //!   (at least 0); the controller never knew either;
 //!
-//! with `u` uniform on `[-1, 1]`, drawn anew for every parameter. The speed sensors are
-//! [`Encoder`]s: pulse-period measurement on a toothed wheel plus Gaussian noise.
+//! with `u` uniform on `[-1, 1]`, drawn anew for every parameter. The speed pickups are the
+//! study's ([`crate::sensors`]; the scenario's, or [`SensorsSpec::REALISTIC`] if it has none),
+//! each sample with its own tooth errors and noise and a latency the controller does not know
+//! (up to `latency_s`); the task's jitter is drawn up to `jitter_rel` of its period.
 //!
 //! Every sample has its own 64-bit seed, derived from the study's seed and the sample's index,
 //! so the worst one reruns on its own. The generator is [`SplitMix64`] ([`crate::rng`]), whose
@@ -23,11 +25,10 @@ pub use crate::rng::SplitMix64;
 use crate::Scenario;
 use crate::controller::build_controller;
 use crate::recorder::NullRecorder;
-use crate::run::simulate_sensed;
+use crate::run::simulate_with;
+pub use crate::sensors::SensorsSpec;
 use crate::shift::ShiftMetrics;
-use powershift_control::Measurement;
-use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
-use powershift_plant::{Range, RangeError, State};
+use powershift_plant::{Range, RangeError};
 
 /// Half-widths of the draws; see the module doc. Defaults are the calibration issue's.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,6 +45,12 @@ pub struct Spread {
     pub grade_percent: f64,
     /// Rolling resistance coefficient, absolute \[-\]. Default 0.01.
     pub rolling: f64,
+    /// Latency each pickup adds to its reading, unknown to the controller: uniform on
+    /// `[0, latency_s]` \[s\] (real pickups only). Default 0.001.
+    pub latency_s: f64,
+    /// The task's jitter, relative to its period: up to `jitter_rel · period`, uniform
+    /// \[-\]. Default 0.2.
+    pub jitter_rel: f64,
 }
 
 impl Default for Spread {
@@ -55,6 +62,8 @@ impl Default for Spread {
             clutch_gain_rel: 0.15,
             grade_percent: 3.0,
             rolling: 0.01,
+            latency_s: 0.001,
+            jitter_rel: 0.2,
         }
     }
 }
@@ -68,42 +77,8 @@ impl Spread {
         clutch_gain_rel: 0.0,
         grade_percent: 0.0,
         rolling: 0.0,
-    };
-}
-
-/// The speed sensors. Defaults: 60 pulses per motor revolution, 1000 per wheel revolution (an
-/// output-shaft wheel of 50 teeth ahead of a final drive of about 20), noise 0.2 rad/s on the
-/// motor and 0.005 rad/s on the wheels (one standard deviation).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SensorSpec {
-    /// Pulses per motor revolution; 0 for an ideal (unquantized) sensor.
-    pub motor_pulses_per_rev: u32,
-    /// Pulses per wheel revolution; 0 for an ideal sensor.
-    pub wheel_pulses_per_rev: u32,
-    /// Motor speed noise, one standard deviation \[rad/s\].
-    pub motor_noise_rad_s: f64,
-    /// Wheel speed noise, one standard deviation \[rad/s\].
-    pub wheel_noise_rad_s: f64,
-}
-
-impl Default for SensorSpec {
-    fn default() -> Self {
-        SensorSpec {
-            motor_pulses_per_rev: 60,
-            wheel_pulses_per_rev: 1000,
-            motor_noise_rad_s: 0.2,
-            wheel_noise_rad_s: 0.005,
-        }
-    }
-}
-
-impl SensorSpec {
-    /// Ideal sensors: the true speeds.
-    pub const IDEAL: SensorSpec = SensorSpec {
-        motor_pulses_per_rev: 0,
-        wheel_pulses_per_rev: 0,
-        motor_noise_rad_s: 0.0,
-        wheel_noise_rad_s: 0.0,
+        latency_s: 0.0,
+        jitter_rel: 0.0,
     };
 }
 
@@ -130,100 +105,16 @@ pub fn draw(nominal: &Scenario, spread: &Spread, rng: &mut SplitMix64) -> Scenar
     m.clutch2_gain *= f(spread.clutch_gain_rel);
     sc.road.grade_percent += spread.grade_percent * rng.sym();
     sc.road.rolling_resistance = (sc.road.rolling_resistance + spread.rolling * rng.sym()).max(0.0);
+    // Each sample's own tooth errors, noise and jitter, and a latency the controller never knew.
+    sc.sensors.seed = rng.next_u64();
+    if !sc.sensors.is_ideal() {
+        sc.sensors.motor.latency_s += spread.latency_s * rng.unit();
+        sc.sensors.output.latency_s += spread.latency_s * rng.unit();
+    }
+    let period = sc.controller.period_s;
+    sc.controller.jitter_s =
+        (sc.controller.jitter_s + spread.jitter_rel * period * rng.unit()).min(period);
     sc
-}
-
-/// One speed sensor: pulse-period measurement on a wheel of `ppr` teeth, plus noise.
-///
-/// The shaft angle is integrated from the true speed at each sample (linear in between, which
-/// is how the sensor sees it at a 1 ms period); the reading is one pulse pitch over the time
-/// between the last two pulse edges, found by interpolation within the period. So it lags by
-/// up to a pulse interval and reads 0 once no pulse has come for [`Encoder::TIMEOUT_S`].
-#[derive(Debug, Clone)]
-pub struct Encoder {
-    pitch_rad: f64,
-    noise: f64,
-    angle_rad: f64,
-    last_t: f64,
-    last_omega: f64,
-    edges: [f64; 2],
-    reading: f64,
-}
-
-impl Encoder {
-    /// Reads zero when the last pulse is older than this \[s\].
-    pub const TIMEOUT_S: f64 = 0.1;
-
-    /// A sensor at rest at angle 0, at steady speed `omega0` since long before `t0`.
-    pub fn new(ppr: u32, noise_rad_s: f64, t0: f64, omega0: f64) -> Self {
-        let pitch_rad = if ppr == 0 {
-            0.0
-        } else {
-            std::f64::consts::TAU / ppr as f64
-        };
-        let dt = if omega0 == 0.0 || ppr == 0 {
-            f64::INFINITY
-        } else {
-            pitch_rad / omega0.abs()
-        };
-        Encoder {
-            pitch_rad,
-            noise: noise_rad_s,
-            angle_rad: 0.0,
-            last_t: t0,
-            last_omega: omega0,
-            edges: [t0 - dt, t0],
-            reading: omega0,
-        }
-    }
-
-    /// The reading at `t` of a shaft turning at `omega` now.
-    pub fn read(&mut self, t: f64, omega: f64, rng: &mut SplitMix64) -> f64 {
-        let noise = if self.noise > 0.0 {
-            self.noise * rng.normal()
-        } else {
-            0.0
-        };
-        if self.pitch_rad == 0.0 {
-            return omega + noise;
-        }
-        let dt = t - self.last_t;
-        let a0 = self.angle_rad;
-        let a1 = a0 + 0.5 * (self.last_omega + omega) * dt;
-        // Edges crossed in (a0, a1], at linearly interpolated times.
-        let (lo, hi) = (a0.min(a1), a0.max(a1));
-        // Edges are taken in the order the shaft meets them, so a shaft turning backwards
-        // gives edge times that increase too.
-        let first = (lo / self.pitch_rad).floor() as i64 + 1;
-        let last = (hi / self.pitch_rad).floor() as i64;
-        let edge_time = |k: i64| {
-            let frac = if a1 == a0 {
-                1.0
-            } else {
-                ((k as f64 * self.pitch_rad - a0) / (a1 - a0)).clamp(0.0, 1.0)
-            };
-            self.last_t + frac * dt
-        };
-        let times: Vec<f64> = if a1 >= a0 {
-            (first..=last).map(edge_time).collect()
-        } else {
-            (first..=last).rev().map(edge_time).collect()
-        };
-        for te in times {
-            self.edges = [self.edges[1], te];
-        }
-        self.angle_rad = a1;
-        self.last_t = t;
-        self.last_omega = omega;
-        let since = t - self.edges[1];
-        let period = self.edges[1] - self.edges[0];
-        self.reading = if since > Self::TIMEOUT_S || !period.is_finite() || period <= 0.0 {
-            0.0
-        } else {
-            omega.signum() * self.pitch_rad / period.max(since)
-        };
-        self.reading + noise
-    }
 }
 
 /// One sample's result.
@@ -239,58 +130,56 @@ pub struct Sample {
     pub outcome: Result<Option<ShiftMetrics>, String>,
 }
 
-/// Runs the sample seeded `seed`: the nominal controller against a drawn machine, with
-/// `sensors`.
+/// The controller's scenario in a study with pickups `sensors`: `nominal` read through them
+/// (the controller's estimator is told them).
+pub fn known(nominal: &Scenario, sensors: &SensorsSpec) -> Scenario {
+    Scenario {
+        sensors: *sensors,
+        ..nominal.clone()
+    }
+}
+
+/// Runs the sample seeded `seed`: the nominal controller against a drawn machine, read through
+/// `sensors` (each sample's own tooth errors, noise, latency and task jitter).
 pub fn run_sample(
     nominal: &Scenario,
     spread: &Spread,
-    sensors: &SensorSpec,
+    sensors: &SensorsSpec,
     index: u64,
     seed: u64,
 ) -> Sample {
-    let mut rng = SplitMix64::new(seed);
-    let truth = draw(nominal, spread, &mut rng);
-    let outcome = truth
-        .machine
-        .validate()
-        .map_err(|e| format!("the drawn machine is not valid: {e}"))
-        .and_then(|()| build_controller(nominal).map_err(|e| e.to_string()))
-        .and_then(|mut ctrl| {
-            // The sensors start at the true speeds, steady since long before.
-            let mut enc: Option<[Encoder; 2]> = None;
-            let mut sense = |t: f64, x: &State| {
-                let [motor, wheel] = enc.get_or_insert_with(|| {
-                    [
-                        Encoder::new(
-                            sensors.motor_pulses_per_rev,
-                            sensors.motor_noise_rad_s,
-                            t,
-                            x[IDX_OMEGA_M],
-                        ),
-                        Encoder::new(
-                            sensors.wheel_pulses_per_rev,
-                            sensors.wheel_noise_rad_s,
-                            t,
-                            x[IDX_OMEGA_V],
-                        ),
-                    ]
-                });
-                Measurement {
-                    t_s: t,
-                    omega_m_rad_s: motor.read(t, x[IDX_OMEGA_M], &mut rng),
-                    omega_v_rad_s: wheel.read(t, x[IDX_OMEGA_V], &mut rng),
-                }
-            };
-            simulate_sensed(&truth, &mut ctrl, &mut sense, &mut NullRecorder)
-                .map_err(|e| e.to_string())
-        })
-        .map(|r| r.shift);
+    let known = known(nominal, sensors);
+    let truth = draw_sample(&known, spread, seed);
+    let outcome = run_truth(&known, &truth, &mut NullRecorder)
+        .map(|r| r.shift)
+        .map_err(|e| e.to_string());
     Sample {
         index,
         seed,
         truth,
         outcome,
     }
+}
+
+/// The true scenario of the sample seeded `seed` of a study whose controller knows `known`.
+pub fn draw_sample(known: &Scenario, spread: &Spread, seed: u64) -> Scenario {
+    let mut rng = SplitMix64::new(seed);
+    draw(known, spread, &mut rng)
+}
+
+/// Runs the controller of `known` against the machine, road and pickups of `truth`, writing
+/// its rows to `recorder`.
+pub fn run_truth(
+    known: &Scenario,
+    truth: &Scenario,
+    recorder: &mut dyn crate::recorder::Recorder,
+) -> Result<crate::RunSummary, String> {
+    truth
+        .machine
+        .validate()
+        .map_err(|e| format!("the drawn machine is not valid: {e}"))?;
+    let mut ctrl = build_controller(known).map_err(|e| e.to_string())?;
+    simulate_with(truth, &mut ctrl, recorder).map_err(|e| e.to_string())
 }
 
 mod study;
@@ -315,25 +204,12 @@ impl Spread {
             self.grade_percent,
             Range::closed(0.0, 50.0),
         )?;
-        RangeError::check("rolling", self.rolling, Range::closed(0.0, 0.5))
-    }
-}
-
-impl SensorSpec {
-    /// Noise finite and non-negative, at most 100 rad/s; pulses at most 100,000 a revolution.
-    pub fn check(&self) -> Result<(), RangeError> {
-        let pulses = Range::closed(0.0, 1e5);
+        RangeError::check("rolling", self.rolling, Range::closed(0.0, 0.5))?;
         RangeError::check(
-            "motor_noise",
-            self.motor_noise_rad_s,
-            Range::closed(0.0, 100.0),
+            "latency_s",
+            self.latency_s,
+            powershift_control::estimator::SensorModel::LATENCY_RANGE,
         )?;
-        RangeError::check(
-            "wheel_noise",
-            self.wheel_noise_rad_s,
-            Range::closed(0.0, 100.0),
-        )?;
-        RangeError::check("motor_ppr", f64::from(self.motor_pulses_per_rev), pulses)?;
-        RangeError::check("wheel_ppr", f64::from(self.wheel_pulses_per_rev), pulses)
+        RangeError::check("jitter_rel", self.jitter_rel, Range::closed(0.0, 1.0))
     }
 }

@@ -21,6 +21,7 @@ use crate::inputs::Inputs;
 use crate::metrics::Metrics;
 use crate::recorder::Recorder;
 use crate::scenario::{ControllerKind, Scenario};
+use crate::sensors::Readings;
 use crate::session::Session;
 use crate::shift::ShiftTracker;
 use crate::summary::RunSummary;
@@ -39,19 +40,21 @@ pub fn simulate(sc: &Scenario, recorder: &mut dyn Recorder) -> Result<RunSummary
     simulate_with(sc, &mut ctrl, recorder)
 }
 
-/// Runs `sc` with any controller (tests use scripted ones).
+/// Runs `sc` with any controller (tests use scripted ones), which reads the machine through
+/// the scenario's pickups ([`crate::sensors`]).
 pub fn simulate_with(
     sc: &Scenario,
     ctrl: &mut dyn Controller,
     recorder: &mut dyn Recorder,
 ) -> Result<RunSummary, SimError> {
-    simulate_sensed(sc, ctrl, &mut measure, recorder)
+    let mut readings = Readings::new(&sc.sensors, &sc.machine);
+    let mut sense = |t: f64, x: &State| readings.read(measure(t, x));
+    simulate_sensed(sc, ctrl, &mut sense, recorder)
 }
 
 /// Runs `sc` with any controller, which reads the machine through `sense(t, state)` from
-/// `t = 0` on (the pre-roll's steady motion is fed exactly). Monte Carlo studies pass noisy,
-/// quantized sensors (the robustness study's encoders); [`simulate_with`] passes the true
-/// speeds.
+/// `t = 0` on (the pre-roll's steady motion is fed exactly); [`simulate_with`] passes the
+/// scenario's pickups.
 pub fn simulate_sensed(
     sc: &Scenario,
     ctrl: &mut dyn Controller,

@@ -14,6 +14,7 @@
 //! * `controller.rs`: `[controller]`, the kind and its settings, and the controller
 //!   configurations they give ([`ControllerSpec::paper`] and its siblings);
 //! * `cycle.rs`: `[manager]`, `[driver]` and the grade's table;
+//! * `sensors.rs`: `[sensors]`, the speed pickups;
 //! * `faults.rs`: the `[[faults]]` entries;
 //! * `json.rs`: the resolved scenario as JSON ([`Scenario::to_json`]).
 
@@ -23,6 +24,7 @@ mod faults;
 mod file;
 mod json;
 mod machine;
+mod sensors;
 mod text;
 
 pub use crate::error::ScenarioError;
@@ -62,6 +64,8 @@ pub struct Scenario {
     pub driver: Option<DriverSpec>,
     /// The shift manager (used by controller kind `auto`).
     pub manager: ManagerSpec,
+    /// The speed pickups the controller reads the machine through ([`crate::sensors`]).
+    pub sensors: crate::sensors::SensorsSpec,
     /// Injected faults ([`crate::faults`]).
     pub faults: Vec<crate::faults::FaultSpec>,
     /// Shift request, if any.

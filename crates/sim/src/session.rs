@@ -14,6 +14,7 @@ use crate::faults::ActuatorFaults;
 use crate::integrator::{self, Stats};
 use crate::preroll::settle;
 use crate::recorder::TraceRow;
+use crate::rng::SplitMix64;
 use crate::scenario::Scenario;
 use powershift_control::{Command, Controller, Demand, Measurement, Telemetry};
 use powershift_plant::model::IDX_OMEGA_V;
@@ -37,6 +38,11 @@ pub struct Session<C> {
     demand_nm: f64,
     distance_m: f64,
     faults: Option<ActuatorFaults>,
+    /// The task's jitter: the longest delay of a command after its sample \[s\], and the
+    /// delays' generator.
+    jitter: Option<(f64, SplitMix64)>,
+    /// A command not yet acting, and when it will.
+    pending: Option<(Command, f64)>,
 }
 
 impl<C: Controller> Session<C> {
@@ -73,6 +79,12 @@ impl<C: Controller> Session<C> {
             demand_nm: d0.drive_torque_nm,
             distance_m: 0.0,
             faults: None,
+            jitter: (sc.controller.jitter_s > 0.0).then(|| {
+                // Its own stream, apart from the sensors' noise.
+                let seed = sc.sensors.seed ^ 0x6a09_e667_f3bc_c908;
+                (sc.controller.jitter_s, SplitMix64::new(seed))
+            }),
+            pending: None,
         };
         let row = s.row();
         Ok((s, row))
@@ -95,21 +107,37 @@ impl<C: Controller> Session<C> {
         let t = self.t_s();
         let t_next = (self.k + 1) as f64 * self.period_s;
         let v0 = self.x[IDX_OMEGA_V];
-        let events = &mut self.events;
-        integrator::advance(
-            &mut self.plant,
-            &mut self.x,
-            t,
-            t_next,
-            self.max_step_s,
-            &mut self.stats,
-            &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
-        )?;
+        let mut from = t;
+        if let Some((cmd, at)) = self.pending.take() {
+            // The task's jitter: the last command acts only from `at` on.
+            self.span(from, at)?;
+            self.plant.apply_command(at, &cmd)?;
+            from = at;
+        }
+        self.span(from, t_next)?;
         // The distance by the trapezoidal rule on the sampled wheel speed: what a road table
         // against distance needs, at the controller's rate.
         self.distance_m +=
             0.5 * (v0 + self.x[IDX_OMEGA_V]) * self.plant.params().wheel_radius_m * (t_next - t);
         self.k += 1;
+        Ok(())
+    }
+
+    /// The plant from `t0` to `t1` under the commands applied.
+    fn span(&mut self, t0: f64, t1: f64) -> Result<(), SimError> {
+        if t1 <= t0 {
+            return Ok(());
+        }
+        let events = &mut self.events;
+        integrator::advance(
+            &mut self.plant,
+            &mut self.x,
+            t0,
+            t1,
+            self.max_step_s,
+            &mut self.stats,
+            &mut |t_ev, p: &Plant, xe| events.observe(t_ev, p, xe),
+        )?;
         Ok(())
     }
 
@@ -132,7 +160,14 @@ impl<C: Controller> Session<C> {
                 cmd
             }
         };
-        self.plant.apply_command(t, &applied)?;
+        match self.jitter.as_mut() {
+            Some((max_s, rng)) => {
+                // Checked before it waits, so that a bad command fails at its sample.
+                self.plant.check_command(&applied)?;
+                self.pending = Some((applied, t + *max_s * rng.unit()));
+            }
+            None => self.plant.apply_command(t, &applied)?,
+        }
         self.demand_nm = d.drive_torque_nm;
         Ok(self.row())
     }

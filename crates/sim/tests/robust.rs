@@ -1,11 +1,11 @@
 //! Monte Carlo: zero mismatch and ideal sensors reproduce the nominal run exactly, one seed
-//! reproduces byte for byte, the draws stay in their ranges, and the encoder reads a constant
-//! speed exactly.
+//! reproduces byte for byte, and the draws stay in their ranges (the pickups' own tests are in
+//! tests/sensors.rs).
 use powershift_sim::Scenario;
 use powershift_sim::recorder::NullRecorder;
 use powershift_sim::robust::{
-    Encoder, Limits, SensorSpec, SplitMix64, Spread, draw, percentile, run_sample, run_study,
-    sample_seed, samples_csv,
+    Limits, SensorsSpec, SplitMix64, Spread, draw, percentile, run_sample, run_study, sample_seed,
+    samples_csv,
 };
 use std::path::Path;
 
@@ -23,8 +23,11 @@ fn zero_mismatch_and_ideal_sensors_reproduce_the_nominal_run() {
         let nominal = powershift_sim::simulate(&sc, &mut NullRecorder)
             .unwrap()
             .shift;
-        let s = run_sample(&sc, &Spread::NONE, &SensorSpec::IDEAL, 0, 12345);
-        assert_eq!(s.truth, sc);
+        let s = run_sample(&sc, &Spread::NONE, &SensorsSpec::IDEAL, 0, 12345);
+        // The same machine, road and task; only the (unused) seed of the ideal pickups differs.
+        assert_eq!(s.truth.machine, sc.machine);
+        assert_eq!(s.truth.road, sc.road);
+        assert_eq!(s.truth.controller, sc.controller);
         assert_eq!(s.outcome.unwrap(), nominal, "{name}");
     }
 }
@@ -33,7 +36,7 @@ fn zero_mismatch_and_ideal_sensors_reproduce_the_nominal_run() {
 fn one_seed_reproduces_byte_for_byte_on_any_thread_count() {
     let sc = load("upshift.toml");
     let idx: Vec<u64> = (0..6).collect();
-    let (sp, se) = (Spread::default(), SensorSpec::default());
+    let (sp, se) = (Spread::default(), SensorsSpec::REALISTIC);
     let a = samples_csv(
         &run_study(&sc, &sp, &se, 7, &idx, 1, &|| {}),
         &Limits::default(),
@@ -94,47 +97,37 @@ fn draws_stay_within_their_documented_ranges() {
 }
 
 #[test]
-fn the_encoder_reads_a_constant_speed_exactly_and_lags_a_step_by_at_most_two_pulses() {
-    let mut rng = SplitMix64::new(0);
-    let (ppr, omega, period) = (60, 150.0, 1e-3);
-    let mut e = Encoder::new(ppr, 0.0, 0.0, omega);
-    for k in 0..200 {
-        let r = e.read(k as f64 * period, omega, &mut rng);
-        assert!((r - omega).abs() < 1e-9 * omega, "{k}: {r}");
-    }
-    // A speed step from 150 to 200 rad/s: the pulse interval at 150 rad/s is 0.70 ms, so after
-    // two intervals of the new speed (0.63 ms) plus a sample the reading is the new speed.
-    let t0 = 0.2;
-    let mut last = 0.0;
-    for k in 1..=5 {
-        last = e.read(t0 + k as f64 * period, 200.0, &mut rng);
-    }
-    assert!((last - 200.0).abs() < 1e-6, "{last}");
-    // Standstill reads zero after the timeout.
-    for k in 6..200 {
-        last = e.read(t0 + k as f64 * period, 0.0, &mut rng);
-    }
-    assert_eq!(last, 0.0);
-    // Turning backwards, it reads the negative speed exactly.
-    let mut b = Encoder::new(ppr, 0.0, 0.0, -omega);
-    for k in 0..50 {
-        let r = b.read(k as f64 * period, -omega, &mut rng);
-        assert!((r + omega).abs() < 1e-9 * omega, "{k}: {r}");
-    }
-    // Noise only: its standard deviation is what was asked.
-    let mut n = Encoder::new(0, 0.5, 0.0, 10.0);
-    let v: Vec<f64> = (0..20000)
-        .map(|k| n.read(k as f64 * period, 10.0, &mut rng) - 10.0)
-        .collect();
-    let sd = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
-    assert!((sd - 0.5).abs() < 0.02, "{sd}");
-}
-
-#[test]
 fn percentiles_are_nearest_rank() {
     let v: Vec<f64> = (1..=100).map(f64::from).collect();
     assert_eq!(percentile(&v, 50.0), 50.0);
     assert_eq!(percentile(&v, 95.0), 95.0);
     assert_eq!(percentile(&v, 100.0), 100.0);
     assert!(percentile(&[], 50.0).is_nan());
+}
+
+#[test]
+fn latency_and_jitter_draws_stay_within_their_ranges() {
+    // Each real pickup adds a latency on [0, latency_s] to its own; the task's jitter is on
+    // [0, jitter_rel · period]. Ideal pickups keep no latency (they have no reading to delay).
+    let sc = load("upshift.toml");
+    let sp = Spread::default();
+    let real = powershift_sim::robust::known(&sc, &SensorsSpec::REALISTIC);
+    let mut rng = SplitMix64::new(3);
+    let (mut lat, mut jit) = (0.0_f64, 0.0_f64);
+    for _ in 0..2000 {
+        let t = draw(&real, &sp, &mut rng);
+        for l in [t.sensors.motor.latency_s, t.sensors.output.latency_s] {
+            assert!((0.0..=sp.latency_s).contains(&l), "{l}");
+            lat = lat.max(l);
+        }
+        let j = t.controller.jitter_s;
+        assert!(
+            (0.0..=sp.jitter_rel * sc.controller.period_s).contains(&j),
+            "{j}"
+        );
+        jit = jit.max(j);
+        let ideal = draw(&sc, &sp, &mut rng);
+        assert_eq!(ideal.sensors.motor.latency_s, 0.0);
+    }
+    assert!(lat > 0.99 * sp.latency_s && jit > 0.99 * sp.jitter_rel * 1e-3);
 }

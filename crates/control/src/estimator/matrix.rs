@@ -79,7 +79,8 @@ pub fn update_scalar(
         s += h[i] * ph[i];
         hx += h[i] * x[i];
     }
-    if !(s > 0.0) || !s.is_finite() {
+    // Not finite (NaN too) or not positive: no information.
+    if !s.is_finite() || s <= 0.0 {
         return None;
     }
     let innov = y - hx;

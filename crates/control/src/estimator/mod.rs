@@ -445,11 +445,11 @@ impl Estimator {
             };
             let mut h = [0.0; N];
             h[i] = 1.0;
-            if update_scalar(&mut self.x, &mut self.p, &h, y, r).is_some() {
-                if let Some(r) = ratio {
-                    // The update keeps `w_m = R_k w_v` in expectation; rounding does not.
-                    self.x[W_M] = r * self.x[W_V];
-                }
+            if update_scalar(&mut self.x, &mut self.p, &h, y, r).is_some()
+                && let Some(r) = ratio
+            {
+                // The update keeps `w_m = R_k w_v` in expectation; rounding does not.
+                self.x[W_M] = r * self.x[W_V];
             }
         }
         self.bound_gains();
@@ -826,12 +826,14 @@ impl Estimator {
                 self.p[W_V][W_M] += r * qv;
                 self.p[W_M][W_V] += r * qv;
                 self.p[W_M][W_M] += r * r * qv;
-                // A stuck clutch near the torque it must carry may break away at any moment
-                // (a release): then the road is taken as a shift takes it, so that the
-                // break-away's transient is not learnt as a road.
+                // A stuck clutch let go toward the torque it must carry may break away at any
+                // moment (a release): then the road is taken as a shift takes it, so that the
+                // break-away's transient is not learnt as a road. One whose capacity rises (a
+                // clamp) does not.
                 let l = g.index();
                 let near = (1.0 + self.x[G[l]]) * u.capacity_nm[l]
-                    < STUCK_MARGIN * libm::fabs(d.clutch_nm[l]);
+                    < STUCK_MARGIN * libm::fabs(d.clutch_nm[l])
+                    && self.capacity_rate[l] <= 0.0;
                 let q_load = if self.at_rest(u) {
                     t.load_at_rest
                 } else if near {

@@ -13,6 +13,8 @@
 //! acceleration: the estimator corrects the reading by `δ ω'` and weighs it by the variance of
 //! `v` plus that of the correction (half of it).
 
+use powershift_plant::Range;
+
 /// How the pulses become a speed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
@@ -50,6 +52,29 @@ impl SensorModel {
         tooth_error_rel: 0.0,
         latency_s: 0.0,
     };
+
+    /// Allowed pulses per revolution \[-\].
+    pub const PULSES_RANGE: Range = Range::closed(0.0, 100_000.0);
+    /// Allowed timer resolution \[s\].
+    pub const TIMER_RANGE: Range = Range::closed(0.0, 1e-3);
+    /// Allowed noise, one standard deviation \[rad/s\].
+    pub const NOISE_RANGE: Range = Range::closed(0.0, 100.0);
+    /// Allowed tooth-spacing error, relative \[-\].
+    pub const TOOTH_ERROR_RANGE: Range = Range::closed(0.0, 0.1);
+    /// Allowed latency \[s\]: up to the longest delay the correction assumes.
+    pub const LATENCY_RANGE: Range = Range::closed(0.0, Self::DELAY_MAX_S);
+
+    /// Each setting with its range, named `names` (the five fields in declaration order, bar
+    /// `method`), for [`crate::check_config`].
+    pub fn settings(&self, names: &[&'static str; 5]) -> [(&'static str, f64, Range); 5] {
+        [
+            (names[0], self.pulses_per_rev as f64, Self::PULSES_RANGE),
+            (names[1], self.timer_resolution_s, Self::TIMER_RANGE),
+            (names[2], self.noise_rad_s, Self::NOISE_RANGE),
+            (names[3], self.tooth_error_rel, Self::TOOTH_ERROR_RANGE),
+            (names[4], self.latency_s, Self::LATENCY_RANGE),
+        ]
+    }
 
     /// Longest delay the correction assumes \[s\]: below the speed where a pulse-period
     /// reading would be this late, the reading is taken as it is and weighed accordingly.

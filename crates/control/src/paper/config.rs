@@ -22,6 +22,25 @@ pub const GAMMA_21_RANGE: Range = Range::closed(1.0, 200.0);
 pub const GAMMA_22_RANGE: Range = Range::closed(-200.0, -1.0);
 /// Allowed controller period \[s\].
 pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
+/// Allowed adapted friction-gain error at power-up \[-\]: a clutch whose capacity is off by
+/// more than half its command is a fault, not a calibration.
+pub const GAIN_ERROR_RANGE: Range = Range::closed(-0.5, 0.5);
+/// The motor sensor's settings, as [`PaperConfig::validate`] names them.
+pub const MOTOR_SENSOR_FIELDS: [&str; 5] = [
+    "estimator.motor.pulses_per_rev",
+    "estimator.motor.timer_resolution_s",
+    "estimator.motor.noise_rad_s",
+    "estimator.motor.tooth_error_rel",
+    "estimator.motor.latency_s",
+];
+/// The output sensor's settings, as [`PaperConfig::validate`] names them.
+pub const OUTPUT_SENSOR_FIELDS: [&str; 5] = [
+    "estimator.output.pulses_per_rev",
+    "estimator.output.timer_resolution_s",
+    "estimator.output.noise_rad_s",
+    "estimator.output.tooth_error_rel",
+    "estimator.output.latency_s",
+];
 
 /// Settings of the paper's controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,12 +79,27 @@ impl PaperConfig {
 
     /// Checks every setting against its range, and the model.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let [motor, output] = &self.estimator.sensors;
+        let m = motor.settings(&MOTOR_SENSOR_FIELDS);
+        let o = output.settings(&OUTPUT_SENSOR_FIELDS);
         crate::check_config(
             &self.model,
             &[
                 ("gamma_21", self.gamma_21, GAMMA_21_RANGE),
                 ("gamma_22", self.gamma_22, GAMMA_22_RANGE),
                 ("period_s", self.period_s, PERIOD_RANGE),
+                ("gain_error[0]", self.gain_error[0], GAIN_ERROR_RANGE),
+                ("gain_error[1]", self.gain_error[1], GAIN_ERROR_RANGE),
+                m[0],
+                m[1],
+                m[2],
+                m[3],
+                m[4],
+                o[0],
+                o[1],
+                o[2],
+                o[3],
+                o[4],
             ],
         )
     }

@@ -48,6 +48,25 @@ pub const EMPTY_NM: f64 = 0.5;
 
 /// The clamp phase ends when the oncoming capacity reaches this fraction of the clamp value.
 pub const CLAMP_DONE_FRACTION: f64 = 0.9;
+/// For this long after lock-up is taken as seen \[s\], the oncoming capacity rises at only
+/// [`CLAMP_SOFT_RATE_NM_S`]: with real sensors the lock-up is seen within the slip estimate's
+/// doubt (a few tenths of a rad/s at 60 pulses per motor revolution), and a clutch that still
+/// slips that much under a capacity raised at once to the clamp locks at a slip rate of
+/// `ΔC / J_m`, tens of rad/s², and jolts the machine by eq. TorqueDrop. Raised at rate `r`, a
+/// residual slip `s0` closes in `√(2 J_m s0 / r)` at `√(2 s0 r / J_m)`: 0.2 rad/s on the
+/// paper's motor (1.5 kg·m²) at 1000 N·m/s locks within 25 ms at 16 rad/s², near the forced
+/// phase's own rate, and any slip up to `r t² / 2 J_m` = 2 rad/s closes within the soft time.
+/// Short, since the soft clamp slows the drag check of a stuck off-going clutch.
+pub const CLAMP_SOFT_S: f64 = 0.08;
+/// A slip estimate beyond this during [`CLAMP_SOFT_S`] \[rad/s\] is no residual slip closing
+/// but the clutch breaking away (a stuck off-going clutch drags against it): the clamp is
+/// raised at once.
+pub const CLAMP_SOFT_SLIP_MAX_RAD_S: f64 = 1.0;
+/// The oncoming capacity's rate of rise during [`CLAMP_SOFT_S`] \[N·m/s\].
+pub const CLAMP_SOFT_RATE_NM_S: f64 = 1000.0;
+/// During [`CLAMP_SOFT_S`] the oncoming clutch has at least this margin over the capacity the
+/// demand needs, whatever the ramp \[-\].
+pub const CLAMP_SOFT_MARGIN: f64 = 0.05;
 
 /// Motor torque commanded in the fast phases \[N·m\]: zero, the paper keeps the power flow
 /// positive. The slip laws of the other phases may brake with the motor when they need to.

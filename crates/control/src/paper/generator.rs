@@ -40,8 +40,12 @@ pub(super) fn commands(
     let deadbeat = |g: Gear, target: f64| command_for(k, act, s, g, target);
     let mut caps = [0.0; 2];
     let motor = match state {
-        Normal::Drive | Normal::Clamp => {
+        Normal::Drive => {
             caps[off.index()] = k.clamp_nm;
+            drive_motor_led(k, s, off, tracked)
+        }
+        Normal::Clamp => {
+            caps[off.index()] = clamp(k, s, off, tracked, s.t_s - times.phase_s);
             drive_motor_led(k, s, off, tracked)
         }
         Normal::TorqueRelease | Normal::P0Release => {
@@ -356,4 +360,18 @@ fn complement(
     caps[off.index()] = off_cmd;
     caps[on.index()] = command_for(k, act, s, on, need);
     caps
+}
+
+/// The capacity of clutch `g` in the clamp phase, `in_phase_s` into it: rising at
+/// [`c::CLAMP_SOFT_RATE_NM_S`] (its command leads the modelled capacity by its lag) for
+/// [`c::CLAMP_SOFT_S`], never below the demand's need with [`c::CLAMP_SOFT_MARGIN`]; then, or
+/// once the clutch slips by more than [`c::CLAMP_SOFT_SLIP_MAX_RAD_S`], the clamp.
+fn clamp(k: &Constants, s: &Sample, g: Gear, tracked: f64, in_phase_s: f64) -> f64 {
+    let i = g.index();
+    if in_phase_s >= c::CLAMP_SOFT_S || libm::fabs(s.slip[i]) > c::CLAMP_SOFT_SLIP_MAX_RAD_S {
+        return k.clamp_nm;
+    }
+    let ramp = s.capacity[i] + c::CLAMP_SOFT_RATE_NM_S * k.theta_c[i];
+    let need = (1.0 + c::CLAMP_SOFT_MARGIN) * tracking_capacity(k, g, tracked) / s.gain[i].max(0.5);
+    ramp.max(need).min(k.clamp_nm)
 }

@@ -91,7 +91,8 @@ use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
 use config::Constants;
 pub use config::{
-    DEFAULT_GAMMA_21, DEFAULT_GAMMA_22, GAMMA_21_RANGE, GAMMA_22_RANGE, PERIOD_RANGE, PaperConfig,
+    DEFAULT_GAMMA_21, DEFAULT_GAMMA_22, GAIN_ERROR_RANGE, GAMMA_21_RANGE, GAMMA_22_RANGE,
+    PERIOD_RANGE, PaperConfig,
 };
 use demand::Tracking;
 use drag::DragCheck;

@@ -1,5 +1,5 @@
 //! A study of many samples: success against [`Limits`], percentiles, and its CSV files.
-use super::{Sample, SensorSpec, Spread, run_sample, sample_seed};
+use super::{Sample, SensorsSpec, Spread, run_sample, sample_seed};
 use crate::Scenario;
 use crate::shift::ShiftMetrics;
 
@@ -230,7 +230,7 @@ pub fn summarize(rows: &[StudyRow]) -> Vec<MetricSummary> {
 pub fn run_study(
     nominal: &Scenario,
     spread: &Spread,
-    sensors: &SensorSpec,
+    sensors: &SensorsSpec,
     seed: u64,
     indices: &[u64],
     threads: usize,
@@ -257,7 +257,7 @@ pub fn run_study(
 }
 
 /// The columns of `samples.csv` that describe the true machine.
-pub const TRUTH_COLUMNS: [&str; 11] = [
+pub const TRUTH_COLUMNS: [&str; 14] = [
     "j_m_kg_m2",
     "mass_kg",
     "j_wheels_kg_m2",
@@ -269,6 +269,9 @@ pub const TRUTH_COLUMNS: [&str; 11] = [
     "clutch2_gain",
     "grade_percent",
     "rolling_resistance",
+    "motor_latency_s",
+    "output_latency_s",
+    "jitter_s",
 ];
 
 /// `samples.csv`: one row a sample: index, seed, the true machine, success, every shift metric,
@@ -300,6 +303,9 @@ pub fn samples_csv(samples: &[Sample], limits: &Limits) -> String {
             m.clutch2_gain,
             s.truth.road.grade_percent,
             s.truth.road.rolling_resistance,
+            s.truth.sensors.motor.latency_s,
+            s.truth.sensors.output.latency_s,
+            s.truth.controller.jitter_s,
         ] {
             f.push(fmt_f64(v));
         }

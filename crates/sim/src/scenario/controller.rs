@@ -9,6 +9,7 @@
 
 use super::PERIOD_RANGE;
 use crate::error::{ScenarioError, check};
+use crate::sensors::SensorsSpec;
 use powershift_control::ConfigError;
 use powershift_control::hold::HoldConfig;
 use powershift_control::openloop::OpenLoopConfig;
@@ -66,6 +67,10 @@ pub struct ControllerSpec {
     pub kind: ControllerKind,
     /// Its sample period \[s\].
     pub period_s: f64,
+    /// The task's jitter \[s\]: each command acts a random time, uniform on `[0, jitter_s)`,
+    /// after its sample (as a TCU's task computes and writes its outputs late by a varying
+    /// time); 0 acts at the sample. Not a setting of the control law, which never knows it.
+    pub jitter_s: f64,
     /// Hold controller: add the motor-inertia term to the motor command.
     pub inertia_compensation: bool,
     /// Paper controller: `Γ2,1` \[rad/s²\].
@@ -89,12 +94,13 @@ pub fn controller_model(machine: &MachineParams) -> MachineParams {
 }
 
 impl ControllerSpec {
-    /// The paper's controller with these settings, for `model` starting in `gear` (also the
-    /// power-shift part of kind `auto`).
-    pub fn paper(&self, model: MachineParams, gear: Gear) -> PaperConfig {
+    /// The paper's controller with these settings, for `model` starting in `gear` and reading
+    /// the machine through `sensors` (also the power-shift part of kind `auto`).
+    pub fn paper(&self, model: MachineParams, gear: Gear, sensors: &SensorsSpec) -> PaperConfig {
         PaperConfig {
             gamma_21: self.gamma_21,
             gamma_22: self.gamma_22,
+            estimator: sensors.estimator_config(&model),
             ..PaperConfig::new(model, gear, self.period_s)
         }
     }
@@ -119,9 +125,16 @@ impl ControllerSpec {
 
     /// Checks the settings of this kind's controller for `model` in `gear`; kind `auto`'s
     /// manager and ramp are checked with the `[manager]` section.
-    fn validate(&self, model: MachineParams, gear: Gear) -> Result<(), ConfigError> {
+    fn validate(
+        &self,
+        model: MachineParams,
+        gear: Gear,
+        sensors: &SensorsSpec,
+    ) -> Result<(), ConfigError> {
         match self.kind {
-            ControllerKind::Paper | ControllerKind::Auto => self.paper(model, gear).validate(),
+            ControllerKind::Paper | ControllerKind::Auto => {
+                self.paper(model, gear, sensors).validate()
+            }
             ControllerKind::OpenLoop => self.open_loop(model, gear).validate(),
             ControllerKind::Hold => self.hold(model, gear).validate(),
         }
@@ -135,6 +148,8 @@ pub(super) struct ControllerSection {
     kind: String,
     #[serde(default = "default_period")]
     period_s: f64,
+    #[serde(default)]
+    jitter_s: f64,
     inertia_compensation: Option<bool>,
     gamma_21: Option<f64>,
     gamma_22: Option<f64>,
@@ -154,6 +169,7 @@ impl Default for ControllerSection {
         Self {
             kind: default_kind(),
             period_s: default_period(),
+            jitter_s: 0.0,
             inertia_compensation: None,
             gamma_21: None,
             gamma_22: None,
@@ -169,6 +185,7 @@ impl ControllerSection {
         self,
         machine: &MachineParams,
         gear: Gear,
+        sensors: &SensorsSpec,
     ) -> Result<ControllerSpec, ScenarioError> {
         let kind = ControllerKind::ALL
             .into_iter()
@@ -183,6 +200,12 @@ impl ControllerSection {
             })?;
         // Every kind needs its period, the hold controller too (the run's sample period).
         check("controller.", "period_s", self.period_s, PERIOD_RANGE)?;
+        check(
+            "controller.",
+            "jitter_s",
+            self.jitter_s,
+            powershift_plant::Range::closed(0.0, self.period_s),
+        )?;
         let given: [(&str, bool); 5] = [
             ("inertia_compensation", self.inertia_compensation.is_some()),
             ("gamma_21", self.gamma_21.is_some()),
@@ -208,6 +231,7 @@ impl ControllerSection {
         let spec = ControllerSpec {
             kind,
             period_s: self.period_s,
+            jitter_s: self.jitter_s,
             inertia_compensation: self.inertia_compensation.unwrap_or(true),
             gamma_21: self
                 .gamma_21
@@ -222,7 +246,7 @@ impl ControllerSection {
                 .overpressure
                 .unwrap_or(powershift_control::openloop::DEFAULT_OVERPRESSURE),
         };
-        spec.validate(controller_model(machine), gear)
+        spec.validate(controller_model(machine), gear, sensors)
             .map_err(|e| ScenarioError::of_config("controller.", e))?;
         Ok(spec)
     }

@@ -122,6 +122,7 @@ impl ManagerSection {
         model: MachineParams,
         controller: &ControllerSpec,
         gear: Gear,
+        sensors: &crate::sensors::SensorsSpec,
     ) -> Result<ManagerSpec> {
         let d = ManagerConfig::new(model);
         let kind_rule = match self.kind.as_deref() {
@@ -167,7 +168,7 @@ impl ManagerSection {
         if controller.kind == ControllerKind::Auto {
             // The power-shift settings and the manager's have passed: what the whole automatic
             // controller adds is the interrupted shift's ramp, which the scenario keeps here.
-            spec.auto(controller.paper(controller_model(&model), gear))
+            spec.auto(controller.paper(controller_model(&model), gear, sensors))
                 .validate()
                 .map_err(|e| ScenarioError::of_config("manager.", e))?;
         }

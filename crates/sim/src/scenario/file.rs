@@ -3,12 +3,14 @@
 //!
 //! The sections are resolved in the order a later one needs an earlier one: the machine, the
 //! road and the start first, then the demand (a driver's starts from the steady motion on that
-//! road), the run's length, the controller (its period bounds the integration step) and its
+//! road), the run's length, the sensors, the controller (its estimator knows the sensors; its period
+//! bounds the integration step) and its
 //! manager, the shift request and the faults (both bounded by the run's length).
 
 use super::controller::ControllerSection;
 use super::cycle::{self, DriverSection, ManagerSection};
 use super::faults::FaultSection;
+use super::sensors::SensorsSection;
 use super::{
     DEFAULT_MAX_STEP_S, DEMAND_RANGE, DURATION_RANGE, DriverSpec, Profile, SPEED_RANGE, Scenario,
     ShiftRequest, machine,
@@ -38,6 +40,8 @@ pub(super) struct File {
     controller: ControllerSection,
     manager: Option<ManagerSection>,
     driver: Option<DriverSection>,
+    #[serde(default)]
+    sensors: SensorsSection,
     #[serde(default)]
     faults: Vec<FaultSection>,
     sim: Option<SimSection>,
@@ -116,7 +120,8 @@ impl File {
             .sim
             .ok_or_else(|| ScenarioError::Missing("sim.duration_s".into()))?;
         check("sim.", "duration_s", sim.duration_s, DURATION_RANGE)?;
-        let controller = self.controller.resolve(&machine, start_gear)?;
+        let sensors = self.sensors.resolve()?;
+        let controller = self.controller.resolve(&machine, start_gear, &sensors)?;
         let max_step_s = sim.max_step_s(controller.period_s)?;
         if self.manager.is_some() && controller.kind != super::ControllerKind::Auto {
             return Err(ScenarioError::Form {
@@ -127,10 +132,10 @@ impl File {
                 ),
             });
         }
-        let manager = self
-            .manager
-            .unwrap_or_default()
-            .resolve(machine, &controller, start_gear)?;
+        let manager =
+            self.manager
+                .unwrap_or_default()
+                .resolve(machine, &controller, start_gear, &sensors)?;
         let shift = self.shift.map(|s| s.resolve(sim.duration_s)).transpose()?;
         let faults = self
             .faults
@@ -150,6 +155,7 @@ impl File {
             demand,
             driver,
             manager,
+            sensors,
             faults,
             shift,
             controller,

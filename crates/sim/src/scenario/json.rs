@@ -29,6 +29,7 @@ impl Scenario {
                 "grade_against": self.grade_profile.as_ref().map_or("time", |p| p.against.name()),
                 "rolling_resistance": self.road.rolling_resistance,
             },
+            "sensors": super::sensors::to_json(&self.sensors),
             "driver": self.driver.as_ref().map(|d| d.to_json()),
             "faults": self.faults.iter().map(crate::faults::FaultSpec::to_json).collect::<Vec<_>>(),
             "start": { "speed_m_s": self.start_speed_m_s, "gear": self.start_gear.number() },
@@ -48,6 +49,7 @@ impl Scenario {
         let mut m = serde_json::Map::new();
         m.insert("kind".into(), c.kind.name().into());
         m.insert("period_s".into(), c.period_s.into());
+        m.insert("jitter_s".into(), c.jitter_s.into());
         match c.kind {
             ControllerKind::Paper => {
                 m.insert("gamma_21".into(), c.gamma_21.into());
