@@ -1,7 +1,12 @@
 //! The invariants every run is checked against, whatever the scenario and its faults: no
 //! tie-up, no overspeed, no NaN, the drive torque within its bound, never reversed against
 //! the demand, never one clutch braking the other ([`Invariants`]); and their count, sample by
-//! sample ([`InvariantTracker`]).
+//! sample ([`InvariantTracker`]). Beside them, what every run is measured by: the drive torque
+//! above the demand, the vehicle's peak acceleration and jerk, losses of tracking no reason
+//! explains ([`drive`]), and for a run with injected faults, how it answered them ([`fault`]).
+
+pub mod drive;
+pub mod fault;
 
 use crate::recorder::TraceRow;
 use powershift_control::Reason;
@@ -147,8 +152,7 @@ impl InvariantTracker {
             lockup_transient_s: LOCKUP_TRANSIENT_S.max(2.0 * plant.params().theta_m_s),
             // The step comes from the road, unannounced: the controller sees it only through
             // its acceleration estimate (three of its time constants), then the motor's lag.
-            turn_transient_s: LOCKUP_TRANSIENT_S.max(2.0 * plant.params().theta_m_s)
-                + 3.0 * powershift_control::paper::constants::ACCEL_FILTER_TAU_S,
+            turn_transient_s: drive::response_time_s(plant.params().theta_m_s),
             last_speed_m_s: 0.0,
         }
     }

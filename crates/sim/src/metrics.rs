@@ -1,9 +1,13 @@
 //! Whole-run figures gathered sample by sample: the motor's speed and power, tie-ups, the
-//! controller's reasons and the [invariants](crate::invariants), closed at the end into the
-//! [`RunSummary`] with the energy books ([`crate::energy`]).
+//! controller's reasons, the [invariants](crate::invariants), the
+//! [drive checks](crate::invariants::drive) and the answer to injected
+//! [faults](crate::invariants::fault), closed at the end into the [`RunSummary`] with the energy
+//! books ([`crate::energy`]).
 
 pub use crate::energy::{EnergyBooks, energy_books};
 pub use crate::events::LockTransitions;
+pub use crate::invariants::drive::{DriveChecks, Episodes, Surge};
+pub use crate::invariants::fault::FaultResponse;
 pub use crate::invariants::{
     Invariants, LOCKUP_TRANSIENT_S, OPPOSED_FRACTION, REVERSAL_DEMAND_MIN_NM, REVERSAL_FRACTION,
     TIE_UP_SPEED_M_S,
@@ -11,8 +15,11 @@ pub use crate::invariants::{
 pub use crate::summary::{ReasonEntry, RunSummary};
 
 use crate::events::ModeEvent;
+use crate::faults::FaultSpec;
 use crate::integrator::Stats;
 use crate::invariants::InvariantTracker;
+use crate::invariants::drive::DriveTracker;
+use crate::invariants::fault::FaultTracker;
 use crate::recorder::TraceRow;
 use powershift_plant::{Plant, State};
 
@@ -26,6 +33,8 @@ pub struct Metrics {
     max_motor_power_w: f64,
     tie_up_samples: usize,
     invariants: InvariantTracker,
+    drive: DriveTracker,
+    fault: Option<FaultTracker>,
     last_t_s: f64,
     last_gear: u8,
     last_speed_m_s: f64,
@@ -33,8 +42,8 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Starts the books for `plant` in its initial state `x0`.
-    pub fn new(plant: &Plant, x0: &State) -> Self {
+    /// Starts the books for `plant` in its initial state `x0`, with the injected `faults`.
+    pub fn new(plant: &Plant, x0: &State, faults: &[FaultSpec]) -> Self {
         Self {
             kinetic0_j: plant.kinetic_energy_j(x0),
             max_motor_speed_rad_s: 0.0,
@@ -43,6 +52,8 @@ impl Metrics {
             max_motor_power_w: 0.0,
             tie_up_samples: 0,
             invariants: InvariantTracker::new(plant),
+            drive: DriveTracker::new(plant),
+            fault: FaultTracker::new(plant, faults),
             last_t_s: 0.0,
             last_gear: 0,
             last_speed_m_s: 0.0,
@@ -64,6 +75,10 @@ impl Metrics {
             self.tie_up_samples += 1;
         }
         self.invariants.observe(row);
+        self.drive.observe(row);
+        if let Some(f) = self.fault.as_mut() {
+            f.observe(row);
+        }
         let reason = row.reason.name();
         if !reason.is_empty() {
             match self.reasons.iter_mut().find(|r| r.reason == reason) {
@@ -115,6 +130,8 @@ impl Metrics {
             max_motor_power_w: self.max_motor_power_w,
             tie_up_samples: self.tie_up_samples,
             invariants: self.invariants.invariants(),
+            drive_checks: self.drive.checks(),
+            fault_response: self.fault.as_ref().map(FaultTracker::response),
             reasons: self.reasons.clone(),
             shift: None,
             cycle: None,

@@ -18,6 +18,7 @@ pub use crate::preroll::{SETTLE_S, steady_wheel_accel};
 use crate::cycle::CycleTracker;
 use crate::faults::{ActuatorFaults, SensorFaults, active_kind};
 use crate::inputs::Inputs;
+use crate::invariants::fault::{DriveTorqueRecorder, FaultFreeComparison};
 use crate::metrics::Metrics;
 use crate::recorder::Recorder;
 use crate::scenario::{ControllerKind, Scenario};
@@ -33,10 +34,34 @@ pub fn sample_count(sc: &Scenario) -> usize {
     ((sc.duration_s / sc.controller.period_s).round() as usize).max(1)
 }
 
-/// Runs `sc` with its own controller, writing one row per sample to `recorder`.
+/// Runs `sc` with its own controller, writing one row per sample to `recorder`. A scenario with
+/// faults is run a second time without them first, and its drive torque compared with that
+/// fault-free twin's ([`FaultResponse::drive_torque_moved`](crate::invariants::fault::FaultResponse)).
 pub fn simulate(sc: &Scenario, recorder: &mut dyn Recorder) -> Result<RunSummary, SimError> {
     let mut ctrl = build_controller(sc)?;
-    simulate_with(sc, &mut ctrl, recorder)
+    if sc.faults.is_empty() {
+        return simulate_with(sc, &mut ctrl, recorder);
+    }
+    // A twin that fails compares nothing; the run itself still says what it can.
+    let Ok(free) = fault_free_drive_torque(sc) else {
+        return simulate_with(sc, &mut ctrl, recorder);
+    };
+    let mut compare = FaultFreeComparison::new(free, recorder);
+    let mut summary = simulate_with(sc, &mut ctrl, &mut compare)?;
+    if let Some(f) = summary.fault_response.as_mut() {
+        f.drive_torque_moved = Some(compare.episodes());
+    }
+    Ok(summary)
+}
+
+/// The drive torque at each sample of `sc` run without its faults \[N·m\].
+pub fn fault_free_drive_torque(sc: &Scenario) -> Result<Vec<f64>, SimError> {
+    let mut free = sc.clone();
+    free.faults.clear();
+    let mut rec = DriveTorqueRecorder::default();
+    let mut ctrl = build_controller(&free)?;
+    simulate_with(&free, &mut ctrl, &mut rec)?;
+    Ok(rec.drive_torque_nm)
 }
 
 /// Runs `sc` with any controller (tests use scripted ones).
@@ -67,7 +92,7 @@ pub fn simulate_sensed(
     session.set_actuator_faults(faults);
     row.target_speed_m_s = inputs.target_m_s;
     row.fault_injected = active_kind(&sc.faults, 0.0);
-    let mut metrics = Metrics::new(session.plant(), session.state());
+    let mut metrics = Metrics::new(session.plant(), session.state(), &sc.faults);
     let mut tracker = sc
         .shift
         .map(|req| ShiftTracker::new(req, sc.start_gear.number()));

@@ -19,7 +19,8 @@
 //! * `friction_energy_j`: clutch heat over the window.
 //! * `peak_jerk_m_s3`: the largest `|da_f/dt|` over the window, `a_f` the vehicle acceleration
 //!   through a first-order low-pass of [`JERK_FILTER_HZ`] (exact discretisation), differentiated
-//!   between samples: the lock-up step would otherwise give an infinite jerk.
+//!   between samples: the lock-up step would otherwise give an infinite jerk
+//!   ([`JerkFilter`]); `peak_accel_m_s2`: the largest |vehicle acceleration| over the window.
 //! * `lock_transitions`: stick/slip changes per clutch in the window; `slip_reversals`: slip
 //!   reversals of a torque-carrying clutch (capacity above
 //!   [`crate::events::LOADED_CAPACITY_NM`]) in the window.
@@ -29,6 +30,7 @@
 
 use crate::events::LockTransitions;
 use crate::events::ModeEvent;
+pub use crate::invariants::drive::{JERK_FILTER_HZ, JerkFilter};
 use crate::recorder::TraceRow;
 use crate::scenario::ShiftRequest;
 use serde::Serialize;
@@ -37,8 +39,6 @@ use serde::Serialize;
 pub const LOCKUP_ASIDE_S: f64 = 0.02;
 /// Length of the window after lock-up \[s\].
 pub const AFTER_LOCKUP_S: f64 = 0.5;
-/// Corner frequency of the jerk filter \[Hz\].
-pub const JERK_FILTER_HZ: f64 = 10.0;
 
 /// Which way a gear change went.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -116,6 +116,8 @@ pub struct ShiftMetrics {
     pub friction_energy_j: f64,
     /// Peak filtered jerk over the window \[m/s³\].
     pub peak_jerk_m_s3: f64,
+    /// Peak |vehicle acceleration| over the window \[m/s²\].
+    pub peak_accel_m_s2: f64,
     /// Stick/slip changes per clutch in the window.
     pub lock_transitions: LockTransitions,
     /// Slip reversals of a torque-carrying clutch (capacity above
@@ -142,8 +144,9 @@ pub struct ShiftTracker {
     ise: f64,
     heat0: f64,
     heat: f64,
-    accel_f: f64,
+    jerk: JerkFilter,
     peak_jerk: f64,
+    peak_accel: f64,
     window_end: f64,
     closed: bool,
 }
@@ -168,8 +171,9 @@ impl ShiftTracker {
             ise: 0.0,
             heat0: 0.0,
             heat: 0.0,
-            accel_f: 0.0,
+            jerk: JerkFilter::new(0.0),
             peak_jerk: 0.0,
+            peak_accel: 0.0,
             window_end: f64::NAN,
             closed: false,
         }
@@ -186,7 +190,7 @@ impl ShiftTracker {
             }
             self.start = Some(row.t_s);
             self.heat0 = row.friction_energy_j;
-            self.accel_f = row.vehicle_accel_m_s2;
+            self.jerk = JerkFilter::new(row.vehicle_accel_m_s2);
             self.events_seen = events.iter().take_while(|e| e.t_s < row.t_s).count();
         }
         // Events since the last sample.
@@ -225,11 +229,10 @@ impl ShiftTracker {
             let e0 = prev.drive_torque_nm - prev.drive_torque_demand_nm;
             let e1 = row.drive_torque_nm - row.drive_torque_demand_nm;
             self.ise += 0.5 * dt * (e0 * e0 + e1 * e1);
-            let tau = 1.0 / (std::f64::consts::TAU * JERK_FILTER_HZ);
-            let a_prev = self.accel_f;
-            self.accel_f += (1.0 - (-dt / tau).exp()) * (row.vehicle_accel_m_s2 - self.accel_f);
-            self.peak_jerk = self.peak_jerk.max(((self.accel_f - a_prev) / dt).abs());
+            let jerk = self.jerk.step(dt, row.vehicle_accel_m_s2);
+            self.peak_jerk = self.peak_jerk.max(jerk);
         }
+        self.peak_accel = self.peak_accel.max(row.vehicle_accel_m_s2.abs());
         self.heat = row.friction_energy_j - self.heat0;
         self.window_end = row.t_s;
         self.last = Some(*row);
@@ -295,6 +298,7 @@ impl ShiftTracker {
             lockup_slip_rate_rad_s2: rate,
             friction_energy_j: self.heat,
             peak_jerk_m_s3: self.peak_jerk,
+            peak_accel_m_s2: self.peak_accel,
             lock_transitions: LockTransitions {
                 clutch1: self.transitions[0],
                 clutch2: self.transitions[1],

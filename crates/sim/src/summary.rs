@@ -5,6 +5,8 @@ use crate::cycle::CycleMetrics;
 use crate::energy::EnergyBooks;
 use crate::events::{LockTransitions, ModeEvent};
 use crate::invariants::Invariants;
+use crate::invariants::drive::DriveChecks;
+use crate::invariants::fault::FaultResponse;
 use crate::shift::ShiftMetrics;
 use serde::Serialize;
 
@@ -43,6 +45,11 @@ pub struct RunSummary {
     pub tie_up_samples: usize,
     /// The invariants every run is checked against.
     pub invariants: Invariants,
+    /// The drive checks: surges, peak acceleration and jerk, losses of tracking no reason
+    /// explains ([`crate::invariants::drive`]).
+    pub drive_checks: DriveChecks,
+    /// How the run answered its injected faults, if it has any ([`crate::invariants::fault`]).
+    pub fault_response: Option<FaultResponse>,
     /// What the controller said, reason by reason: refusals, bounds, implausible inputs.
     pub reasons: Vec<ReasonEntry>,
     /// Shift-quality figures, if the scenario requests a shift ([`crate::shift`]).
