@@ -9,7 +9,13 @@
 //!   followed through the motor's lag and the controller's acceleration estimate, and a drive
 //!   torque that has not yet come down to it is no surge; nor is less braking than a negative
 //!   demand asks (an interrupted shift gives traction up, braking included), only a forward
-//!   push beyond the floor;
+//!   push beyond the floor; nor a forward drive torque while the wheels turn backward, which
+//!   brakes the roll-back (the motor's inertia, coupled through the gear, does so by itself as
+//!   a machine starts rolling back from rest); nor, as for the reversal invariant, within
+//!   [`response_time_s`] of the run's start (the initial state, the pre-roll's, need not be
+//!   steady) or of the wheels leaving standstill or changing direction (the road's rolling
+//!   resistance steps there at once, and the drive torque's inertial share with the
+//!   acceleration);
 //! * the vehicle's **peak |acceleration|** and **peak jerk** (the acceleration through a
 //!   first-order low-pass of [`JERK_FILTER_HZ`], differentiated between samples, as the shift's
 //!   figure);
@@ -267,6 +273,11 @@ pub struct DriveTracker {
     peak_jerk_m_s3: f64,
     torque_max_nm: f64,
     power_max_w: f64,
+    /// The last sample at which the wheels left standstill or changed direction (the run's
+    /// start counts) \[s\].
+    last_turn_t_s: f64,
+    last_speed_m_s: f64,
+    response_s: f64,
 }
 
 impl DriveTracker {
@@ -286,6 +297,9 @@ impl DriveTracker {
             peak_jerk_m_s3: 0.0,
             torque_max_nm: p.motor_torque_max_nm,
             power_max_w: p.motor_power_max_w,
+            last_turn_t_s: 0.0,
+            last_speed_m_s: 0.0,
+            response_s: response_time_s(p.theta_m_s),
         }
     }
 
@@ -295,10 +309,17 @@ impl DriveTracker {
         let d = row.drive_torque_demand_nm;
         let td = row.drive_torque_nm;
         let (lo, hi) = self.window.push(t, d);
+        let v = row.vehicle_speed_m_s;
+        if v * self.last_speed_m_s <= 0.0 && v != self.last_speed_m_s {
+            self.last_turn_t_s = t;
+        }
+        self.last_speed_m_s = v;
         // Surge: above the largest forward demand of the window.
         let reference = hi.max(0.0);
         let excess = td - reference;
-        let surging = excess > (SURGE_FRACTION * reference).max(SURGE_FLOOR_NM);
+        let surging = excess > (SURGE_FRACTION * reference).max(SURGE_FLOOR_NM)
+            && v >= 0.0
+            && t - self.last_turn_t_s > self.response_s + TIME_TOL_S;
         if surging {
             self.open_excess_nm = self.open_excess_nm.max(excess);
             if d >= REVERSAL_DEMAND_MIN_NM {
@@ -517,9 +538,61 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_forward_drive_torque_braking_a_roll_back_is_no_surge() {
+        // Nothing asked, 5 kN m forward for 0.1 s: while rolling back, none; at standstill or
+        // rolling forward, one.
+        for (v, count) in [(-0.2, 0), (0.0, 1), (0.2, 1)] {
+            let c = checks((0..1000).map(|k| {
+                let mut r = row(
+                    k,
+                    0.0,
+                    if (500..600).contains(&k) {
+                        5_000.0
+                    } else {
+                        0.0
+                    },
+                );
+                r.vehicle_speed_m_s = v;
+                r
+            }));
+            assert_eq!(c.surge.episodes.count, count, "{v} m/s");
+        }
+    }
+
+    #[test]
+    fn the_runs_start_and_leaving_standstill_are_left_to_the_response_time() {
+        // 10 kN m asked; 12 kN m for the first 0.2 s: within the 0.22 s after the start, none.
+        let c =
+            checks((0..1000).map(|k| row(k, 10_000.0, if k < 200 { 12_000.0 } else { 10_000.0 })));
+        assert_eq!(c.surge.episodes.count, 0);
+        // At standstill until 0.5 s, then moving, with 12 kN m from 0.5 to 0.6 s: none; to
+        // 0.8 s: one, from 0.721 s (the first sample more than 0.22 s after 0.5 s).
+        let moving = |end: usize| {
+            checks((0..1000).map(|k| {
+                let mut r = row(
+                    k,
+                    10_000.0,
+                    if (500..end).contains(&k) {
+                        12_000.0
+                    } else {
+                        10_000.0
+                    },
+                );
+                r.vehicle_speed_m_s = if k < 500 { 0.0 } else { 0.1 };
+                r
+            }))
+        };
+        assert_eq!(moving(600).surge.episodes.count, 0);
+        let c = moving(800);
+        assert_eq!(c.surge.episodes.count, 1);
+        assert!((c.surge.episodes.longest_from_s.unwrap() - 0.721).abs() < 1e-12);
+        assert!((c.surge.episodes.longest_s - 0.079).abs() < 1e-12);
+    }
+
+    #[test]
     fn a_surge_still_under_way_at_the_end_counts() {
         let c =
-            checks((0..100).map(|k| row(k, 10_000.0, if k >= 70 { 12_000.0 } else { 10_000.0 })));
+            checks((0..1000).map(|k| row(k, 10_000.0, if k >= 970 { 12_000.0 } else { 10_000.0 })));
         assert_eq!(c.surge.episodes.count, 1);
         assert!((c.surge.episodes.longest_s - 0.030).abs() < 1e-12);
         assert_eq!(c.surge.worst_ratio, Some(1.2));
