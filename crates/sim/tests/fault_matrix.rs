@@ -6,7 +6,8 @@
 
 mod common;
 
-use common::run;
+use common::fault_classes::faults;
+use common::{run, run_alone};
 use powershift_sim::Scenario;
 use powershift_sim::recorder::TraceRow;
 
@@ -29,83 +30,6 @@ fn phase_start(rows: &[TraceRow], phase: &str) -> f64 {
         .find(|r| r.phase.name() == phase)
         .map(|r| r.t_s)
         .unwrap()
-}
-
-/// The fault classes: (name, TOML entry without start_s, by direction). `ON` is the engaged
-/// clutch in gear and the oncoming one in a shift; `DUR` the end of a 0.2 s burst.
-fn faults(up: bool) -> Vec<(&'static str, String)> {
-    let (on, off) = if up { (2, 1) } else { (1, 2) };
-    let e = |s: &str| s.to_string();
-    vec![
-        (
-            "motor sensor stuck",
-            e(r#"kind = "sensor-stuck", sensor = "motor""#),
-        ),
-        (
-            "output sensor stuck",
-            e(r#"kind = "sensor-stuck", sensor = "output""#),
-        ),
-        (
-            "output sensor reads 0",
-            e(r#"kind = "sensor-dropout", sensor = "output""#),
-        ),
-        (
-            "output sensor reads NaN",
-            e(r#"kind = "sensor-dropout", sensor = "output", reading = "nan""#),
-        ),
-        (
-            "motor sensor reads NaN",
-            e(r#"kind = "sensor-dropout", sensor = "motor", reading = "nan""#),
-        ),
-        (
-            "motor noise burst (30 rad/s, 0.2 s)",
-            e(r#"kind = "sensor-noise", sensor = "motor", std_rad_s = 30.0, DUR"#),
-        ),
-        (
-            "output offset +0.5 rad/s",
-            e(r#"kind = "sensor-offset", sensor = "output", offset_rad_s = 0.5"#),
-        ),
-        (
-            "motor pulse count +10 %",
-            e(r#"kind = "sensor-scale", sensor = "motor", factor = 1.1"#),
-        ),
-        (
-            "engaged/oncoming clutch at 30 %",
-            e(r#"kind = "clutch-capacity", clutch = ON, fraction = 0.3"#),
-        ),
-        (
-            "engaged/oncoming clutch lost",
-            e(r#"kind = "clutch-capacity", clutch = ON, fraction = 0.0"#),
-        ),
-        (
-            "off-going clutch lost",
-            format!(r#"kind = "clutch-capacity", clutch = {off}, fraction = 0.0"#),
-        ),
-        (
-            "off-going clutch stuck",
-            format!(r#"kind = "clutch-stuck", clutch = {off}"#),
-        ),
-        (
-            "motor derated to 50 %",
-            e(r#"kind = "motor-derate", fraction = 0.5"#),
-        ),
-        (
-            "motor derated to 20 %",
-            e(r#"kind = "motor-derate", fraction = 0.2"#),
-        ),
-        (
-            "oncoming clutch 3x slower",
-            format!(r#"kind = "slow-actuator", actuator = "clutch{on}", factor = 3.0"#),
-        ),
-        (
-            "motor 10x slower",
-            e(r#"kind = "slow-actuator", actuator = "motor", factor = 10.0"#),
-        ),
-        (
-            "off-going clutch 10x slower",
-            format!(r#"kind = "slow-actuator", actuator = "clutch{off}", factor = 10.0"#),
-        ),
-    ]
 }
 
 /// The shifts of the matrix.
@@ -194,7 +118,8 @@ fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::me
         entry.replace(", ", "\n")
     );
     let sc = Scenario::from_toml_str(&text, name, &sets).unwrap_or_else(|e| panic!("{entry}: {e}"));
-    let (r, rows) = run(&sc);
+    // The matrix compares with the nominal run itself: no fault-free twin needed.
+    let (r, rows) = run_alone(&sc);
     let det = rows
         .iter()
         .find(|x| x.reason.name().starts_with("fault-"))

@@ -1,6 +1,8 @@
 //! Helpers shared by the physics tests: scenarios from TOML snippets and scripted controllers.
 #![allow(dead_code)]
 
+pub mod fault_classes;
+
 use powershift_control::{Command, Controller, Demand, Gear, Measurement, Telemetry};
 use powershift_sim::Scenario;
 use powershift_sim::metrics::RunSummary;
@@ -41,6 +43,15 @@ pub fn run_scripted(sc: &Scenario, f: impl FnMut(f64) -> Command) -> (RunSummary
 pub fn run(sc: &Scenario) -> (RunSummary, Vec<TraceRow>) {
     let mut rec = MemoryRecorder::default();
     let r = powershift_sim::simulate(sc, &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    (r, rec.rows)
+}
+
+/// Runs `sc` with its own controller and keeps the trace, without the fault-free twin that
+/// `simulate` runs for a scenario with faults (`fault_response.drive_torque_moved` is `None`).
+pub fn run_alone(sc: &Scenario) -> (RunSummary, Vec<TraceRow>) {
+    let mut rec = MemoryRecorder::default();
+    let mut c = powershift_sim::run::build_controller(sc).unwrap_or_else(|e| panic!("{e}"));
+    let r = powershift_sim::simulate_with(sc, &mut c, &mut rec).unwrap_or_else(|e| panic!("{e}"));
     (r, rec.rows)
 }
 
