@@ -314,6 +314,11 @@ fn shipped_cycles_shift_both_ways_and_never_tie_up() {
         );
         assert_eq!(r.overspeed_samples, 0, "{name}");
         assert!(r.energy_balance_rel_error < 1e-9, "{name}");
+        // The drive checks: no surge above the driver's demand, no loss of tracking that no
+        // reason explains (the interrupted shifts' traction interruption is theirs by design).
+        let d = r.drive_checks;
+        assert_eq!(d.surge.episodes.count, 0, "{name}: {d:?}");
+        assert_eq!(d.unexplained_tracking_loss.count, 0, "{name}: {d:?}");
         let s = &c.shifts;
         assert_eq!(s.aborted, 0, "{name}: {:?}", c.shift_log);
         assert!(

@@ -15,7 +15,10 @@
 //!   [`response_time_s`] of the run's start (the initial state, the pre-roll's, need not be
 //!   steady) or of the wheels leaving standstill or changing direction (the road's rolling
 //!   resistance steps there at once, and the drive torque's inertial share with the
-//!   acceleration);
+//!   acceleration). A lock-up's own step is not left out, unlike for the reversal invariant: a
+//!   controlled lock-up steps the drive torque by eq. TorqueDrop at its slip rate (the paper's
+//!   upshift: −256 N·m, 3 % of the demand, and downward), within the margin; a step beyond it,
+//!   a clutch clamped while it slips, is what the check is for;
 //! * the vehicle's **peak |acceleration|** and **peak jerk** (the acceleration through a
 //!   first-order low-pass of [`JERK_FILTER_HZ`], differentiated between samples, as the shift's
 //!   figure);
