@@ -10,10 +10,12 @@
 //! Release only, in parallel (`scripts/test` runs it):
 //! `cargo test --release -p powershift-sim --test fault_matrix_dense`. Asserted: the strict
 //! invariants (no tie-up, no overspeed, no NaN, the drive torque within the clutches' bound) in
-//! every case; the results do not depend on the number of threads; docs/faults.md's dense
-//! matrix is the one this test makes (`POWERSHIFT_BLESS=1` rewrites it). The targets of issue
-//! 16 are one test each, ignored while the controller misses them; the scoreboard,
-//! `... --test fault_matrix_dense scoreboard -- --nocapture`, prints how many cases miss each.
+//! every case but the sensor pairs' known gaps ([`KNOWN_STRICT`]); the phases are the ones the
+//! controllers document; the results do not depend on the number of threads; docs/faults.md's
+//! dense matrix is the one this test makes (`POWERSHIFT_BLESS=1` rewrites it). The targets of
+//! issue 16 are one test each, ignored while the controller misses them; the scoreboard,
+//! `... --test fault_matrix_dense scoreboard -- --nocapture`, prints how many cases miss each,
+//! by shift and fault class, with the worst.
 
 mod common;
 
