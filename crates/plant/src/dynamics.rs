@@ -60,6 +60,12 @@ pub struct Driveline {
     pub eta: f64,
     /// Static over kinetic ratio of the clutches.
     pub peak: f64,
+    /// Gear-side inertia at the wheels `J_g` (compliant driveline only) \[kg·m²\].
+    pub j_g: f64,
+    /// Shaft stiffness at the wheels `k_s`; 0 for the rigid driveline \[N·m/rad\].
+    pub k_s: f64,
+    /// Shaft damping at the wheels `d_s` \[N·m·s/rad\].
+    pub d_s: f64,
 }
 
 impl Driveline {
@@ -75,6 +81,9 @@ impl Driveline {
             i_final: p.i_final,
             eta: p.eta,
             peak: p.static_kinetic_ratio,
+            j_g: p.j_gear_kg_m2,
+            k_s: p.shaft_stiffness_nm_per_rad,
+            d_s: p.shaft_damping_nm_s_per_rad,
         }
     }
 }
@@ -97,6 +106,11 @@ pub struct Solution {
     pub accel_m: f64,
     /// `dw_v/dt` \[rad/s²\].
     pub accel_v: f64,
+    /// `dw_g/dt` of the gear side of the shaft \[rad/s²\]; `accel_v` in the rigid driveline.
+    pub accel_g: f64,
+    /// Torque the shaft delivers to the wheels `T_s` \[N·m\]; `drive_torque_nm` in the rigid
+    /// driveline.
+    pub shaft_torque_nm: f64,
     /// Torque transmitted by each clutch, motor side positive \[N·m\].
     pub clutch_torque_nm: [f64; 2],
     /// Reaction of the rolling contact while the vehicle is held \[N·m\] (0 otherwise).
@@ -106,12 +120,30 @@ pub struct Solution {
     /// Service brake torque at the wheels, in the sense of `T_v` (opposing forward motion
     /// positive) \[N·m\]; while held, the part of the reaction beyond the rolling resistance.
     pub brake_torque_nm: f64,
-    /// Drive torque at the wheels `T_d` \[N·m\].
+    /// Drive torque at the wheels `T_d` \[N·m\]: the final drive's output (in the compliant
+    /// driveline the torque into the gear side of the shaft, `T_d - T_s = J_g dw_g/dt`).
     pub drive_torque_nm: f64,
 }
 
-/// Solves the dynamics of mode `m` at wheel speed `omega_v` under `inp`.
+impl Solution {
+    /// The rigid driveline's solution, whose gear side is the wheels and whose shaft carries
+    /// the drive torque.
+    fn rigid(self) -> Self {
+        Self {
+            accel_g: self.accel_v,
+            shaft_torque_nm: self.drive_torque_nm,
+            ..self
+        }
+    }
+}
+
+/// Solves the dynamics of mode `m` of the rigid driveline at wheel speed `omega_v` under `inp`
+/// (the compliant driveline's are [`crate::compliant::solve`]).
 pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inputs) -> Solution {
+    solve_rigid(d, res, m, omega_v, inp).rigid()
+}
+
+fn solve_rigid(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inputs) -> Solution {
     let t_m = inp.motor_torque_nm;
     let gain = match m.flow {
         Dir::Pos => d.gain,
@@ -132,6 +164,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
             resistance_nm: res.grade_nm,
             brake_torque_nm: 0.0,
             drive_torque_nm: gain[0] * t1 + gain[1] * t2,
+            ..Solution::default()
         };
     }
     let stuck = if m.clutch[0].is_stuck() {
@@ -158,6 +191,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                         resistance_nm: road,
                         brake_torque_nm: brake,
                         drive_torque_nm: td,
+                        ..Solution::default()
                     }
                 }
                 Some(k) => {
@@ -178,6 +212,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                         resistance_nm: road,
                         brake_torque_nm: brake,
                         drive_torque_nm: gain[0] * tc[0] + gain[1] * tc[1],
+                        ..Solution::default()
                     }
                 }
             }
@@ -204,6 +239,7 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inp
                 resistance_nm: td - brake,
                 brake_torque_nm: brake,
                 drive_torque_nm: td,
+                ..Solution::default()
             }
         }
     }

@@ -10,6 +10,9 @@
 //! * [`road`]: rolling, grade and aerodynamic resistance;
 //! * [`actuator`]: the first-order lags with their exact zero-order-hold update;
 //! * [`modes`] and [`dynamics`]: the discrete stick/slip state and the 2-DOF/1-DOF equations;
+//! * [`shaft`] and [`compliant`]: the driveline's torsional compliance between the final drive
+//!   and the vehicle (its derivation, its first torsional mode) and the equations of the
+//!   compliant driveline (`shaft_stiffness_nm_per_rad > 0`; 0 is the paper's rigid one);
 //! * [`model`]: the hybrid system with an FMI-shaped face (derivatives, event indicators,
 //!   event update, with the mode selection at an event in its own file), which an integrator
 //!   with event location drives.
@@ -30,19 +33,21 @@
 //! let s = plant.solution(0.0, &x);
 //! let r1 = 3.74 * 15.429;
 //! assert!((s.drive_torque_nm - 0.9 * r1 * s.clutch_torque_nm[0]).abs() < 1e-9);
-//! let mut dx = [0.0; 9];
+//! let mut dx = [0.0; powershift_plant::model::N_STATES];
 //! plant.derivatives(0.0, &x, &mut dx);
 //! assert!((dx[0] - r1 * dx[1]).abs() < 1e-12); // kinematic constraint w_m = R_1 w_v
 //! ```
 #![cfg_attr(not(test), no_std)]
 
 pub mod actuator;
+pub mod compliant;
 pub mod dynamics;
 pub mod model;
 pub mod modes;
 pub mod params;
 pub mod range;
 pub mod road;
+pub mod shaft;
 
 pub use dynamics::{Driveline, Inputs, Solution};
 pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};
@@ -50,3 +55,4 @@ pub use modes::{ClutchMode, Dir, Modes, VehicleMode};
 pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, preset};
 pub use range::{Range, RangeError, ShownValue};
 pub use road::{Resistance, Road};
+pub use shaft::{ShaftGeometry, TorsionalMode};

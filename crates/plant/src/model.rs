@@ -1,7 +1,8 @@
 //! The drivetrain as a hybrid system with an FMI-shaped face.
 //!
-//! Continuous state ([`State`]): motor speed, wheel speed and the running energy books
-//! (notes section 2). Discrete state: the [`Modes`] of the three friction contacts. Inputs:
+//! Continuous state ([`State`]): motor speed, wheel speed, the running energy books (notes
+//! section 2) and, for a compliant driveline ([`crate::compliant`]), the gear side's speed,
+//! the shaft's twist and the damper's heat. Discrete state: the [`Modes`] of the three friction contacts. Inputs:
 //! the actuator commands, held constant between controller samples ([`Plant::apply_command`]).
 //!
 //! The face follows FMI 2.0 Model Exchange:
@@ -18,6 +19,7 @@
 //! one with the most sticking contacts is taken, and the choice is deterministic.
 
 use crate::actuator::FirstOrderLag;
+use crate::compliant::{self, ShaftState};
 use crate::dynamics::{self, Driveline, Inputs, Solution};
 use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 use crate::params::{Gear, MachineParams, ParamError};
@@ -26,7 +28,7 @@ use crate::road::{Resistance, Road};
 mod select;
 
 /// Number of continuous states.
-pub const N_STATES: usize = 9;
+pub const N_STATES: usize = 12;
 /// Number of event indicators: clutch 1, clutch 2, vehicle, final-drive power flow.
 pub const N_EVENTS: usize = 4;
 
@@ -53,6 +55,14 @@ pub const IDX_E_RESISTANCE: usize = 6;
 pub const IDX_E_THROUGHPUT: usize = 7;
 /// Service brake heat `∫ b |w_v| dt` \[J\], `>= 0`.
 pub const IDX_E_BRAKE: usize = 8;
+/// Speed of the gear side of the shaft at the wheels `w_g` \[rad/s\]: the transmission's
+/// output speed over `i_final`, what the output speed sensor reads. In the rigid driveline
+/// it is kept equal to `w_v`.
+pub const IDX_OMEGA_G: usize = 9;
+/// Shaft twist `φ = ∫ (w_g - w_v) dt` \[rad\] (0 in the rigid driveline).
+pub const IDX_TWIST: usize = 10;
+/// Shaft damper heat `∫ d_s (w_g - w_v)² dt` \[J\] (0 in the rigid driveline).
+pub const IDX_E_DAMPER: usize = 11;
 
 /// Below this slip or speed magnitude \[rad/s\] a contact whose indicator went negative is
 /// taken to be at its zero crossing and is projected onto it.
@@ -182,12 +192,15 @@ impl Plant {
         let omega_v = speed_m_s / self.params.wheel_radius_m;
         let mut x = [0.0; N_STATES];
         x[IDX_OMEGA_V] = omega_v;
+        x[IDX_OMEGA_G] = omega_v;
         x[IDX_OMEGA_M] = self.driveline.ratio[gear.index()] * omega_v;
         x
     }
 
     /// Starts the plant at time `t_s` in state `x`, with every actuator at rest at `cmd`
     /// (the machine has been holding this command for long), and selects the consistent mode.
+    /// A compliant driveline starts with its shaft twisted to the torque of the steady motion
+    /// ([`Plant::equilibrium_twist_rad`]), so that a steady start does not ring.
     pub fn start(
         &mut self,
         t_s: f64,
@@ -206,6 +219,14 @@ impl Plant {
         }
         self.modes.vehicle = VehicleMode::Rolling(Dir::of(x[IDX_OMEGA_V]));
         self.select_mode(t_s, x);
+        if self.is_compliant() {
+            // The mode decides the twist and the twist the mode: twice settles both, since at
+            // the equilibrium twist the torques are the rigid model's.
+            for _ in 0..2 {
+                x[IDX_TWIST] = self.equilibrium_twist_rad(t_s, x);
+                self.select_mode(t_s, x);
+            }
+        }
         // The initial mode is where the run starts, not a transition.
         self.lock_transitions = [0; 2];
         Ok(())
@@ -271,10 +292,79 @@ impl Plant {
         self.select_mode(t_s, x);
     }
 
-    /// Slip of clutch `k`, `s_k = w_m - R_k w_v` \[rad/s\].
+    /// Slip of clutch `k`, `s_k = w_m - R_k w_g` \[rad/s\] (`w_g = w_v` in the rigid driveline).
     #[inline]
     pub fn slip(&self, x: &State, k: usize) -> f64 {
-        x[IDX_OMEGA_M] - self.driveline.ratio[k] * x[IDX_OMEGA_V]
+        x[IDX_OMEGA_M] - self.driveline.ratio[k] * self.gear_speed(x)
+    }
+
+    /// Whether the driveline is compliant ([`MachineParams::is_compliant`]).
+    #[inline]
+    pub fn is_compliant(&self) -> bool {
+        self.driveline.k_s > 0.0
+    }
+
+    /// Speed of the gear side of the shaft at the wheels, `w_g` \[rad/s\]: `x[IDX_OMEGA_G]` in
+    /// a compliant driveline, the wheel speed in the rigid one.
+    #[inline]
+    pub fn gear_speed(&self, x: &State) -> f64 {
+        if self.is_compliant() {
+            x[IDX_OMEGA_G]
+        } else {
+            x[IDX_OMEGA_V]
+        }
+    }
+
+    /// The output speed a speed sensor on the transmission's output reads, at the wheels
+    /// \[rad/s\]: the gear side of the shaft (the wheel speed in the rigid driveline).
+    #[inline]
+    pub fn output_speed(&self, x: &State) -> f64 {
+        self.gear_speed(x)
+    }
+
+    fn shaft_state(x: &State) -> ShaftState {
+        ShaftState {
+            omega_g: x[IDX_OMEGA_G],
+            omega_v: x[IDX_OMEGA_V],
+            twist_rad: x[IDX_TWIST],
+        }
+    }
+
+    /// The solution of mode `m` in state `x` under `inp`, rigid or compliant.
+    #[inline]
+    fn solve_at(&self, m: &Modes, x: &State, inp: &Inputs) -> Solution {
+        if self.is_compliant() {
+            compliant::solve(
+                &self.driveline,
+                &self.resistance,
+                m,
+                &Self::shaft_state(x),
+                inp,
+            )
+        } else {
+            dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], inp)
+        }
+    }
+
+    /// Twist of the compliant shaft in the steady motion of the present mode at `t_s`: the
+    /// whole driveline moving as one body (the rigid model with `J_v + J_g` at the wheels), the
+    /// shaft carrying what the vehicle side needs, `T_s = J_v dw/dt + T_v + b`; `φ = T_s / k_s`.
+    /// 0 for the rigid driveline.
+    pub fn equilibrium_twist_rad(&self, t_s: f64, x: &State) -> f64 {
+        if !self.is_compliant() {
+            return 0.0;
+        }
+        let inp = self.inputs(t_s, x);
+        let mut rigid = self.driveline;
+        rigid.j_v += rigid.j_g;
+        let s = dynamics::solve(&rigid, &self.resistance, &self.modes, x[IDX_OMEGA_V], &inp);
+        let t_s_nm = self.driveline.j_v * s.accel_v + s.resistance_nm + s.brake_torque_nm;
+        t_s_nm / self.driveline.k_s
+    }
+
+    /// Potential energy of the shaft's spring, `½ k_s φ²` \[J\] (0 for the rigid driveline).
+    pub fn spring_energy_j(&self, x: &State) -> f64 {
+        0.5 * self.driveline.k_s * x[IDX_TWIST] * x[IDX_TWIST]
     }
 
     /// Actuator outputs at `t_s`: the motor torque after the power limit at the present motor
@@ -307,31 +397,30 @@ impl Plant {
     #[inline]
     pub fn solution(&self, t_s: f64, x: &State) -> Solution {
         let inp = self.inputs(t_s, x);
-        dynamics::solve(
-            &self.driveline,
-            &self.resistance,
-            &self.modes,
-            x[IDX_OMEGA_V],
-            &inp,
-        )
+        self.solve_at(&self.modes, x, &inp)
     }
 
     /// Accelerations and torques at `t_s` as they would be in mode `m` (for instance the mode
     /// just before an event).
     pub fn solution_in(&self, m: &Modes, t_s: f64, x: &State) -> Solution {
         let inp = self.inputs(t_s, x);
-        dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], &inp)
+        self.solve_at(m, x, &inp)
     }
 
-    /// Kinetic energy of motor and vehicle \[J\].
+    /// Kinetic energy of motor and vehicle, and of the gear side in a compliant driveline \[J\].
     pub fn kinetic_energy_j(&self, x: &State) -> f64 {
-        0.5 * self.driveline.j_m * x[IDX_OMEGA_M] * x[IDX_OMEGA_M]
-            + 0.5 * self.driveline.j_v * x[IDX_OMEGA_V] * x[IDX_OMEGA_V]
+        let e = 0.5 * self.driveline.j_m * x[IDX_OMEGA_M] * x[IDX_OMEGA_M]
+            + 0.5 * self.driveline.j_v * x[IDX_OMEGA_V] * x[IDX_OMEGA_V];
+        if self.is_compliant() {
+            e + 0.5 * self.driveline.j_g * x[IDX_OMEGA_G] * x[IDX_OMEGA_G]
+        } else {
+            e
+        }
     }
 
     /// Evaluates the dynamics of a candidate mode (used by the mode selection).
     fn solve_mode(&self, m: &Modes, x: &State, inp: &Inputs) -> Solution {
-        dynamics::solve(&self.driveline, &self.resistance, m, x[IDX_OMEGA_V], inp)
+        self.solve_at(m, x, inp)
     }
 
     fn select_mode(&mut self, t_s: f64, x: &mut State) {
@@ -350,14 +439,10 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
     #[inline]
     fn derivatives(&self, t_s: f64, x: &State, dx: &mut State) {
         let inp = self.inputs(t_s, x);
-        let s = dynamics::solve(
-            &self.driveline,
-            &self.resistance,
-            &self.modes,
-            x[IDX_OMEGA_V],
-            &inp,
-        );
+        let s = self.solve_at(&self.modes, x, &inp);
         let (w_m, w_v) = (x[IDX_OMEGA_M], x[IDX_OMEGA_V]);
+        // The gear side of the shaft: the clutches' outputs and the final drive turn with it.
+        let w_g = self.gear_speed(x);
         let d = &self.driveline;
         let p_motor = inp.motor_torque_nm * w_m;
         let p_res = s.resistance_nm * w_v;
@@ -374,27 +459,31 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         // A stuck clutch does no friction work; its slip is zero up to rounding.
         let heat = |k: usize| match self.modes.clutch[k] {
             ClutchMode::Stuck => 0.0,
-            ClutchMode::Slipping(_) => s.clutch_torque_nm[k] * (w_m - d.ratio[k] * w_v),
+            ClutchMode::Slipping(_) => s.clutch_torque_nm[k] * (w_m - d.ratio[k] * w_g),
         };
         dx[IDX_E_FRICTION1] = heat(0);
         dx[IDX_E_FRICTION2] = heat(1);
         // Power into the final drive minus power out of it: >= 0 in either flow direction.
-        dx[IDX_E_FINAL_DRIVE] = (gearbox_nm - s.drive_torque_nm) * w_v;
+        dx[IDX_E_FINAL_DRIVE] = (gearbox_nm - s.drive_torque_nm) * w_g;
         dx[IDX_E_RESISTANCE] = p_res;
         dx[IDX_E_THROUGHPUT] = libm::fabs(p_motor) + libm::fabs(p_res) + libm::fabs(p_brake);
         dx[IDX_E_BRAKE] = p_brake;
+        if self.is_compliant() {
+            let rate = x[IDX_OMEGA_G] - w_v;
+            dx[IDX_OMEGA_G] = s.accel_g;
+            dx[IDX_TWIST] = rate;
+            dx[IDX_E_DAMPER] = d.d_s * rate * rate;
+        } else {
+            dx[IDX_OMEGA_G] = s.accel_v;
+            dx[IDX_TWIST] = 0.0;
+            dx[IDX_E_DAMPER] = 0.0;
+        }
     }
 
     #[inline]
     fn event_indicators(&self, t_s: f64, x: &State, g: &mut [f64; N_EVENTS]) {
         let inp = self.inputs(t_s, x);
-        let s = dynamics::solve(
-            &self.driveline,
-            &self.resistance,
-            &self.modes,
-            x[IDX_OMEGA_V],
-            &inp,
-        );
+        let s = self.solve_at(&self.modes, x, &inp);
         for k in 0..2 {
             g[k] = match self.modes.clutch[k] {
                 ClutchMode::Slipping(dir) => dir.sign() * self.slip(x, k),
@@ -406,8 +495,9 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         }
         g[2] = match self.modes.vehicle {
             VehicleMode::Rolling(dir) => dir.sign() * x[IDX_OMEGA_V],
-            // In a tie-up the transmission holds the vehicle; the clutch indicators watch it.
-            VehicleMode::Held if self.modes.tie_up() => 1.0,
+            // In a tie-up the rigid transmission holds the vehicle; the clutch indicators watch
+            // it. Behind a compliant shaft the vehicle's own contact holds it.
+            VehicleMode::Held if self.modes.tie_up() && !self.is_compliant() => 1.0,
             VehicleMode::Held => {
                 let inp = self.inputs(t_s, x);
                 select::held_margin(self, &self.modes, x, &inp)
@@ -420,7 +510,7 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         // Near standstill the tolerance is held at its value at `ZERO_SPEED_TOL_RAD_S`, so
         // that a speed passing through zero (the vehicle indicator's event) does not also flip
         // this one at the same instant.
-        let w = x[IDX_OMEGA_V];
+        let w = self.gear_speed(x);
         g[3] = self.modes.flow.sign() * gearbox_nm * w
             + dynamics::FLOW_TOL_NM * libm::fabs(w).max(ZERO_SPEED_TOL_RAD_S);
     }
@@ -435,10 +525,23 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         if matches!(self.modes.vehicle, VehicleMode::Held) {
             x[IDX_OMEGA_V] = 0.0;
         }
+        if self.is_compliant() {
+            // A tie-up stops the gear side: w_m = R_1 w_g = R_2 w_g.
+            if self.modes.tie_up() {
+                x[IDX_OMEGA_G] = 0.0;
+            }
+            for k in 0..2 {
+                if self.modes.clutch[k].is_stuck() {
+                    x[IDX_OMEGA_M] = self.driveline.ratio[k] * x[IDX_OMEGA_G];
+                }
+            }
+            return;
+        }
         for k in 0..2 {
             if self.modes.clutch[k].is_stuck() {
                 x[IDX_OMEGA_M] = self.driveline.ratio[k] * x[IDX_OMEGA_V];
             }
         }
+        x[IDX_OMEGA_G] = x[IDX_OMEGA_V];
     }
 }

@@ -11,6 +11,7 @@
 use core::fmt;
 
 pub use crate::range::{Range, RangeError, ShownValue};
+use crate::shaft::ShaftGeometry;
 
 /// Parameters of one machine: motor, clutches, gears, final drive, vehicle.
 ///
@@ -80,6 +81,21 @@ pub struct MachineParams {
     /// Service brake actuator time constant `theta_b` \[s\]. Assumption: 0.1, a hydraulic
     /// wet multi-disc brake with its accumulator charged.
     pub theta_b_s: f64,
+    /// Torsional stiffness `k_s` of the driveline between the final drive and the vehicle,
+    /// referred to the wheels, all driven wheels together \[N·m/rad\]: propeller shafts, half
+    /// shafts and tyres in series ([`crate::shaft::ShaftGeometry`] derives it). 0 is the rigid
+    /// driveline of the paper, and then the two fields below are not used. Presets: 0; their
+    /// compliant variant ([`Preset::compliant`]) from the derivation.
+    pub shaft_stiffness_nm_per_rad: f64,
+    /// Viscous damping `d_s` in parallel with the stiffness, referred to the wheels
+    /// \[N·m·s/rad\]. Presets: 0; their compliant variant: a damping ratio of 0.1 of the first
+    /// torsional mode in gear 2 (an assumption, [`crate::shaft::ShaftGeometry::damping_ratio`]).
+    pub shaft_damping_nm_s_per_rad: f64,
+    /// Inertia of the gear train downstream of the clutches (gears, output shaft, propeller
+    /// shafts, differentials) referred to the wheels, on the gearbox side of the compliance
+    /// `J_g` \[kg·m²\]. The rigid model (the paper's) neglects it; it must be `> 0` when the
+    /// driveline is compliant. Presets: 0; their compliant variant from the derivation.
+    pub j_gear_kg_m2: f64,
 }
 
 impl Default for MachineParams {
@@ -116,7 +132,23 @@ impl MachineParams {
             gravity_m_s2: 9.81,
             brake_torque_max_nm: 29_000.0,
             theta_b_s: 0.1,
+            shaft_stiffness_nm_per_rad: 0.0,
+            shaft_damping_nm_s_per_rad: 0.0,
+            j_gear_kg_m2: 0.0,
         }
+    }
+
+    /// Whether the driveline is compliant (`shaft_stiffness_nm_per_rad > 0`); 0 is the rigid
+    /// model of the paper.
+    #[inline]
+    pub fn is_compliant(&self) -> bool {
+        self.shaft_stiffness_nm_per_rad > 0.0
+    }
+
+    /// Whether field `name` takes part in this machine's model: the shaft's fields
+    /// ([`SHAFT_FIELDS`]) only in a compliant driveline. The resolved scenario lists only these.
+    pub fn uses_field(&self, name: &str) -> bool {
+        self.is_compliant() || !SHAFT_FIELDS.contains(&name)
     }
 
     /// A machine of mass `mass_kg` scaled from the paper's 10 t wheel loader by documented laws:
@@ -192,6 +224,22 @@ impl MachineParams {
                     range: f.range,
                 }));
             }
+        }
+        if !self.is_compliant() && self.shaft_damping_nm_s_per_rad > 0.0 {
+            return Err(ParamError::Relation {
+                field: "shaft_damping_nm_s_per_rad",
+                value: self.shaft_damping_nm_s_per_rad,
+                rule: "a shaft damping needs a shaft stiffness: shaft_stiffness_nm_per_rad = 0 is \
+                       the rigid driveline",
+            });
+        }
+        if self.is_compliant() && self.j_gear_kg_m2 <= 0.0 {
+            return Err(ParamError::Relation {
+                field: "j_gear_kg_m2",
+                value: self.j_gear_kg_m2,
+                rule: "a compliant driveline (shaft_stiffness_nm_per_rad > 0) needs the gear-side \
+                       inertia j_gear_kg_m2 > 0",
+            });
         }
         if self.i_1 <= self.i_2 {
             return Err(ParamError::Relation {
@@ -360,7 +408,17 @@ fields! {
     gravity_m_s2, "m/s^2", Range::closed(0.0, 30.0), "gravitational acceleration";
     brake_torque_max_nm, "N m", Range::closed(0.0, 1e7), "service brake capacity at the wheels (assumption)";
     theta_b_s, "s", Range::open_closed(0.0, 10.0), "service brake actuator time constant theta_b (assumption)";
+    shaft_stiffness_nm_per_rad, "N m/rad", Range::closed(0.0, 1e9), "driveline torsional stiffness k_s at the wheels, final drive to vehicle; 0 = rigid (derived: shaft::ShaftGeometry)";
+    shaft_damping_nm_s_per_rad, "N m s/rad", Range::closed(0.0, 1e8), "driveline torsional damping d_s at the wheels (assumption: damping ratio 0.1 in gear 2)";
+    j_gear_kg_m2, "kg m^2", Range::closed(0.0, 1e6), "gear-train inertia at the wheels, gearbox side of k_s (derived: shaft::ShaftGeometry)";
 }
+
+/// The fields of the compliant driveline, used only when `shaft_stiffness_nm_per_rad > 0`.
+pub const SHAFT_FIELDS: [&str; 3] = [
+    "shaft_stiffness_nm_per_rad",
+    "shaft_damping_nm_s_per_rad",
+    "j_gear_kg_m2",
+];
 
 /// A named machine preset.
 #[derive(Debug, Clone, Copy)]
@@ -371,12 +429,21 @@ pub struct Preset {
     pub description: &'static str,
     /// Makes its parameters.
     pub build: fn() -> MachineParams,
+    /// The geometry of its driveline from the final drive to the road, from which its
+    /// compliant variant is derived.
+    pub shaft: fn() -> ShaftGeometry,
 }
 
 impl Preset {
-    /// Its parameters.
+    /// Its parameters (a rigid driveline, as in the paper).
     pub fn params(&self) -> MachineParams {
         (self.build)()
+    }
+
+    /// Its parameters with the compliant driveline derived from its geometry
+    /// ([`ShaftGeometry::apply`]): stiffness, damping and gear-side inertia.
+    pub fn compliant(&self) -> MachineParams {
+        (self.shaft)().apply(&self.params())
     }
 }
 
@@ -387,24 +454,28 @@ pub const PRESETS: &[Preset] = &[
         description: "the paper's 10 t wheel loader (its Table of vehicle parameters); motor limits \
                       and clutch clamp capacity are documented assumptions",
         build: MachineParams::wheel_loader_10t,
+        shaft: ShaftGeometry::wheel_loader_10t,
     },
     Preset {
         name: "wheel-loader-5t",
         description: "a 5 t compact wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
                       65 kW, 110 cm3 motor (700 N m, 4500 rpm)",
         build: || MachineParams::scaled(5000.0, 65_000.0, 110.0, 4500.0),
+        shaft: || ShaftGeometry::scaled(5000.0),
     },
     Preset {
         name: "wheel-loader-18t",
         description: "an 18 t wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
                       180 kW, 250 cm3 motor (1590 N m, 3500 rpm)",
         build: || MachineParams::scaled(18_000.0, 180_000.0, 250.0, 3500.0),
+        shaft: || ShaftGeometry::scaled(18_000.0),
     },
     Preset {
         name: "telehandler-8t",
         description: "an 8 t telehandler, scaled from the 10 t wheel loader (see MachineParams::scaled): \
                       90 kW, 125 cm3 motor (790 N m, 4200 rpm)",
         build: || MachineParams::scaled(8000.0, 90_000.0, 125.0, 4200.0),
+        shaft: || ShaftGeometry::scaled(8000.0),
     },
 ];
 

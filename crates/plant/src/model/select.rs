@@ -17,7 +17,7 @@
 //! a tolerance of `1e-9` relative ([`crate::dynamics::with_tolerance`]), so that a clutch
 //! commanded to exactly the torque it must carry does not chatter on rounding.
 
-use super::{IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
+use super::{IDX_OMEGA_G, IDX_OMEGA_M, IDX_OMEGA_V, Plant, State, ZERO_SPEED_TOL_RAD_S};
 use crate::dynamics::{Inputs, Solution, TORQUE_TOL_ABS_NM, with_tolerance};
 use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
 
@@ -43,11 +43,36 @@ pub(super) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
             ClutchMode::Slipping(dir) => s == 0.0 || near_zero(s, dir),
         };
     }
-    if zero_c[0] && zero_c[1] {
+    if plant.is_compliant() {
+        // Behind a compliant shaft the clutches' outputs turn with the gear side, not the
+        // wheels: both slips zero means w_g = 0 (R_1 != R_2), and a stuck clutch ties the
+        // motor to w_g.
+        if zero_v {
+            x[IDX_OMEGA_V] = 0.0;
+        }
+        if zero_c[0] && zero_c[1] {
+            x[IDX_OMEGA_G] = 0.0;
+            x[IDX_OMEGA_M] = 0.0;
+        } else {
+            for k in 0..2 {
+                if zero_c[k] {
+                    x[IDX_OMEGA_M] = d.ratio[k] * x[IDX_OMEGA_G];
+                }
+            }
+            // With the gear side stopped, a clutch at zero slip means a stopped motor, and
+            // then both slips are zero.
+            if x[IDX_OMEGA_G] == 0.0 && (zero_c[0] || zero_c[1]) {
+                x[IDX_OMEGA_M] = 0.0;
+                zero_c = [true; 2];
+            }
+        }
+    } else if zero_c[0] && zero_c[1] {
         // Both slips zero means w_v = 0 since R_1 != R_2.
         zero_v = true;
     }
-    if zero_v {
+    if plant.is_compliant() {
+        // Projected above.
+    } else if zero_v {
         x[IDX_OMEGA_V] = 0.0;
         // With the wheels stopped, a clutch at zero slip means a stopped motor.
         if zero_c[0] || zero_c[1] {
@@ -131,8 +156,9 @@ pub(super) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
                     if n_stuck != stuck_wanted {
                         continue;
                     }
-                    // A tie-up locks the wheels: it is only a mode together with Held.
-                    if m.tie_up() && !matches!(v, VehicleMode::Held) {
+                    // A tie-up locks the wheels of the rigid driveline: it is only a mode
+                    // together with Held. Behind a compliant shaft the vehicle may still roll.
+                    if m.tie_up() && !matches!(v, VehicleMode::Held) && !plant.is_compliant() {
                         continue;
                     }
                     let viol = violation(plant, &m, x, &inp, zero_c, zero_v);
@@ -170,14 +196,14 @@ fn violation(
                 viol += (libm::fabs(s.clutch_torque_nm[k]) - bound).max(0.0);
             }
             ClutchMode::Slipping(dir) if zero_c[k] => {
-                let slip_accel = s.accel_m - d.ratio[k] * s.accel_v;
+                let slip_accel = s.accel_m - d.ratio[k] * s.accel_g;
                 viol += (-dir.sign() * slip_accel).max(0.0) * d.j_m;
             }
             ClutchMode::Slipping(_) => {}
         }
     }
     match m.vehicle {
-        VehicleMode::Held if m.tie_up() => {}
+        VehicleMode::Held if m.tie_up() && !plant.is_compliant() => {}
         VehicleMode::Held => {
             viol += (-held_margin(plant, m, x, inp)).max(0.0);
         }
@@ -189,14 +215,15 @@ fn violation(
     // The final drive's efficiency must match the direction the power really flows: the sign
     // of the gearbox torque times the wheel speed (at standstill, times the direction the
     // machine starts to move).
+    // Behind a compliant shaft the final drive turns with the gear side.
     let gearbox_nm = d.ratio[0] * s.clutch_torque_nm[0] + d.ratio[1] * s.clutch_torque_nm[1];
-    let w = x[IDX_OMEGA_V];
+    let w = plant.gear_speed(x);
     let along = if w != 0.0 {
         gearbox_nm * w.signum()
-    } else if s.accel_v != 0.0 {
+    } else if s.accel_g != 0.0 {
         // At standstill the power flows the way the machine is about to move: with the
         // gearbox torque (forward flow, whichever its sign) or against it.
-        gearbox_nm * s.accel_v.signum()
+        gearbox_nm * s.accel_g.signum()
     } else {
         // Held: nothing moves, no power flows, and the static torque ratio may be anything
         // between the two efficiencies: either direction is consistent.

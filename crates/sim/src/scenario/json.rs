@@ -9,7 +9,8 @@ impl Scenario {
     pub fn to_json(&self) -> serde_json::Value {
         let mut machine = serde_json::Map::new();
         machine.insert("preset".into(), self.machine_preset.clone().into());
-        for f in FIELDS {
+        // The shaft's fields only where the driveline is compliant (the rigid model has none).
+        for f in FIELDS.iter().filter(|f| self.machine.uses_field(f.name)) {
             machine.insert(f.name.into(), (f.get)(&self.machine).into());
         }
         machine.insert("derived_j_v_kg_m2".into(), self.machine.j_v_kg_m2().into());
