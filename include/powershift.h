@@ -83,6 +83,9 @@ typedef struct PsMachine {
   double gravity_m_s2;
   double brake_torque_max_nm;
   double theta_b_s;
+  double shaft_stiffness_nm_per_rad;
+  double shaft_damping_nm_s_per_rad;
+  double j_gear_kg_m2;
 } PsMachine;
 
 /**

@@ -70,6 +70,9 @@ pub struct PsMachine {
     pub gravity_m_s2: f64,
     pub brake_torque_max_nm: f64,
     pub theta_b_s: f64,
+    pub shaft_stiffness_nm_per_rad: f64,
+    pub shaft_damping_nm_s_per_rad: f64,
+    pub j_gear_kg_m2: f64,
 }
 
 // Both conversions are struct literals without `..`, so a field of either struct missing from
@@ -108,7 +111,10 @@ convert!(
     clutch2_gain,
     gravity_m_s2,
     brake_torque_max_nm,
-    theta_b_s
+    theta_b_s,
+    shaft_stiffness_nm_per_rad,
+    shaft_damping_nm_s_per_rad,
+    j_gear_kg_m2
 );
 
 /// Settings of the paper's controller.

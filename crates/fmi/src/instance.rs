@@ -143,6 +143,7 @@ impl Stepper for ControllerOnly {
             fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: 0.0,
+            shaft: None,
         })
     }
 

@@ -63,11 +63,14 @@ pub struct EventLog {
     pub events: Vec<ModeEvent>,
 }
 
-/// The paper's eq. TorqueDrop for clutch `k` of `plant` at slip rate `slip_rate`.
+/// The paper's eq. TorqueDrop for clutch `k` of `plant` at slip rate `slip_rate`. Behind a
+/// compliant shaft the step is taken by the gear side alone (the shaft's torque cannot jump),
+/// so `J_v` becomes `J_g`.
 pub fn torque_drop_nm(plant: &Plant, k: usize, slip_rate_rad_s2: f64) -> f64 {
     let d = plant.driveline();
     let r = d.ratio[k];
-    r * d.eta * d.j_m * d.j_v * slip_rate_rad_s2 / (d.j_v + d.j_m * r * r * d.eta)
+    let j = if plant.is_compliant() { d.j_g } else { d.j_v };
+    r * d.eta * d.j_m * j * slip_rate_rad_s2 / (j + d.j_m * r * r * d.eta)
 }
 
 impl EventLog {
@@ -105,7 +108,7 @@ impl EventLog {
                 let before = plant.solution_in(&old, t_s, x);
                 let after = plant.solution(t_s, x);
                 let ratio = plant.driveline().ratio[k];
-                let slip_rate = before.accel_m - ratio * before.accel_v;
+                let slip_rate = before.accel_m - ratio * before.accel_g;
                 Lockup {
                     drive_torque_before_nm: before.drive_torque_nm,
                     drive_torque_after_nm: after.drive_torque_nm,

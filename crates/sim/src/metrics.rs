@@ -2,7 +2,7 @@
 //! controller's reasons and the [invariants](crate::invariants), closed at the end into the
 //! [`RunSummary`] with the energy books ([`crate::energy`]).
 
-pub use crate::energy::{EnergyBooks, energy_books};
+pub use crate::energy::{EnergyBooks, ShaftBooks, energy_books, stored_energy_j};
 pub use crate::events::LockTransitions;
 pub use crate::invariants::{
     Invariants, LOCKUP_TRANSIENT_S, OPPOSED_FRACTION, REVERSAL_DEMAND_MIN_NM, REVERSAL_FRACTION,
@@ -19,7 +19,7 @@ use powershift_plant::{Plant, State};
 /// Running figures gathered sample by sample.
 #[derive(Debug, Clone)]
 pub struct Metrics {
-    kinetic0_j: f64,
+    stored0_j: [f64; 2],
     max_motor_speed_rad_s: f64,
     overspeed_samples: usize,
     motor_speed_limit: f64,
@@ -36,7 +36,7 @@ impl Metrics {
     /// Starts the books for `plant` in its initial state `x0`.
     pub fn new(plant: &Plant, x0: &State) -> Self {
         Self {
-            kinetic0_j: plant.kinetic_energy_j(x0),
+            stored0_j: stored_energy_j(plant, x0),
             max_motor_speed_rad_s: 0.0,
             overspeed_samples: 0,
             motor_speed_limit: plant.params().motor_speed_max_rad_s,
@@ -89,7 +89,7 @@ impl Metrics {
         n: usize,
         events: Vec<ModeEvent>,
     ) -> RunSummary {
-        let books = energy_books(plant, x, self.kinetic0_j);
+        let books = energy_books(plant, x, self.stored0_j);
         let lt = plant.lock_transitions();
         RunSummary {
             energy_balance_rel_error: if books.throughput_j > 0.0 {

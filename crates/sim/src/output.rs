@@ -73,7 +73,8 @@ pub fn run_to_dir(sc: &Scenario, dir: &Path, force: bool) -> Result<RunFiles, Ou
     let summary_tmp = dir.join(".summary.json.tmp");
     let result = (|| {
         let f = File::create(&trace_tmp).map_err(io(&trace_tmp))?;
-        let mut rec = CsvRecorder::new(BufWriter::new(f)).map_err(io(&trace_tmp))?;
+        let mut rec = CsvRecorder::with_shaft(BufWriter::new(f), sc.machine.is_compliant())
+            .map_err(io(&trace_tmp))?;
         let result = simulate(sc, &mut rec)?;
         let mut w = rec.finish().map_err(io(&trace_tmp))?;
         w.flush().map_err(io(&trace_tmp))?;

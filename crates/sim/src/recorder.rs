@@ -10,7 +10,9 @@
 //! the machine, `distance_m` the distance driven and `target_speed_m_s` the driver model's
 //! target (empty without a driver), `fault_injected` the kind of the injected fault active
 //! ([`crate::faults`], empty when none), `brake_cmd_nm` the service brake's command and
-//! `brake_torque_nm` its torque at the wheels. Numbers are written in
+//! `brake_torque_nm` its torque at the wheels. A compliant driveline's trace has two more
+//! columns, [`SHAFT_COLUMNS`]: the torque the shaft delivers to the wheels `T_s` and its
+//! twist `φ`. Numbers are written in
 //! Rust's shortest round-trip form, so the file is byte-identical across runs.
 //!
 //! A [`TraceRow`] keeps the controller's enums (phase, reason, shift telemetry) and the
@@ -18,7 +20,9 @@
 
 use crate::faults::FaultKind;
 use powershift_control::{Command, Decision, KindReason, Phase, Reason, ShiftKind, Telemetry};
-use powershift_plant::model::{IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::model::{
+    IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V, IDX_TWIST,
+};
 use powershift_plant::{Plant, State};
 use std::io::Write;
 
@@ -60,6 +64,18 @@ pub const COLUMNS: [&str; 35] = [
     "brake_cmd_nm",
     "brake_torque_nm",
 ];
+
+/// The columns a compliant driveline's trace adds after [`COLUMNS`].
+pub const SHAFT_COLUMNS: [&str; 2] = ["shaft_torque_nm", "shaft_twist_rad"];
+
+/// The compliant shaft at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShaftSignals {
+    /// Torque the shaft delivers to the wheels `T_s = k_s φ + d_s (w_g - w_v)` \[N·m\].
+    pub torque_nm: f64,
+    /// Twist `φ` \[rad\].
+    pub twist_rad: f64,
+}
 
 /// The signals at one controller sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,6 +140,8 @@ pub struct TraceRow {
     pub brake_cmd_nm: f64,
     /// Service brake torque at the wheels, opposing forward motion positive \[N·m\].
     pub brake_torque_nm: f64,
+    /// The compliant shaft (`None` for the rigid driveline).
+    pub shaft: Option<ShaftSignals>,
 }
 
 impl TraceRow {
@@ -171,6 +189,10 @@ impl TraceRow {
             fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: s.brake_torque_nm,
+            shaft: plant.is_compliant().then(|| ShaftSignals {
+                torque_nm: s.shaft_torque_nm,
+                twist_rad: x[IDX_TWIST],
+            }),
         }
     }
 
@@ -294,16 +316,25 @@ impl Recorder for MemoryRecorder {
 /// Writes rows as CSV with a header line.
 pub struct CsvRecorder<W: Write> {
     w: csv::Writer<W>,
+    shaft: bool,
 }
 
 impl<W: Write> CsvRecorder<W> {
     /// A recorder writing to `out`; writes the header at once.
     pub fn new(out: W) -> std::io::Result<Self> {
+        Self::with_shaft(out, false)
+    }
+
+    /// A recorder writing to `out`, with the [`SHAFT_COLUMNS`] when `shaft` (a compliant
+    /// driveline); writes the header at once.
+    pub fn with_shaft(out: W, shaft: bool) -> std::io::Result<Self> {
         let mut w = csv::WriterBuilder::new()
             .terminator(csv::Terminator::Any(b'\n'))
             .from_writer(out);
-        w.write_record(COLUMNS).map_err(std::io::Error::other)?;
-        Ok(Self { w })
+        let extra = if shaft { &SHAFT_COLUMNS[..] } else { &[] };
+        w.write_record(COLUMNS.iter().chain(extra))
+            .map_err(std::io::Error::other)?;
+        Ok(Self { w, shaft })
     }
 
     /// Flushes and returns the writer.
@@ -316,8 +347,14 @@ impl<W: Write> CsvRecorder<W> {
 
 impl<W: Write> Recorder for CsvRecorder<W> {
     fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        let fields = row.fields();
+        let shaft = match (self.shaft, row.shaft) {
+            (true, Some(s)) => vec![fmt_f64(s.torque_nm), fmt_f64(s.twist_rad)],
+            (true, None) => vec![String::new(); 2],
+            (false, _) => Vec::new(),
+        };
         self.w
-            .write_record(row.fields())
+            .write_record(fields.iter().chain(&shaft))
             .map_err(std::io::Error::other)
     }
 }

@@ -26,7 +26,7 @@ use crate::recorder::NullRecorder;
 use crate::run::simulate_sensed;
 use crate::shift::ShiftMetrics;
 use powershift_control::Measurement;
-use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::model::{IDX_OMEGA_G, IDX_OMEGA_M};
 use powershift_plant::{Range, RangeError, State};
 
 /// Half-widths of the draws; see the module doc. Defaults are the calibration issue's.
@@ -271,14 +271,15 @@ pub fn run_sample(
                             sensors.wheel_pulses_per_rev,
                             sensors.wheel_noise_rad_s,
                             t,
-                            x[IDX_OMEGA_V],
+                            x[IDX_OMEGA_G],
                         ),
                     ]
                 });
                 Measurement {
                     t_s: t,
                     omega_m_rad_s: motor.read(t, x[IDX_OMEGA_M], &mut rng),
-                    omega_v_rad_s: wheel.read(t, x[IDX_OMEGA_V], &mut rng),
+                    // The output speed: the gear side of a compliant shaft (run::measure).
+                    omega_v_rad_s: wheel.read(t, x[IDX_OMEGA_G], &mut rng),
                 }
             };
             simulate_sensed(&truth, &mut ctrl, &mut sense, &mut NullRecorder)

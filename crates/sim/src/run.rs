@@ -26,7 +26,7 @@ use crate::shift::ShiftTracker;
 use crate::summary::RunSummary;
 use powershift_control::{Controller, Measurement};
 use powershift_plant::State;
-use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::model::{IDX_OMEGA_G, IDX_OMEGA_M};
 
 /// Number of controller samples after `t = 0` (the run length rounded to whole periods).
 pub fn sample_count(sc: &Scenario) -> usize {
@@ -113,11 +113,13 @@ pub fn simulate_sensed(
     Ok(summary)
 }
 
-/// What the machine's sensors read: time, motor speed, output speed.
+/// What the machine's sensors read: time, motor speed, output speed. The output speed is the
+/// transmission's (over `i_final`, at the wheels): the gear side of a compliant shaft, which
+/// the plant keeps equal to the wheel speed in the rigid driveline.
 pub fn measure(t_s: f64, x: &State) -> Measurement {
     Measurement {
         t_s,
         omega_m_rad_s: x[IDX_OMEGA_M],
-        omega_v_rad_s: x[IDX_OMEGA_V],
+        omega_v_rad_s: x[IDX_OMEGA_G],
     }
 }

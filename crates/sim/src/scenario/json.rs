@@ -9,6 +9,9 @@ impl Scenario {
     pub fn to_json(&self) -> serde_json::Value {
         let mut machine = serde_json::Map::new();
         machine.insert("preset".into(), self.machine_preset.clone().into());
+        if self.machine.is_compliant() {
+            machine.insert("driveline".into(), "compliant".into());
+        }
         // The shaft's fields only where the driveline is compliant (the rigid model has none).
         for f in FIELDS.iter().filter(|f| self.machine.uses_field(f.name)) {
             machine.insert(f.name.into(), (f.get)(&self.machine).into());

@@ -1,5 +1,7 @@
-//! The `[machine]` section: a preset, then any of its parameters overridden by name, checked
-//! by the parameters' own validation ([`MachineParams::validate`]).
+//! The `[machine]` section: a preset, its driveline (`driveline = "rigid"`, the default and
+//! the paper's, or `"compliant"`, the preset's shaft derived from its geometry,
+//! [`powershift_plant::Preset::compliant`]), then any of its parameters overridden by name,
+//! checked by the parameters' own validation ([`MachineParams::validate`]).
 
 use super::DEFAULT_PRESET;
 use crate::error::ScenarioError;
@@ -17,27 +19,39 @@ pub(super) fn resolve(t: &toml::Table) -> Result<(String, MachineParams), Scenar
             });
         }
     };
-    let mut p = preset(&name)
-        .ok_or_else(|| ScenarioError::Form {
-            path: "machine.preset".into(),
-            message: format!(
-                "unknown preset {name:?}; the presets are: {}",
-                PRESETS
-                    .iter()
-                    .map(|p| p.name)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        })?
-        .params();
+    let found = preset(&name).ok_or_else(|| ScenarioError::Form {
+        path: "machine.preset".into(),
+        message: format!(
+            "unknown preset {name:?}; the presets are: {}",
+            PRESETS
+                .iter()
+                .map(|p| p.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    })?;
+    let mut p = match t.get("driveline") {
+        None => found.params(),
+        Some(toml::Value::String(s)) if s == "rigid" => found.params(),
+        Some(toml::Value::String(s)) if s == "compliant" => found.compliant(),
+        Some(v) => {
+            return Err(ScenarioError::Form {
+                path: "machine.driveline".into(),
+                message: format!(
+                    "expected \"rigid\" (the paper's model) or \"compliant\" (the preset's \
+                     shaft stiffness, damping and gear-side inertia), found {v}"
+                ),
+            });
+        }
+    };
     for (key, value) in t {
-        if key == "preset" {
+        if key == "preset" || key == "driveline" {
             continue;
         }
         let field = MachineParams::field(key).ok_or_else(|| ScenarioError::UnknownKey {
             path: format!("machine.{key}"),
             hint: format!(
-                "; the machine keys are: preset, {}",
+                "; the machine keys are: preset, driveline, {}",
                 FIELDS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
             ),
         })?;
