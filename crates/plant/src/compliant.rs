@@ -17,7 +17,11 @@
 //!   and the split is determinate: `T_c1 + T_c2 = T_m`, `K_1 T_c1 + K_2 T_c2 = T_s`;
 //! * vehicle rolling: `J_v dw_v = T_s - T_v - b sign(w_v)`; held at standstill: `dw_v = 0`,
 //!   the rolling contact and the brake take the reaction `T_s - T_grade` (the gear side may
-//!   still turn and twist the shaft).
+//!   still turn and twist the shaft);
+//! * gear side held by the final drive ([`Modes::gear_held`], both clutches slipping,
+//!   `w_g = 0`): `dw_g = 0`, the final drive's output carries `T_d = T_s`, consistent while
+//!   `T_s` lies between `eta G` and `G / eta` for the gearbox torque `G = i_f (i_1 T_c1 + i_2
+//!   T_c2)` ([`held_gear_margin`]).
 
 use crate::dynamics::{Driveline, Inputs, Solution};
 use crate::modes::{ClutchMode, Dir, Modes, VehicleMode};
@@ -55,6 +59,10 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, w: &ShaftState, inp: &I
     };
     let t_s = w.torque_nm(d);
     let (accel_m, accel_g, tc) = match (m.clutch[0].is_stuck(), m.clutch[1].is_stuck()) {
+        (false, false) if m.gear_held => {
+            let tc = [slip_torque(0), slip_torque(1)];
+            ((t_m - tc[0] - tc[1]) / d.j_m, 0.0, tc)
+        }
         (true, true) => {
             let t1 = (t_s - gain[1] * t_m) / (gain[0] - gain[1]);
             (0.0, 0.0, [t1, t_m - t1])
@@ -77,7 +85,12 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, w: &ShaftState, inp: &I
             (a_m, a_g, tc)
         }
     };
-    let td = gain[0] * tc[0] + gain[1] * tc[1];
+    // Held, the mesh passes the shaft's torque on, whatever its ratio (within the band).
+    let td = if m.gear_held {
+        t_s
+    } else {
+        gain[0] * tc[0] + gain[1] * tc[1]
+    };
     let base = Solution {
         accel_m,
         accel_g,
@@ -113,6 +126,16 @@ pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, w: &ShaftState, inp: &I
     }
 }
 
+/// How far the shaft torque of solution `s` lies inside the band the held gear side can carry,
+/// `[eta G, G / eta]` (ordered) for the gearbox torque `G` \[N·m\]; negative outside.
+pub fn held_gear_margin(d: &Driveline, s: &Solution) -> f64 {
+    let g = d.ratio[0] * s.clutch_torque_nm[0] + d.ratio[1] * s.clutch_torque_nm[1];
+    let (a, b) = (d.eta * g, g / d.eta);
+    let (lo, hi) = (a.min(b), a.max(b));
+    let tol = crate::dynamics::with_tolerance(libm::fabs(g)) - libm::fabs(g);
+    (s.shaft_torque_nm - lo).min(hi - s.shaft_torque_nm) + tol
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,6 +159,7 @@ mod tests {
         clutch: [ClutchMode::Stuck, ClutchMode::Slipping(Dir::Neg)],
         vehicle: VehicleMode::Rolling(Dir::Pos),
         flow: Dir::Pos,
+        gear_held: false,
     };
 
     #[test]
@@ -195,6 +219,7 @@ mod tests {
             clutch: [ClutchMode::Stuck; 2],
             vehicle: VehicleMode::Rolling(Dir::Pos),
             flow: Dir::Pos,
+            gear_held: false,
         };
         let w = ShaftState {
             omega_g: 0.0,

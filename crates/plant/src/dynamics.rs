@@ -275,6 +275,7 @@ mod tests {
             clutch: [ClutchMode::Stuck, ClutchMode::Slipping(Dir::Neg)],
             vehicle: VehicleMode::Rolling(Dir::Pos),
             flow: Dir::Pos,
+            gear_held: false,
         };
         let omega_v = 2.0 / p.wheel_radius_m;
         let t_m = 300.0;
@@ -305,6 +306,7 @@ mod tests {
             clutch: [ClutchMode::Slipping(Dir::Pos), ClutchMode::Stuck],
             vehicle: VehicleMode::Rolling(Dir::Pos),
             flow: Dir::Pos,
+            gear_held: false,
         };
         let inp = Inputs {
             motor_torque_nm: 500.0,
@@ -327,6 +329,7 @@ mod tests {
             clutch: [ClutchMode::Stuck; 2],
             vehicle: VehicleMode::Held,
             flow: Dir::Pos,
+            gear_held: false,
         };
         let inp = Inputs {
             motor_torque_nm: 200.0,

@@ -154,6 +154,7 @@ impl Plant {
                 clutch: [ClutchMode::Slipping(Dir::Pos); 2],
                 vehicle: VehicleMode::Rolling(Dir::Pos),
                 flow: Dir::Pos,
+                gear_held: false,
             },
             lock_transitions: [0; 2],
             events: 0,
@@ -511,8 +512,12 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
         // that a speed passing through zero (the vehicle indicator's event) does not also flip
         // this one at the same instant.
         let w = self.gear_speed(x);
-        g[3] = self.modes.flow.sign() * gearbox_nm * w
-            + dynamics::FLOW_TOL_NM * libm::fabs(w).max(ZERO_SPEED_TOL_RAD_S);
+        g[3] = if self.modes.gear_held {
+            compliant::held_gear_margin(&self.driveline, &s)
+        } else {
+            self.modes.flow.sign() * gearbox_nm * w
+                + dynamics::FLOW_TOL_NM * libm::fabs(w).max(ZERO_SPEED_TOL_RAD_S)
+        };
     }
 
     fn event_update(&mut self, t_s: f64, x: &mut State) {
@@ -526,8 +531,9 @@ impl HybridSystem<N_STATES, N_EVENTS> for Plant {
             x[IDX_OMEGA_V] = 0.0;
         }
         if self.is_compliant() {
-            // A tie-up stops the gear side: w_m = R_1 w_g = R_2 w_g.
-            if self.modes.tie_up() {
+            // A tie-up stops the gear side: w_m = R_1 w_g = R_2 w_g; so does the final drive's
+            // mesh when it holds.
+            if self.modes.tie_up() || self.modes.gear_held {
                 x[IDX_OMEGA_G] = 0.0;
             }
             for k in 0..2 {

@@ -77,6 +77,12 @@ pub struct Modes {
     /// Direction of the power flow through the final drive: `Pos` from the gearbox to the
     /// wheels (efficiency `eta`), `Neg` back from the wheels (`1/eta`).
     pub flow: Dir,
+    /// Compliant driveline only: the gear side of the shaft stands still (`w_g = 0`) with
+    /// both clutches slipping, held by the final drive's mesh, whose torque ratio at rest may
+    /// be anything between `eta` and `1/eta` (the static counterpart of the flow direction;
+    /// without it the gear side would chatter between the two efficiencies at `w_g = 0`).
+    /// Always `false` in the rigid driveline, where the vehicle's `Held` plays this part.
+    pub gear_held: bool,
 }
 
 impl Modes {

@@ -43,6 +43,11 @@ pub(super) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
             ClutchMode::Slipping(dir) => s == 0.0 || near_zero(s, dir),
         };
     }
+    // Compliant: whether the gear side is at rest, or has just crossed zero (the flow
+    // indicator's event), so that the final drive's mesh may hold it.
+    let w_g = x[IDX_OMEGA_G];
+    let zero_g = plant.is_compliant()
+        && (old.gear_held || w_g == 0.0 || libm::fabs(w_g) <= ZERO_SPEED_TOL_RAD_S);
     if plant.is_compliant() {
         // Behind a compliant shaft the clutches' outputs turn with the gear side, not the
         // wheels: both slips zero means w_g = 0 (R_1 != R_2), and a stuck clutch ties the
@@ -136,23 +141,31 @@ pub(super) fn select(plant: &Plant, t_s: f64, x: &mut State) -> Modes {
 
     // The flow direction keeps its present value when that is consistent.
     let flows = [old.flow, old.flow.opposite()];
+    let helds: &[bool] = if zero_g { &[true, false] } else { &[false] };
     let mut best: Option<(usize, f64, Modes)> = None;
-    for stuck_wanted in (0..=3usize).rev() {
+    for stuck_wanted in (0..=4usize).rev() {
         for a in c1.iter().take(n1) {
             for b in c2.iter().take(n2) {
-                for (v, flow) in vv
-                    .iter()
-                    .take(nv)
-                    .flat_map(|v| flows.iter().map(move |f| (v, f)))
-                {
+                for (v, flow, held) in vv.iter().take(nv).flat_map(|v| {
+                    flows
+                        .iter()
+                        .flat_map(move |f| helds.iter().map(move |h| (v, f, *h)))
+                }) {
                     let m = Modes {
                         clutch: [*a, *b],
                         vehicle: *v,
                         flow: *flow,
+                        gear_held: held,
                     };
+                    // The mesh holds the gear side only with both clutches slipping (a stuck
+                    // clutch would stop the motor too; the tie-up already stops it).
+                    if held && (a.is_stuck() || b.is_stuck()) {
+                        continue;
+                    }
                     let n_stuck = a.is_stuck() as usize
                         + b.is_stuck() as usize
-                        + matches!(v, VehicleMode::Held) as usize;
+                        + matches!(v, VehicleMode::Held) as usize
+                        + held as usize;
                     if n_stuck != stuck_wanted {
                         continue;
                     }
@@ -215,6 +228,11 @@ fn violation(
     // The final drive's efficiency must match the direction the power really flows: the sign
     // of the gearbox torque times the wheel speed (at standstill, times the direction the
     // machine starts to move).
+    if m.gear_held {
+        // Held by the mesh: the shaft's torque must fit the band between the efficiencies;
+        // the flow direction is not in force.
+        return viol + (-crate::compliant::held_gear_margin(d, &s)).max(0.0);
+    }
     // Behind a compliant shaft the final drive turns with the gear side.
     let gearbox_nm = d.ratio[0] * s.clutch_torque_nm[0] + d.ratio[1] * s.clutch_torque_nm[1];
     let w = plant.gear_speed(x);
