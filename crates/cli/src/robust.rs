@@ -48,6 +48,10 @@ pub struct Args {
     /// Half-width of the rolling resistance coefficient.
     #[arg(long, default_value_t = 0.01)]
     pub rolling: f64,
+    /// Relative half-width of a compliant driveline's shaft stiffness (drawn only when the
+    /// scenario's driveline is compliant).
+    #[arg(long, default_value_t = 0.3)]
+    pub shaft_stiffness_rel: f64,
     /// Pulses per motor revolution (0: no quantization).
     #[arg(long, default_value_t = 60)]
     pub motor_ppr: u32,
@@ -98,6 +102,7 @@ pub fn run(a: &Args) -> Result<()> {
             clutch_gain_rel: a.clutch_gain_rel,
             grade_percent: a.grade_percent,
             rolling: a.rolling,
+            shaft_stiffness_rel: a.shaft_stiffness_rel,
         },
         sensors: SensorSpec {
             motor_pulses_per_rev: a.motor_ppr,

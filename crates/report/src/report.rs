@@ -70,7 +70,7 @@ fn f(v: &serde_json::Value) -> Option<f64> {
     v.as_f64()
 }
 
-const METRICS: [Metric; 12] = [
+const METRICS: [Metric; 16] = [
     Metric {
         heading: "shift duration [s]",
         read: |s| f(&s["shift"]["shift_duration_s"]),
@@ -117,6 +117,30 @@ const METRICS: [Metric; 12] = [
         heading: "peak jerk [m/s³]",
         read: |s| f(&s["shift"]["peak_jerk_m_s3"]),
         digits: 2,
+        shift: true,
+    },
+    Metric {
+        heading: "shaft oscillation p-p after lock-up [% of T_d*]",
+        read: |s| f(&s["shift"]["driveline"]["oscillation_pp_rel"]).map(|v| 100.0 * v),
+        digits: 2,
+        shift: true,
+    },
+    Metric {
+        heading: "shaft settling [s]",
+        read: |s| f(&s["shift"]["driveline"]["settling_s"]),
+        digits: 3,
+        shift: true,
+    },
+    Metric {
+        heading: "peak |a| [m/s²]",
+        read: |s| f(&s["shift"]["driveline"]["peak_accel_m_s2"]),
+        digits: 2,
+        shift: true,
+    },
+    Metric {
+        heading: "VDV, ISO 2631-1 Wd [m/s^1.75]",
+        read: |s| f(&s["shift"]["driveline"]["vdv_m_s175"]),
+        digits: 3,
         shift: true,
     },
     Metric {

@@ -47,6 +47,7 @@ pub mod metrics;
 pub mod output;
 pub mod preroll;
 pub mod recorder;
+pub mod ride;
 pub mod rng;
 pub mod robust;
 pub mod run;

@@ -11,6 +11,9 @@
 //! * each clutch's friction gain (capacity per commanded capacity) by `1 + u·clutch_gain_rel`;
 //! * the road's grade by `+ u·grade_percent` and rolling resistance by `+ u·rolling`
 //!   (at least 0); the controller never knew either;
+//! * a compliant driveline's shaft stiffness by `1 + u·shaft_stiffness_rel` (the damping
+//!   coefficient kept); drawn last and only for a compliant machine, so that the draws of a
+//!   rigid one are those they always were;
 //!
 //! with `u` uniform on `[-1, 1]`, drawn anew for every parameter. The speed sensors are
 //! [`Encoder`]s: pulse-period measurement on a toothed wheel plus Gaussian noise.
@@ -44,6 +47,8 @@ pub struct Spread {
     pub grade_percent: f64,
     /// Rolling resistance coefficient, absolute \[-\]. Default 0.01.
     pub rolling: f64,
+    /// Shaft stiffness of a compliant driveline, relative \[-\]. Default 0.30.
+    pub shaft_stiffness_rel: f64,
 }
 
 impl Default for Spread {
@@ -55,6 +60,7 @@ impl Default for Spread {
             clutch_gain_rel: 0.15,
             grade_percent: 3.0,
             rolling: 0.01,
+            shaft_stiffness_rel: 0.30,
         }
     }
 }
@@ -68,6 +74,7 @@ impl Spread {
         clutch_gain_rel: 0.0,
         grade_percent: 0.0,
         rolling: 0.0,
+        shaft_stiffness_rel: 0.0,
     };
 }
 
@@ -130,6 +137,9 @@ pub fn draw(nominal: &Scenario, spread: &Spread, rng: &mut SplitMix64) -> Scenar
     m.clutch2_gain *= f(spread.clutch_gain_rel);
     sc.road.grade_percent += spread.grade_percent * rng.sym();
     sc.road.rolling_resistance = (sc.road.rolling_resistance + spread.rolling * rng.sym()).max(0.0);
+    if sc.machine.is_compliant() {
+        sc.machine.shaft_stiffness_nm_per_rad *= 1.0 + spread.shaft_stiffness_rel * rng.sym();
+    }
     sc
 }
 
@@ -316,7 +326,12 @@ impl Spread {
             self.grade_percent,
             Range::closed(0.0, 50.0),
         )?;
-        RangeError::check("rolling", self.rolling, Range::closed(0.0, 0.5))
+        RangeError::check("rolling", self.rolling, Range::closed(0.0, 0.5))?;
+        RangeError::check(
+            "shaft_stiffness_rel",
+            self.shaft_stiffness_rel,
+            Range::closed(0.0, 0.9),
+        )
     }
 }
 

@@ -20,6 +20,7 @@ use crate::faults::{ActuatorFaults, SensorFaults, active_kind};
 use crate::inputs::Inputs;
 use crate::metrics::Metrics;
 use crate::recorder::Recorder;
+use crate::ride::{RideSample, driveline_metrics};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::session::Session;
 use crate::shift::ShiftTracker;
@@ -73,6 +74,9 @@ pub fn simulate_sensed(
         .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
     let mut cycle = (sc.driver.is_some() || sc.controller.kind == ControllerKind::Auto)
         .then(|| CycleTracker::new(sc.start_gear.number()));
+    // The compliant driveline's ride figures of the shift.
+    let mut ride: Option<Vec<RideSample>> =
+        (sc.machine.is_compliant() && sc.shift.is_some()).then(Vec::new);
     for k in 0..=n {
         if k > 0 {
             let t = k as f64 * sc.controller.period_s;
@@ -98,6 +102,14 @@ pub fn simulate_sensed(
         if let Some(c) = cycle.as_mut() {
             c.observe(&row);
         }
+        if let (Some(r), Some(shaft)) = (ride.as_mut(), row.shaft) {
+            r.push(RideSample {
+                t_s: row.t_s,
+                accel_m_s2: row.vehicle_accel_m_s2,
+                shaft_torque_nm: shaft.torque_nm,
+                demand_nm: row.demand_tracked_nm,
+            });
+        }
         recorder.record(&row)?;
     }
     let stats = *session.stats();
@@ -109,6 +121,17 @@ pub fn simulate_sensed(
         .map(|r| r.reason.to_string())
         .collect();
     summary.shift = tracker.and_then(|tr| tr.finish(&reasons));
+    if let (Some(s), Some(samples), Some(req)) = (summary.shift.as_mut(), ride, sc.shift) {
+        let mode = powershift_plant::TorsionalMode::of(&sc.machine, req.to_gear);
+        s.driveline = Some(driveline_metrics(
+            &samples,
+            sc.controller.period_s,
+            s.shift_start_s,
+            s.lockup_s,
+            s.window_end_s,
+            mode,
+        ));
+    }
     summary.cycle = cycle.map(|c| c.finish(&summary.energy));
     Ok(summary)
 }

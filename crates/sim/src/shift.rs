@@ -24,6 +24,9 @@
 //!   reversals of a torque-carrying clutch (capacity above
 //!   [`crate::events::LOADED_CAPACITY_NM`]) in the window.
 //!
+//! * `driveline` (compliant driveline only): the shaft's oscillation after lock-up and the
+//!   ride figures ([`crate::ride`]).
+//!
 //! A shift that does not complete says so in `completed` and `incomplete_reason`; the figures
 //! that need a lock-up are then `null`.
 
@@ -121,6 +124,9 @@ pub struct ShiftMetrics {
     /// Slip reversals of a torque-carrying clutch (capacity above
     /// [`crate::events::LOADED_CAPACITY_NM`]) in the window.
     pub slip_reversals: u32,
+    /// The compliant driveline's ride figures ([`crate::ride`]); absent for the rigid one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub driveline: Option<crate::ride::DrivelineMetrics>,
 }
 
 /// Gathers [`ShiftMetrics`] from the rows and events of a run.
@@ -295,6 +301,7 @@ impl ShiftTracker {
             lockup_slip_rate_rad_s2: rate,
             friction_energy_j: self.heat,
             peak_jerk_m_s3: self.peak_jerk,
+            driveline: None,
             lock_transitions: LockTransitions {
                 clutch1: self.transitions[0],
                 clutch2: self.transitions[1],

@@ -214,7 +214,9 @@ pub fn run_stream<E: Send>(
 }
 
 /// The metric columns of `sweep.csv`, after the settings.
-pub const METRIC_COLUMNS: [&str; 10] = [
+/// The last four are the compliant driveline's ride figures ([`crate::ride`]), empty for the
+/// rigid one.
+pub const METRIC_COLUMNS: [&str; 14] = [
     "completed",
     "shift_duration_s",
     "tracking_rms_rel",
@@ -225,6 +227,10 @@ pub const METRIC_COLUMNS: [&str; 10] = [
     "friction_energy_j",
     "peak_jerk_m_s3",
     "slip_reversals",
+    "oscillation_pp_rel",
+    "settling_s",
+    "peak_accel_m_s2",
+    "vdv_m_s175",
 ];
 
 pub(crate) fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
@@ -240,6 +246,10 @@ pub(crate) fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
         fmt_f64(m.friction_energy_j),
         fmt_f64(m.peak_jerk_m_s3),
         m.slip_reversals.to_string(),
+        o(m.driveline.and_then(|d| d.oscillation_pp_rel)),
+        o(m.driveline.and_then(|d| d.settling_s)),
+        o(m.driveline.map(|d| d.peak_accel_m_s2)),
+        o(m.driveline.map(|d| d.vdv_m_s175)),
     ]
 }
 

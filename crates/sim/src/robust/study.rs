@@ -257,7 +257,7 @@ pub fn run_study(
 }
 
 /// The columns of `samples.csv` that describe the true machine.
-pub const TRUTH_COLUMNS: [&str; 11] = [
+pub const TRUTH_COLUMNS: [&str; 12] = [
     "j_m_kg_m2",
     "mass_kg",
     "j_wheels_kg_m2",
@@ -269,6 +269,7 @@ pub const TRUTH_COLUMNS: [&str; 11] = [
     "clutch2_gain",
     "grade_percent",
     "rolling_resistance",
+    "shaft_stiffness_nm_per_rad",
 ];
 
 /// `samples.csv`: one row a sample: index, seed, the true machine, success, every shift metric,
@@ -300,6 +301,7 @@ pub fn samples_csv(samples: &[Sample], limits: &Limits) -> String {
             m.clutch2_gain,
             s.truth.road.grade_percent,
             s.truth.road.rolling_resistance,
+            m.shaft_stiffness_nm_per_rad,
         ] {
             f.push(fmt_f64(v));
         }
