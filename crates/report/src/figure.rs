@@ -13,7 +13,8 @@
 //! The legends sit in their own column to the right of the panels, so they never hide data.
 //! Text is drawn with the DejaVu Sans font embedded in the binary ([`crate::font`]): no system
 //! font or fontconfig is needed. The figure plots the run's `trace.csv` columns named in
-//! [`SERIES`] and nothing else.
+//! [`SERIES`] and nothing else, and, for a compliant driveline's trace, [`SHAFT_SERIES`]: the
+//! torque the shaft delivers to the wheels, beside the drive torque.
 
 use crate::table::TraceTable;
 use plotters::coord::Shift;
@@ -134,6 +135,22 @@ pub const SERIES: [Series; 13] = [
         color: RGBColor(160, 160, 160),
     },
 ];
+
+/// The compliant driveline's shaft torque at the wheels (right axis), drawn when the trace has
+/// its column (`shaft_torque_nm`, compliant runs only).
+pub const SHAFT_SERIES: Series = Series {
+    name: "shaft torque T_s",
+    panel: 1,
+    column: "shaft_torque_nm",
+    gear: 0,
+    color: RGBColor(148, 103, 189),
+};
+
+/// The series the trace `t` has data for: [`SERIES`], and [`SHAFT_SERIES`] when it has the
+/// shaft's column.
+fn shaft_series(t: &TraceTable) -> Option<&'static Series> {
+    t.col(SHAFT_SERIES.column).map(|_| &SHAFT_SERIES)
+}
 
 /// What the figure needs besides the trace.
 #[derive(Debug, Clone, Default)]
@@ -347,7 +364,13 @@ where
         let (lo, hi) = range(panel_values(0));
         (lo, hi + 0.35 * (hi - lo))
     };
-    let (lo1, hi1) = wheel_range(panel_values(1));
+    let shaft = shaft_series(t).map(|s| (s, series_values(t, s, info)));
+    let (lo1, hi1) = wheel_range(
+        panel_values(1)
+            .chain(shaft.iter().flat_map(|(_, v)| v.iter().copied()))
+            .collect::<Vec<_>>()
+            .into_iter(),
+    );
     let mut c = ChartBuilder::on(&top)
         .margin(10)
         .x_label_area_size(35)
@@ -401,6 +424,14 @@ where
         } else {
             c.draw_secondary_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
         }
+    }
+    if let Some((s, v)) = &shaft {
+        let pts = time
+            .iter()
+            .copied()
+            .zip(v.iter().copied())
+            .filter(|p| p.1.is_finite());
+        c.draw_secondary_series(LineSeries::new(pts, s.color.stroke_width(2)))?;
     }
     for (k, (te, label)) in info.events.iter().enumerate() {
         let color = event_color(label);
@@ -478,6 +509,10 @@ where
         entry(&leg_top, row, s.color, &name)?;
         row += 1;
     }
+    if let Some(s) = shaft_series(t) {
+        entry(&leg_top, row, s.color, &format!("{} (right axis)", s.name))?;
+        row += 1;
+    }
     for (label, color) in [
         ("shift request", event_color("")),
         ("lock-up", event_color("lock-up")),
@@ -502,9 +537,10 @@ where
 /// legend with its unit. It is written beside the figure as `plot.csv`.
 pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
     let time = t.col("t_s").unwrap_or(&[]);
-    let values: Vec<Vec<f64>> = SERIES.iter().map(|s| series_values(t, s, info)).collect();
+    let plotted: Vec<&Series> = SERIES.iter().chain(shaft_series(t)).collect();
+    let values: Vec<Vec<f64>> = plotted.iter().map(|s| series_values(t, s, info)).collect();
     let mut out = String::from("t_s");
-    for s in SERIES.iter().filter(|s| !s.column.is_empty()) {
+    for s in plotted.iter().filter(|s| !s.column.is_empty()) {
         let unit = match s.panel {
             0 => "N m",
             1 => "kN m",
@@ -515,7 +551,7 @@ pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
     out.push('\n');
     for (i, ti) in time.iter().enumerate() {
         out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
-        for (s, v) in SERIES
+        for (s, v) in plotted
             .iter()
             .zip(&values)
             .filter(|(s, _)| !s.column.is_empty())
