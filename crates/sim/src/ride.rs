@@ -273,15 +273,15 @@ pub fn driveline_metrics(
             (r.shaft_torque_nm - r.demand_nm).abs() > SETTLING_BAND * r.demand_nm.abs()
         };
         let since: Vec<&RideSample> = s.iter().filter(|r| r.t_s >= tl).collect();
-        if let Some(last) = since.last() {
-            if !outside(last) {
-                let t_out = since
-                    .iter()
-                    .rev()
-                    .find(|r| outside(r))
-                    .map_or(tl, |r| r.t_s);
-                settling = Some(t_out - tl);
-            }
+        if let Some(last) = since.last()
+            && !outside(last)
+        {
+            let t_out = since
+                .iter()
+                .rev()
+                .find(|r| outside(r))
+                .map_or(tl, |r| r.t_s);
+            settling = Some(t_out - tl);
         }
     }
     DrivelineMetrics {
