@@ -11,8 +11,8 @@
 //!   `±` [`SETTLING_BAND`] of the tracked demand `T_d*`; `null` when the last sample is
 //!   outside (not settled within the run).
 //! * `peak_accel_m_s2`: the largest `|a|` of the vehicle over the shift's window (from the
-//!   command to [`crate::shift::AFTER_LOCKUP_S`] after the lock-up); the shift's
-//!   `peak_jerk_m_s3` is the same window's jerk ([`crate::shift`]).
+//!   command to `AFTER_LOCKUP_S` (0.5 s) after the lock-up, the shift module's window); the shift's
+//!   `peak_jerk_m_s3` is the same window's jerk.
 //! * `vdv_m_s175`: the vibration dose value `(∫ a_w⁴ dt)^(1/4)` of the vehicle's longitudinal
 //!   acceleration over the same window, `a_w` weighted by ISO 2631-1's **Wd** (the weighting of
 //!   the horizontal axes x and y of a seated person; Wk is the vertical one), implemented as the

@@ -461,3 +461,40 @@ fn a_compliant_start_at_steady_motion_does_not_ring() {
     assert!(worst < 1e-9, "relative speed {worst:e} rad/s");
     let _ = Command::default();
 }
+
+#[test]
+fn the_robust_draw_varies_a_compliant_stiffness_and_leaves_rigid_draws_alone() {
+    use powershift_sim::robust::{SplitMix64, Spread, draw};
+    let rigid = scenario(include_str!("../../../scenarios/upshift.toml"));
+    let comp = scenario(UPSHIFT);
+    let k0 = comp.machine.shaft_stiffness_nm_per_rad;
+    let no_shaft = Spread {
+        shaft_stiffness_rel: 0.0,
+        ..Spread::default()
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for seed in 0..400 {
+        let a = draw(&rigid, &Spread::default(), &mut SplitMix64::new(seed));
+        let b = draw(&rigid, &no_shaft, &mut SplitMix64::new(seed));
+        // A rigid machine's draws do not depend on the stiffness's spread.
+        assert_eq!(a.machine, b.machine);
+        assert_eq!(a.road, b.road);
+        let c = draw(&comp, &Spread::default(), &mut SplitMix64::new(seed));
+        // The compliant machine's other draws are the rigid one's; its stiffness moves by
+        // at most 30 %, its damping and gear-side inertia not at all.
+        assert_eq!(c.machine.j_m_kg_m2, a.machine.j_m_kg_m2);
+        assert_eq!(c.machine.clutch2_gain, a.machine.clutch2_gain);
+        assert_eq!(c.road, a.road);
+        assert_eq!(
+            c.machine.shaft_damping_nm_s_per_rad,
+            comp.machine.shaft_damping_nm_s_per_rad
+        );
+        let r = c.machine.shaft_stiffness_nm_per_rad / k0;
+        assert!((0.7..=1.3).contains(&r), "{r}");
+        (lo, hi) = (lo.min(r), hi.max(r));
+    }
+    assert!(
+        lo < 0.72 && hi > 1.28,
+        "the draws cover the band: {lo} .. {hi}"
+    );
+}
