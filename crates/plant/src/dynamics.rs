@@ -138,7 +138,7 @@ impl Solution {
 }
 
 /// Solves the dynamics of mode `m` of the rigid driveline at wheel speed `omega_v` under `inp`
-/// (the compliant driveline's are [`crate::compliant::solve`]).
+/// (the compliant driveline's are `compliant::solve`).
 pub fn solve(d: &Driveline, res: &Resistance, m: &Modes, omega_v: f64, inp: &Inputs) -> Solution {
     solve_rigid(d, res, m, omega_v, inp).rigid()
 }

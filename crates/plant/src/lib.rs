@@ -6,7 +6,7 @@
 //! one hydraulic motor, two wet clutches with stick/slip, two gears, a final drive and the
 //! vehicle, with first-order actuators.
 //!
-//! * [`params`]: machine parameters with units, sources and ranges, and presets;
+//! * [`params`]: machine parameters with units, sources and ranges; [`presets`]: the presets;
 //! * [`road`]: rolling, grade and aerodynamic resistance;
 //! * [`actuator`]: the first-order lags with their exact zero-order-hold update;
 //! * [`modes`] and [`dynamics`]: the discrete stick/slip state and the 2-DOF/1-DOF equations;
@@ -45,6 +45,7 @@ pub mod dynamics;
 pub mod model;
 pub mod modes;
 pub mod params;
+pub mod presets;
 pub mod range;
 pub mod road;
 pub mod shaft;
@@ -52,7 +53,8 @@ pub mod shaft;
 pub use dynamics::{Driveline, Inputs, Solution};
 pub use model::{ActuatorCommand, HybridSystem, Plant, PlantError, State};
 pub use modes::{ClutchMode, Dir, Modes, VehicleMode};
-pub use params::{FIELDS, Gear, MachineParams, PRESETS, ParamError, preset};
+pub use params::{FIELDS, Gear, MachineParams, ParamError};
+pub use presets::{PRESETS, Preset, preset};
 pub use range::{Range, RangeError, ShownValue};
 pub use road::{Resistance, Road};
 pub use shaft::{ShaftGeometry, TorsionalMode};

@@ -11,7 +11,6 @@
 use core::fmt;
 
 pub use crate::range::{Range, RangeError, ShownValue};
-use crate::shaft::ShaftGeometry;
 
 /// Parameters of one machine: motor, clutches, gears, final drive, vehicle.
 ///
@@ -83,13 +82,13 @@ pub struct MachineParams {
     pub theta_b_s: f64,
     /// Torsional stiffness `k_s` of the driveline between the final drive and the vehicle,
     /// referred to the wheels, all driven wheels together \[N·m/rad\]: propeller shafts, half
-    /// shafts and tyres in series ([`crate::shaft::ShaftGeometry`] derives it). 0 is the rigid
+    /// shafts and tyres in series (`shaft::ShaftGeometry` derives it). 0 is the rigid
     /// driveline of the paper, and then the two fields below are not used. Presets: 0; their
-    /// compliant variant ([`Preset::compliant`]) from the derivation.
+    /// compliant variant (`presets::Preset::compliant`) from the derivation.
     pub shaft_stiffness_nm_per_rad: f64,
     /// Viscous damping `d_s` in parallel with the stiffness, referred to the wheels
     /// \[N·m·s/rad\]. Presets: 0; their compliant variant: a damping ratio of 0.1 of the first
-    /// torsional mode in gear 2 (an assumption, [`crate::shaft::ShaftGeometry::damping_ratio`]).
+    /// torsional mode in gear 2 (an assumption, `shaft::ShaftGeometry::damping_ratio`).
     pub shaft_damping_nm_s_per_rad: f64,
     /// Inertia of the gear train downstream of the clutches (gears, output shaft, propeller
     /// shafts, differentials) referred to the wheels, on the gearbox side of the compliance
@@ -420,70 +419,6 @@ pub const SHAFT_FIELDS: [&str; 3] = [
     "j_gear_kg_m2",
 ];
 
-/// A named machine preset.
-#[derive(Debug, Clone, Copy)]
-pub struct Preset {
-    /// Name used in scenario files (`[machine] preset`).
-    pub name: &'static str,
-    /// What machine it is and where its values come from.
-    pub description: &'static str,
-    /// Makes its parameters.
-    pub build: fn() -> MachineParams,
-    /// The geometry of its driveline from the final drive to the road, from which its
-    /// compliant variant is derived.
-    pub shaft: fn() -> ShaftGeometry,
-}
-
-impl Preset {
-    /// Its parameters (a rigid driveline, as in the paper).
-    pub fn params(&self) -> MachineParams {
-        (self.build)()
-    }
-
-    /// Its parameters with the compliant driveline derived from its geometry
-    /// ([`ShaftGeometry::apply`]): stiffness, damping and gear-side inertia.
-    pub fn compliant(&self) -> MachineParams {
-        (self.shaft)().apply(&self.params())
-    }
-}
-
-/// All machine presets.
-pub const PRESETS: &[Preset] = &[
-    Preset {
-        name: "wheel-loader-10t",
-        description: "the paper's 10 t wheel loader (its Table of vehicle parameters); motor limits \
-                      and clutch clamp capacity are documented assumptions",
-        build: MachineParams::wheel_loader_10t,
-        shaft: ShaftGeometry::wheel_loader_10t,
-    },
-    Preset {
-        name: "wheel-loader-5t",
-        description: "a 5 t compact wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
-                      65 kW, 110 cm3 motor (700 N m, 4500 rpm)",
-        build: || MachineParams::scaled(5000.0, 65_000.0, 110.0, 4500.0),
-        shaft: || ShaftGeometry::scaled(5000.0),
-    },
-    Preset {
-        name: "wheel-loader-18t",
-        description: "an 18 t wheel loader, scaled from the 10 t one (see MachineParams::scaled): \
-                      180 kW, 250 cm3 motor (1590 N m, 3500 rpm)",
-        build: || MachineParams::scaled(18_000.0, 180_000.0, 250.0, 3500.0),
-        shaft: || ShaftGeometry::scaled(18_000.0),
-    },
-    Preset {
-        name: "telehandler-8t",
-        description: "an 8 t telehandler, scaled from the 10 t wheel loader (see MachineParams::scaled): \
-                      90 kW, 125 cm3 motor (790 N m, 4200 rpm)",
-        build: || MachineParams::scaled(8000.0, 90_000.0, 125.0, 4200.0),
-        shaft: || ShaftGeometry::scaled(8000.0),
-    },
-];
-
-/// Finds a preset by name.
-pub fn preset(name: &str) -> Option<&'static Preset> {
-    PRESETS.iter().find(|p| p.name == name)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -514,12 +449,7 @@ mod tests {
     }
 
     #[test]
-    fn every_preset_is_valid_and_the_scaling_keeps_the_10t_machine() {
-        for p in PRESETS {
-            p.params()
-                .validate()
-                .unwrap_or_else(|e| panic!("{}: {e}", p.name));
-        }
+    fn the_scaling_keeps_the_10t_machine() {
         // Scaling the 10 t machine to itself gives back its geometry and its top speed.
         let s = MachineParams::scaled(9450.0, 120_000.0, 160.0, 4000.0);
         let b = MachineParams::wheel_loader_10t();

@@ -1,7 +1,7 @@
 //! The driveline's torsional compliance between the final drive and the vehicle: where its
 //! stiffness, damping and gear-side inertia come from, and its first torsional mode.
 //!
-//! The compliant model ([`crate::compliant`]) puts a torsional spring `k_s` and damper `d_s`,
+//! The compliant model (module `compliant`) puts a torsional spring `k_s` and damper `d_s`,
 //! referred to the wheels, between the gear train (rigid, inertia `J_g` at the wheels, plus
 //! the motor's `J_m R_k²` through a stuck clutch) and the vehicle (`J_v = m r² + J_wheels`).
 //! The shaft torque is `T_s = k_s φ + d_s (w_g - w_v)`, with the twist `φ = ∫ (w_g - w_v) dt`.

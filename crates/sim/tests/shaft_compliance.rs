@@ -498,3 +498,27 @@ fn the_robust_draw_varies_a_compliant_stiffness_and_leaves_rigid_draws_alone() {
         "the draws cover the band: {lo} .. {hi}"
     );
 }
+
+#[test]
+fn bad_driveline_input_names_the_key_the_value_and_the_rule() {
+    let err = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        powershift_sim::Scenario::from_toml_str(UPHILL, "test", &sets)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = err(&["machine.driveline=\"soft\""]);
+    assert!(e.contains("machine.driveline") && e.contains("soft"), "{e}");
+    let e = err(&["machine.shaft_stiffness_nm_per_rad=-1"]);
+    assert!(
+        e.contains("shaft_stiffness_nm_per_rad = -1 is outside the allowed range [0, 1000000000]"),
+        "{e}"
+    );
+    let e = err(&["machine.shaft_damping_nm_s_per_rad=100"]);
+    assert!(
+        e.contains("shaft_damping_nm_s_per_rad = 100") && e.contains("stiffness"),
+        "{e}"
+    );
+    let e = err(&["machine.shaft_stiffness_nm_per_rad=5e5"]);
+    assert!(e.contains("j_gear_kg_m2 = 0") && e.contains("> 0"), "{e}");
+}
