@@ -511,14 +511,14 @@ fn bad_driveline_input_names_the_key_the_value_and_the_rule() {
     assert!(e.contains("machine.driveline") && e.contains("soft"), "{e}");
     let e = err(&["machine.shaft_stiffness_nm_per_rad=-1"]);
     assert!(
-        e.contains("shaft_stiffness_nm_per_rad = -1 is outside the allowed range [0, 1000000000]"),
+        e.contains("shaft_stiffness_nm_per_rad` = -1 is outside the allowed range [0, 1000000000]"),
         "{e}"
     );
     let e = err(&["machine.shaft_damping_nm_s_per_rad=100"]);
     assert!(
-        e.contains("shaft_damping_nm_s_per_rad = 100") && e.contains("stiffness"),
+        e.contains("shaft_damping_nm_s_per_rad` = 100") && e.contains("stiffness"),
         "{e}"
     );
     let e = err(&["machine.shaft_stiffness_nm_per_rad=5e5"]);
-    assert!(e.contains("j_gear_kg_m2 = 0") && e.contains("> 0"), "{e}");
+    assert!(e.contains("j_gear_kg_m2` = 0") && e.contains("> 0"), "{e}");
 }
