@@ -48,6 +48,10 @@ pub struct Args {
     /// Half-width of the rolling resistance coefficient.
     #[arg(long, default_value_t = 0.01)]
     pub rolling: f64,
+    /// Relative half-width of a compliant driveline's shaft stiffness (drawn only when the
+    /// scenario's driveline is compliant).
+    #[arg(long, default_value_t = 0.3)]
+    pub shaft_stiffness_rel: f64,
     /// The speed pickups: `scenario` (its `[sensors]`; the realistic preset if it has none),
     /// `realistic` or `ideal`. Change one setting with --set sensors.motor.noise_rad_s=0.3.
     #[arg(long, default_value = "scenario", value_parser = ["scenario", "realistic", "ideal"])]
@@ -96,6 +100,7 @@ pub fn run(a: &Args) -> Result<()> {
             clutch_gain_rel: a.clutch_gain_rel,
             grade_percent: a.grade_percent,
             rolling: a.rolling,
+            shaft_stiffness_rel: a.shaft_stiffness_rel,
             latency_s: a.latency_s,
             jitter_rel: a.jitter_rel,
         },

@@ -17,7 +17,7 @@ use powershift_control::{Controller, Demand, Measurement};
 use powershift_plant::{FIELDS, Gear, State};
 use powershift_sim::Scenario;
 use powershift_sim::recorder::TraceRow;
-use powershift_sim::run::{AnyController, build_controller, measure};
+use powershift_sim::run::{AnyController, build_controller};
 use powershift_sim::scenario::ControllerKind;
 use powershift_sim::sensors::Readings;
 use powershift_sim::session::Session;
@@ -79,7 +79,7 @@ impl Stepper for ClosedLoop {
                 let ctrl = build_controller(&sc)?;
                 // The scenario's pickups read the machine for the controller, as in a run.
                 let mut readings = Readings::new(&sc.sensors, &sc.machine);
-                let mut sense = |t: f64, x: &State| readings.read(measure(t, x));
+                let mut sense = |t: f64, x: &State| readings.read(t, x);
                 let (s, row) = Session::start(&sc, ctrl, &d, &mut sense)?;
                 *self = ClosedLoop::Running(
                     Box::new(s),
@@ -93,7 +93,7 @@ impl Stepper for ClosedLoop {
                     grade_percent: inputs.grade_percent,
                     rolling_resistance: *rolling,
                 });
-                s.control(&d, &mut |t, x| readings.read(measure(t, x)))?
+                s.control(&d, &mut |t, x| readings.read(t, x))?
             }
         };
         row.t_s = t_s;
@@ -151,6 +151,7 @@ impl Stepper for ControllerOnly {
             fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: 0.0,
+            shaft: None,
         })
     }
 

@@ -21,6 +21,7 @@ use crate::inputs::Inputs;
 use crate::invariants::fault::{DriveTorqueRecorder, FaultFreeComparison};
 use crate::metrics::Metrics;
 use crate::recorder::Recorder;
+use crate::ride::{RideSample, driveline_metrics};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::sensors::Readings;
 use crate::session::Session;
@@ -28,7 +29,7 @@ use crate::shift::ShiftTracker;
 use crate::summary::RunSummary;
 use powershift_control::{Controller, Measurement};
 use powershift_plant::State;
-use powershift_plant::model::{IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::model::{IDX_OMEGA_G, IDX_OMEGA_M};
 
 /// Number of controller samples after `t = 0` (the run length rounded to whole periods).
 pub fn sample_count(sc: &Scenario) -> usize {
@@ -73,7 +74,7 @@ pub fn simulate_with(
     recorder: &mut dyn Recorder,
 ) -> Result<RunSummary, SimError> {
     let mut readings = Readings::new(&sc.sensors, &sc.machine);
-    let mut sense = |t: f64, x: &State| readings.read(measure(t, x));
+    let mut sense = |t: f64, x: &State| readings.read(t, x);
     simulate_sensed(sc, ctrl, &mut sense, recorder)
 }
 
@@ -101,6 +102,9 @@ pub fn simulate_sensed(
         .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
     let mut cycle = (sc.driver.is_some() || sc.controller.kind == ControllerKind::Auto)
         .then(|| CycleTracker::new(sc.start_gear.number()));
+    // The compliant driveline's ride figures of the shift.
+    let mut ride: Option<Vec<RideSample>> =
+        (sc.machine.is_compliant() && sc.shift.is_some()).then(Vec::new);
     for k in 0..=n {
         if k > 0 {
             let t = k as f64 * sc.controller.period_s;
@@ -126,6 +130,14 @@ pub fn simulate_sensed(
         if let Some(c) = cycle.as_mut() {
             c.observe(&row);
         }
+        if let (Some(r), Some(shaft)) = (ride.as_mut(), row.shaft) {
+            r.push(RideSample {
+                t_s: row.t_s,
+                accel_m_s2: row.vehicle_accel_m_s2,
+                shaft_torque_nm: shaft.torque_nm,
+                demand_nm: row.demand_tracked_nm,
+            });
+        }
         recorder.record(&row)?;
     }
     let stats = *session.stats();
@@ -137,15 +149,28 @@ pub fn simulate_sensed(
         .map(|r| r.reason.to_string())
         .collect();
     summary.shift = tracker.and_then(|tr| tr.finish(&reasons));
+    if let (Some(s), Some(samples), Some(req)) = (summary.shift.as_mut(), ride, sc.shift) {
+        let mode = powershift_plant::TorsionalMode::of(&sc.machine, req.to_gear);
+        s.driveline = Some(driveline_metrics(
+            &samples,
+            sc.controller.period_s,
+            s.shift_start_s,
+            s.lockup_s,
+            s.window_end_s,
+            mode,
+        ));
+    }
     summary.cycle = cycle.map(|c| c.finish(&summary.energy));
     Ok(summary)
 }
 
-/// What the machine's sensors read: time, motor speed, output speed.
+/// What the machine's sensors read: time, motor speed, output speed. The output speed is the
+/// transmission's (over `i_final`, at the wheels): the gear side of a compliant shaft, which
+/// the plant keeps equal to the wheel speed in the rigid driveline.
 pub fn measure(t_s: f64, x: &State) -> Measurement {
     Measurement {
         t_s,
         omega_m_rad_s: x[IDX_OMEGA_M],
-        omega_v_rad_s: x[IDX_OMEGA_V],
+        omega_v_rad_s: x[IDX_OMEGA_G],
     }
 }

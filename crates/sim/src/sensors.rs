@@ -11,14 +11,17 @@
 //! from its true speed at each sample, linearly in between.
 //!
 //! A reading of the transmission's output shaft is referred to the wheels by the final drive's
-//! ratio, as the controller's [`powershift_control::Measurement`] has it. The controller is told
+//! ratio, as the controller's [`powershift_control::Measurement`] has it; with a compliant
+//! driveline it reads the shaft's gear side, and a pickup on the wheel the wheels'. The
+//! controller is told
 //! the same pickups ([`SensorsSpec::estimator_config`]): its estimator's measurement equation
 //! has their delay and their variance ([`powershift_control::estimator::SensorModel`]).
 
 use crate::rng::SplitMix64;
 use powershift_control::Measurement;
 use powershift_control::estimator::{EstimatorConfig, Method, SensorModel};
-use powershift_plant::{MachineParams, RangeError};
+use powershift_plant::model::{IDX_OMEGA_G, IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::{MachineParams, RangeError, State};
 use std::collections::VecDeque;
 
 /// Where the output speed pickup sits.
@@ -156,7 +159,7 @@ impl SensorsSpec {
     /// Perfect readings of the true speeds.
     pub const IDEAL: SensorsSpec = SensorsSpec {
         motor: PickupSpec::ideal(Location::Motor),
-        output: PickupSpec::ideal(Location::Wheel),
+        output: PickupSpec::ideal(Location::TransmissionOutput),
         seed: 1,
     };
 
@@ -268,8 +271,17 @@ impl Readings {
         }
     }
 
-    /// What the pickups read of the true speeds `truth`.
-    pub fn read(&mut self, truth: Measurement) -> Measurement {
+    /// What the pickups read at `t` of the machine in state `x`.
+    pub fn read(&mut self, t: f64, x: &State) -> Measurement {
+        let truth = Measurement {
+            t_s: t,
+            omega_m_rad_s: x[IDX_OMEGA_M],
+            omega_v_rad_s: match self.spec.output.location {
+                // The gear side of a compliant shaft (the wheels' speed in the rigid model).
+                Location::TransmissionOutput | Location::Motor => x[IDX_OMEGA_G],
+                Location::Wheel => x[IDX_OMEGA_V],
+            },
+        };
         if self.spec.is_ideal() {
             return truth;
         }

@@ -25,6 +25,9 @@
 //!   reversals of a torque-carrying clutch (capacity above
 //!   [`crate::events::LOADED_CAPACITY_NM`]) in the window.
 //!
+//! * `driveline` (compliant driveline only): the shaft's oscillation after lock-up and the
+//!   ride figures ([`crate::ride`]).
+//!
 //! A shift that does not complete says so in `completed` and `incomplete_reason`; the figures
 //! that need a lock-up are then `null`.
 
@@ -123,6 +126,9 @@ pub struct ShiftMetrics {
     /// Slip reversals of a torque-carrying clutch (capacity above
     /// [`crate::events::LOADED_CAPACITY_NM`]) in the window.
     pub slip_reversals: u32,
+    /// The compliant driveline's ride figures ([`crate::ride`]); absent for the rigid one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub driveline: Option<crate::ride::DrivelineMetrics>,
 }
 
 /// Gathers [`ShiftMetrics`] from the rows and events of a run.
@@ -299,6 +305,7 @@ impl ShiftTracker {
             friction_energy_j: self.heat,
             peak_jerk_m_s3: self.peak_jerk,
             peak_accel_m_s2: self.peak_accel,
+            driveline: None,
             lock_transitions: LockTransitions {
                 clutch1: self.transitions[0],
                 clutch2: self.transitions[1],

@@ -446,6 +446,7 @@ pub(crate) mod tests {
             fault_injected: None,
             brake_cmd_nm: 0.0,
             brake_torque_nm: 0.0,
+            shaft: None,
         }
     }
 

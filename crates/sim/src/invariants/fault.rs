@@ -53,6 +53,7 @@ pub fn is_fault(reason: Reason) -> bool {
         | Reason::ShiftWatchdog
         | Reason::ShiftRetryWait
         | Reason::ShiftRefusedRollingBack
+        | Reason::ShiftRefusedEstimatorSettling
         | Reason::ShiftAbortedRollingBack
         | Reason::BrakeSpeedGovernor
         | Reason::BrakeRollBackStop => false,

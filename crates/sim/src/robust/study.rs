@@ -257,7 +257,7 @@ pub fn run_study(
 }
 
 /// The columns of `samples.csv` that describe the true machine.
-pub const TRUTH_COLUMNS: [&str; 14] = [
+pub const TRUTH_COLUMNS: [&str; 15] = [
     "j_m_kg_m2",
     "mass_kg",
     "j_wheels_kg_m2",
@@ -269,6 +269,7 @@ pub const TRUTH_COLUMNS: [&str; 14] = [
     "clutch2_gain",
     "grade_percent",
     "rolling_resistance",
+    "shaft_stiffness_nm_per_rad",
     "motor_latency_s",
     "output_latency_s",
     "jitter_s",
@@ -303,6 +304,7 @@ pub fn samples_csv(samples: &[Sample], limits: &Limits) -> String {
             m.clutch2_gain,
             s.truth.road.grade_percent,
             s.truth.road.rolling_resistance,
+            m.shaft_stiffness_nm_per_rad,
             s.truth.sensors.motor.latency_s,
             s.truth.sensors.output.latency_s,
             s.truth.controller.jitter_s,
