@@ -691,8 +691,14 @@ impl Estimator {
             Coupling::Locked(g) => g.index() != c,
         };
         let slip = self.x[W_M] - self.k.ratio[c] * self.x[W_V];
+        // Slipping at the last sample too: a prediction that opens a slip within the sample
+        // (a release at a long period) is not yet evidence of a gain.
+        // Both clear of zero by the slip's own doubt, which the sensors' noise sets.
+        let (last, last_sd) = self.last_slip[c];
+        let min = t.gain_slip_min_rad_s.max(LOCK_DOUBT_SIGMAS * last_sd);
         slipping
-            && libm::fabs(slip) > t.gain_slip_min_rad_s
+            && libm::fabs(slip) > min
+            && libm::fabs(last) > min
             && u.capacity_nm[c] > t.gain_capacity_min_nm
             && libm::fabs(self.capacity_rate[c]) < t.gain_steady_per_s * u.capacity_nm[c]
     }

@@ -257,7 +257,16 @@ impl PaperController {
         }
         self.state = to;
         self.times.phase_s = t_s;
-        self.est.set_coupling(self.coupling());
+        let wanted = self.coupling();
+        // A lock-up of the oncoming clutch the estimator has just seen stands when the shift
+        // moves on to a phase that slips by design (the phase change and the lock-up can fall
+        // on one sample, most often at a long period): the selector clamps on it next.
+        let seen_lockup = wanted == Coupling::Slipping
+            && self.state.after_handover()
+            && self.est.coupling() == Coupling::Locked(self.gear.other());
+        if !seen_lockup {
+            self.est.set_coupling(wanted);
+        }
     }
 
     /// Which clutch the present state has stuck, for the estimator's model.
@@ -547,7 +556,9 @@ impl PaperController {
     /// clutch at its modelled capacity in the direction of its measured slip, in the states
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
     fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
-        if !self.state.slipping_by_design() || !m.is_finite() {
+        // A clutch the estimator has stuck (a lock-up still in doubt) turns the motor with the
+        // wheels: the free motor's response is not what to expect then.
+        if !self.state.slipping_by_design() || !m.is_finite() || self.est.stuck().is_some() {
             return None;
         }
         Some(self.act.response_model(
