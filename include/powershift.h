@@ -89,6 +89,37 @@ typedef struct PsMachine {
 } PsMachine;
 
 /**
+ * A speed sensor as the controller knows it ([`powershift_control::estimator::SensorModel`]).
+ */
+typedef struct PsSensor {
+  /**
+   * Pulses per revolution of the measured speed; 0 for an ideal reading.
+   */
+  uint32_t pulses_per_rev;
+  /**
+   * 0: pulse period (one pitch over the last edges' interval); 1: pulses counted over the
+   * sample.
+   */
+  uint8_t method;
+  /**
+   * Timer resolution of the edge times \[s\], in [0, 1e-3].
+   */
+  double timer_resolution_s;
+  /**
+   * White noise, one standard deviation \[rad/s\], in [0, 100].
+   */
+  double noise_rad_s;
+  /**
+   * Tooth-spacing error relative to the pitch, one standard deviation, in [0, 0.1].
+   */
+  double tooth_error_rel;
+  /**
+   * Latency of the reading \[s\], in [0, 0.05].
+   */
+  double latency_s;
+} PsSensor;
+
+/**
  * Settings of the paper's controller.
  */
 typedef struct PsCalibration {
@@ -112,6 +143,16 @@ typedef struct PsCalibration {
    * `Γ2,2` \[rad/s²\], in [-200, -1].
    */
   double gamma_22;
+  /**
+   * The speed sensors as the controller's estimator knows them: the motor's, and the
+   * output's referred to the wheels (pulses per wheel revolution).
+   */
+  struct PsSensor sensors[2];
+  /**
+   * Each clutch's adapted friction-gain error at power-up, in [-0.5, 0.5]: what the last
+   * run's [`ps_controller_adapted`] gave (kept in non-volatile memory); 0 for none.
+   */
+  double gain_error[2];
 } PsCalibration;
 
 /**
@@ -193,6 +234,22 @@ typedef struct PsTelemetry {
    */
   double demand_tracked_nm;
 } PsTelemetry;
+
+/**
+ * What the controller has adapted, to keep in non-volatile memory and give back at the next
+ * power-up as [`PsCalibration::gain_error`].
+ */
+typedef struct PsAdapted {
+  /**
+   * Each clutch's adapted friction-gain error (it transmits `1 + g` times its modelled
+   * capacity).
+   */
+  double gain_error[2];
+  /**
+   * How many clean shifts have adapted each clutch.
+   */
+  uint32_t shifts[2];
+} PsAdapted;
 
 /**
  * Shift metrics, as in `summary.json` under `"shift"`; a figure that needs a lock-up is NaN
@@ -290,6 +347,17 @@ enum PsStatus ps_controller_step(struct PsController *c,
                                  const struct PsDemand *d,
                                  struct PsCommand *cmd,
                                  struct PsTelemetry *tel);
+
+/**
+ * The friction gains the controller has adapted so far, into `*out`: write them to
+ * non-volatile memory and give them back at the next power-up as
+ * [`PsCalibration::gain_error`].
+ *
+ * # Safety
+ * `c` must be null or come from [`ps_controller_new`] and not be freed; `out` must be null or
+ * point to a writable `PsAdapted`.
+ */
+enum PsStatus ps_controller_adapted(const struct PsController *c, struct PsAdapted *out);
 
 /**
  * Releases a controller (null is allowed).

@@ -102,6 +102,19 @@ int main(void) {
     printf("slip_reversals %u\n", r.slip_reversals);
     printf("last phase %s\n", ps_phase_name(tel.phase));
 
+    /* What the controller adapted: a TCU writes it to non-volatile memory at power-down and
+       gives it back at power-up, where the estimator starts its clutch gains. */
+    PsAdapted adapted;
+    CHECK(ps_controller_adapted(ctl, &adapted));
+    printf("adapted_gain_error_1 %.17g\n", adapted.gain_error[0]);
+    printf("adapted_gain_error_2 %.17g\n", adapted.gain_error[1]);
+    printf("adapted_shifts %u %u\n", adapted.shifts[0], adapted.shifts[1]);
+    PsController *next = NULL;
+    cal.gain_error[0] = adapted.gain_error[0];
+    cal.gain_error[1] = adapted.gain_error[1];
+    CHECK(ps_controller_new(&cal, &next));
+    ps_controller_free(next);
+
     ps_shift_metrics_free(metrics);
     ps_plant_free(plant);
     ps_controller_free(ctl);

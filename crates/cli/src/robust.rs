@@ -12,6 +12,11 @@ pub struct Args {
     /// Number of samples.
     #[arg(long, default_value_t = 200)]
     pub samples: u64,
+    /// Shifts of each drawn machine, one after the other, each a power-up with the friction
+    /// gains the last one adapted (what a TCU keeps in non-volatile memory); the success rate
+    /// is reported by shift.
+    #[arg(long, default_value_t = 1)]
+    pub shifts_per_machine: u32,
     /// Seed of the study (each sample's own seed is derived from it).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -72,6 +77,7 @@ pub struct Study<'a> {
     pub scenario: &'a Path,
     pub sets: &'a [String],
     pub samples: u64,
+    pub shifts: u32,
     pub seed: u64,
     pub shard: Option<&'a str>,
     pub rerun: Option<u64>,
@@ -88,6 +94,7 @@ pub fn run(a: &Args) -> Result<()> {
         scenario: &a.scenario,
         sets: &a.sets,
         samples: a.samples,
+        shifts: a.shifts_per_machine,
         seed: a.seed,
         shard: a.shard.as_deref(),
         rerun: a.rerun,
@@ -117,6 +124,11 @@ fn study(st: &Study) -> Result<()> {
         anyhow::anyhow!("{e} (flag --{})", e.field.replace('_', "-"))
     };
     st.spread.check().map_err(flag)?;
+    anyhow::ensure!(
+        (1..=1000).contains(&st.shifts),
+        "--shifts-per-machine = {} is outside the allowed range [1, 1000]",
+        st.shifts
+    );
     anyhow::ensure!(
         (1..=10_000_000).contains(&st.samples),
         "--samples = {} is outside the allowed range [1, 10000000]",
@@ -186,7 +198,7 @@ fn study(st: &Study) -> Result<()> {
     };
     let tick = || bar.inc(1);
     let samples = mc::run_study(
-        &nominal, &st.spread, &sensors, st.seed, &idx, threads, &tick,
+        &nominal, &st.spread, &sensors, st.seed, &idx, st.shifts, threads, &tick,
     );
     bar.finish_and_clear();
     if let Some(s) = shard {
@@ -194,8 +206,8 @@ fn study(st: &Study) -> Result<()> {
         let text = std::fs::read_to_string(st.scenario)
             .with_context(|| format!("reading {}", st.scenario.display()))?;
         let settings = vec![format!(
-            "samples={} seed={} {:?} {:?}",
-            st.samples, st.seed, st.spread, sensors
+            "samples={} seed={} {:?} {:?} shifts={}",
+            st.samples, st.seed, st.spread, sensors, st.shifts
         )];
         let m = Manifest {
             kind: "robust".into(),
@@ -236,6 +248,22 @@ fn study(st: &Study) -> Result<()> {
         limits.tracking_max_rel,
         limits.lockup_step_nm
     );
+    if st.shifts > 1 {
+        for k in 1..=st.shifts {
+            let of_k: Vec<bool> = samples
+                .iter()
+                .zip(&verdicts)
+                .filter(|(s, _)| s.shift == k)
+                .map(|(_, v)| v.is_none())
+                .collect();
+            let ok_k = of_k.iter().filter(|&&v| v).count();
+            println!(
+                "  shift {k} of each machine: success rate {:.1} % ({ok_k} of {})",
+                100.0 * ok_k as f64 / of_k.len().max(1) as f64,
+                of_k.len()
+            );
+        }
+    }
     let completed = rows.iter().filter(|r| r.values.is_some()).count();
     println!("  percentiles over the {completed} completed shifts:");
     println!(

@@ -109,20 +109,27 @@ impl ActuatorModel {
     }
 
     /// The motor's acceleration with no clutch stuck, `(T_m - T_c)/J_m` \[rad/s²\], each
-    /// clutch at its modelled capacity in the direction of its measured slip: what the
-    /// monitor's response check compares the measured motor speed with.
-    pub fn free_motor_accel(&self, m: &crate::Measurement, ratio: [f64; 2], j_m: f64) -> f64 {
+    /// clutch transmitting `gain_k` times its modelled capacity in the direction of its
+    /// measured slip: what the monitor's response check compares the measured motor speed with.
+    pub fn free_motor_accel(
+        &self,
+        m: &crate::Measurement,
+        ratio: [f64; 2],
+        j_m: f64,
+        gain: [f64; 2],
+    ) -> f64 {
         let mut t_c = 0.0;
         for (k, r) in ratio.iter().enumerate() {
             let s = m.omega_m_rad_s - r * m.omega_v_rad_s;
-            let c = self.capacity_nm(k, m.t_s);
+            let c = gain[k] * self.capacity_nm(k, m.t_s);
             t_c += if s < 0.0 { -c } else { c };
         }
         (self.motor_nm(m.t_s) - t_c) / j_m
     }
 
     /// What the model predicts at this sample for the monitor's response and release checks:
-    /// [`Self::free_motor_accel`], and whether the clutch of `released` (the gear being left,
+    /// [`Self::free_motor_accel`] with each clutch's `(gain, its standard deviation)`, how
+    /// uncertain that is, and whether the clutch of `released` (the gear being left,
     /// whose clutch has been let go) has less than `open_below_nm` of modelled capacity. The
     /// oncoming clutch is not checked: before it engages the motor is brought to its speed on
     /// purpose, and may linger near it.
@@ -131,14 +138,22 @@ impl ActuatorModel {
         m: &crate::Measurement,
         ratio: [f64; 2],
         j_m: f64,
+        gain: [(f64, f64); 2],
         released: crate::Gear,
         open_below_nm: f64,
     ) -> crate::monitor::ResponseModel {
         let mut open = [false; 2];
         let k = released.index();
         open[k] = self.capacity_nm(k, m.t_s) < open_below_nm;
+        // Each clutch's gain uncertainty times its capacity, over the motor's inertia.
+        let mut var = 0.0;
+        for (c, &(_, sd)) in gain.iter().enumerate() {
+            let t = sd * self.capacity_nm(c, m.t_s);
+            var += t * t;
+        }
         crate::monitor::ResponseModel {
-            motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m),
+            motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m, gain.map(|g| g.0)),
+            motor_accel_sd_rad_s2: libm::sqrt(var) / j_m,
             open,
         }
     }

@@ -117,6 +117,13 @@ pub struct AutoShift {
 }
 
 impl AutoShift {
+    /// The power shifts' adapted friction gains ([`crate::adaptation`]).
+    pub fn adapted(&self) -> crate::adaptation::Adapted {
+        self.paper.adapted()
+    }
+}
+
+impl AutoShift {
     /// The shift manager.
     pub fn manager(&self) -> &ShiftManager {
         &self.manager
@@ -155,7 +162,14 @@ impl AutoShift {
                     let model = (self.int.phase() != Phase::InterruptOpen).then(|| {
                         let open = crate::monitor::OPEN_FRACTION * self.limits.torque_max_nm;
                         let from = self.int.gear();
-                        self.act.response_model(m, self.ratio, self.j_m, from, open)
+                        self.act.response_model(
+                            m,
+                            self.ratio,
+                            self.j_m,
+                            [(1.0, 0.0); 2],
+                            from,
+                            open,
+                        )
                     });
                     if let Some(f) = self.paper.observe(m, model, &self.act) {
                         if let crate::monitor::Fault::ClutchHolds(g) = f {

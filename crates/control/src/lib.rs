@@ -23,6 +23,7 @@
 #![cfg_attr(not(test), no_std)]
 
 pub mod actuators;
+pub mod adaptation;
 pub mod auto;
 pub mod brake;
 pub mod detect;

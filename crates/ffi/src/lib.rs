@@ -13,6 +13,7 @@
 //! This is the only crate of the workspace where `unsafe` is allowed; every block carries a
 //! `// SAFETY:` comment.
 
+use powershift_control::estimator::{EstimatorConfig, Method, SensorModel};
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Command, Controller, Demand, Gear, Measurement, Reason};
 use powershift_plant::MachineParams;
@@ -131,6 +132,70 @@ pub struct PsCalibration {
     pub gamma_21: f64,
     /// `Γ2,2` \[rad/s²\], in [-200, -1].
     pub gamma_22: f64,
+    /// The speed sensors as the controller's estimator knows them: the motor's, and the
+    /// output's referred to the wheels (pulses per wheel revolution).
+    pub sensors: [PsSensor; 2],
+    /// Each clutch's adapted friction-gain error at power-up, in [-0.5, 0.5]: what the last
+    /// run's [`ps_controller_adapted`] gave (kept in non-volatile memory); 0 for none.
+    pub gain_error: [f64; 2],
+}
+
+/// A speed sensor as the controller knows it ([`powershift_control::estimator::SensorModel`]).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PsSensor {
+    /// Pulses per revolution of the measured speed; 0 for an ideal reading.
+    pub pulses_per_rev: u32,
+    /// 0: pulse period (one pitch over the last edges' interval); 1: pulses counted over the
+    /// sample.
+    pub method: u8,
+    /// Timer resolution of the edge times \[s\], in [0, 1e-3].
+    pub timer_resolution_s: f64,
+    /// White noise, one standard deviation \[rad/s\], in [0, 100].
+    pub noise_rad_s: f64,
+    /// Tooth-spacing error relative to the pitch, one standard deviation, in [0, 0.1].
+    pub tooth_error_rel: f64,
+    /// Latency of the reading \[s\], in [0, 0.05].
+    pub latency_s: f64,
+}
+
+impl PsSensor {
+    fn model(&self) -> Option<SensorModel> {
+        let method = match self.method {
+            0 => Method::PulsePeriod,
+            1 => Method::Counting,
+            _ => return None,
+        };
+        Some(SensorModel {
+            pulses_per_rev: self.pulses_per_rev,
+            method,
+            timer_resolution_s: self.timer_resolution_s,
+            noise_rad_s: self.noise_rad_s,
+            tooth_error_rel: self.tooth_error_rel,
+            latency_s: self.latency_s,
+        })
+    }
+
+    const IDEAL: PsSensor = PsSensor {
+        pulses_per_rev: 0,
+        method: 0,
+        timer_resolution_s: 0.0,
+        noise_rad_s: 0.0,
+        tooth_error_rel: 0.0,
+        latency_s: 0.0,
+    };
+}
+
+/// What the controller has adapted, to keep in non-volatile memory and give back at the next
+/// power-up as [`PsCalibration::gain_error`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PsAdapted {
+    /// Each clutch's adapted friction-gain error (it transmits `1 + g` times its modelled
+    /// capacity).
+    pub gain_error: [f64; 2],
+    /// How many clean shifts have adapted each clutch.
+    pub shifts: [u32; 2],
 }
 
 /// What the machine measures at one sample.
@@ -231,6 +296,8 @@ pub extern "C" fn ps_calibration_default(model: PsMachine) -> PsCalibration {
         period_s: c.period_s,
         gamma_21: c.gamma_21,
         gamma_22: c.gamma_22,
+        sensors: [PsSensor::IDEAL; 2],
+        gain_error: [0.0; 2],
     }
 }
 
@@ -253,13 +320,31 @@ pub unsafe extern "C" fn ps_controller_new(
         let Some(gear) = Gear::from_number(cal.gear as i64) else {
             return PsStatus::OutOfRange;
         };
+        let (Some(motor), Some(output)) = (cal.sensors[0].model(), cal.sensors[1].model()) else {
+            return PsStatus::OutOfRange;
+        };
         let cfg = PaperConfig {
             gamma_21: cal.gamma_21,
             gamma_22: cal.gamma_22,
+            estimator: EstimatorConfig {
+                sensors: [motor, output],
+                ..EstimatorConfig::IDEAL
+            },
+            gain_error: cal.gain_error,
             ..PaperConfig::new((&cal.model).into(), gear, cal.period_s)
         };
+        let sensor_values = cal.sensors.iter().flat_map(|s| {
+            [
+                s.timer_resolution_s,
+                s.noise_rad_s,
+                s.tooth_error_rel,
+                s.latency_s,
+            ]
+        });
         let finite = [cal.period_s, cal.gamma_21, cal.gamma_22]
-            .iter()
+            .into_iter()
+            .chain(cal.gain_error)
+            .chain(sensor_values)
             .all(|v| v.is_finite())
             && powershift_plant::FIELDS
                 .iter()
@@ -330,6 +415,35 @@ pub unsafe extern "C" fn ps_controller_step(
                 demand_tracked_nm: t.demand_tracked_nm,
             };
         }
+        PsStatus::Ok
+    })
+}
+
+/// The friction gains the controller has adapted so far, into `*out`: write them to
+/// non-volatile memory and give them back at the next power-up as
+/// [`PsCalibration::gain_error`].
+///
+/// # Safety
+/// `c` must be null or come from [`ps_controller_new`] and not be freed; `out` must be null or
+/// point to a writable `PsAdapted`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn ps_controller_adapted(
+    c: *const PsController,
+    out: *mut PsAdapted,
+) -> PsStatus {
+    guard(|| {
+        if c.is_null() || out.is_null() {
+            return PsStatus::NullPointer;
+        }
+        // SAFETY: `c` is non-null and, by the contract, a live controller.
+        let a = unsafe { &*c }.inner.adapted();
+        // SAFETY: `out` is non-null and, by the contract, writable.
+        unsafe {
+            *out = PsAdapted {
+                gain_error: a.gain_error,
+                shifts: a.shifts,
+            }
+        };
         PsStatus::Ok
     })
 }

@@ -111,8 +111,12 @@ fn the_header_compiles_alone_under_strict_c99() {
 #[test]
 fn the_c_example_agrees_with_the_rust_run_plainly_and_under_sanitizers() {
     let sc = powershift_sim::Scenario::load(&repo().join("scenarios/upshift.toml"), &[]).unwrap();
-    let r = powershift_sim::simulate(&sc, &mut powershift_sim::recorder::NullRecorder).unwrap();
+    let mut ctrl = powershift_sim::run::build_controller(&sc).unwrap();
+    let r =
+        powershift_sim::simulate_with(&sc, &mut ctrl, &mut powershift_sim::recorder::NullRecorder)
+            .unwrap();
     let rust = r.shift.unwrap();
+    let adapted = ctrl.adapted().unwrap();
     let expected = [
         ("shift_start_s", rust.shift_start_s),
         ("lockup_s", rust.lockup_s.unwrap()),
@@ -127,6 +131,9 @@ fn the_c_example_agrees_with_the_rust_run_plainly_and_under_sanitizers() {
         ),
         ("friction_energy_j", rust.friction_energy_j),
         ("peak_jerk_m_s3", rust.peak_jerk_m_s3),
+        // The adapted state read through the C ABI is the Rust controller's.
+        ("adapted_gain_error_1", adapted.gain_error[0]),
+        ("adapted_gain_error_2", adapted.gain_error[1]),
     ];
     for (name, flags) in [
         ("plain", &[][..]),
@@ -158,5 +165,7 @@ fn the_c_example_agrees_with_the_rust_run_plainly_and_under_sanitizers() {
             rust.slip_reversals.to_string(),
             "{name}"
         );
+        let shifts = format!("{} {}", adapted.shifts[0], adapted.shifts[1]);
+        assert_eq!(c["adapted_shifts"], shifts, "{name}");
     }
 }

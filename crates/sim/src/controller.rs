@@ -21,6 +21,18 @@ pub enum AnyController {
     Auto(powershift_control::auto::AutoShift),
 }
 
+impl AnyController {
+    /// The adapted friction gains of a controller that adapts them (the paper's, and kind
+    /// `auto`'s power shifts).
+    pub fn adapted(&self) -> Option<powershift_control::adaptation::Adapted> {
+        match self {
+            AnyController::Paper(c) => Some(c.adapted()),
+            AnyController::Auto(c) => Some(c.adapted()),
+            AnyController::OpenLoop(_) | AnyController::Hold(_) => None,
+        }
+    }
+}
+
 impl Controller for AnyController {
     fn step(&mut self, m: &Measurement, d: &Demand) -> (Command, Telemetry) {
         match self {

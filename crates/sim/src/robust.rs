@@ -134,6 +134,11 @@ pub struct Sample {
     pub index: u64,
     /// Its own seed.
     pub seed: u64,
+    /// Which shift of its machine, from 1 ([`run_machine`]).
+    pub shift: u32,
+    /// The friction gains (transmitted over modelled capacity) the controller had adapted
+    /// by the end of the run, if it adapts.
+    pub adapted_gain: Option<[f64; 2]>,
     /// The true machine and road it ran.
     pub truth: Scenario,
     /// Its shift metrics, or why there are none.
@@ -158,17 +163,45 @@ pub fn run_sample(
     index: u64,
     seed: u64,
 ) -> Sample {
-    let known = known(nominal, sensors);
+    let mut v = run_machine(nominal, spread, sensors, index, seed, 1);
+    v.remove(0)
+}
+
+/// Runs `shifts` shifts of the machine of sample `seed` one after the other, each a power-up of
+/// the controller with the friction gains the last one adapted ([`crate::scenario::ControllerSpec::gain_error`]),
+/// as a TCU keeps them in non-volatile memory; each with its own sensor noise.
+pub fn run_machine(
+    nominal: &Scenario,
+    spread: &Spread,
+    sensors: &SensorsSpec,
+    index: u64,
+    seed: u64,
+    shifts: u32,
+) -> Vec<Sample> {
+    let mut known = known(nominal, sensors);
     let truth = draw_sample(&known, spread, seed);
-    let outcome = run_truth(&known, &truth, &mut NullRecorder)
-        .map(|r| r.shift)
-        .map_err(|e| e.to_string());
-    Sample {
-        index,
-        seed,
-        truth,
-        outcome,
+    let mut out = Vec::with_capacity(shifts as usize);
+    for shift in 1..=shifts.max(1) {
+        let mut this = truth.clone();
+        this.sensors.seed =
+            truth.sensors.seed ^ u64::from(shift - 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let (outcome, adapted) = match run_adapting(&known, &this, &mut NullRecorder) {
+            Ok((r, adapted)) => (Ok(r.shift), adapted),
+            Err(e) => (Err(e), None),
+        };
+        out.push(Sample {
+            index,
+            seed,
+            shift,
+            adapted_gain: adapted.map(|a| a.gain_error.map(|g| 1.0 + g)),
+            truth: truth.clone(),
+            outcome,
+        });
+        if let Some(a) = adapted {
+            known.controller.gain_error = a.gain_error;
+        }
     }
+    out
 }
 
 /// The true scenario of the sample seeded `seed` of a study whose controller knows `known`.
@@ -184,12 +217,28 @@ pub fn run_truth(
     truth: &Scenario,
     recorder: &mut dyn crate::recorder::Recorder,
 ) -> Result<crate::RunSummary, String> {
+    run_adapting(known, truth, recorder).map(|(r, _)| r)
+}
+
+/// [`run_truth`], and the friction gains the controller adapted over the run.
+fn run_adapting(
+    known: &Scenario,
+    truth: &Scenario,
+    recorder: &mut dyn crate::recorder::Recorder,
+) -> Result<
+    (
+        crate::RunSummary,
+        Option<powershift_control::adaptation::Adapted>,
+    ),
+    String,
+> {
     truth
         .machine
         .validate()
         .map_err(|e| format!("the drawn machine is not valid: {e}"))?;
     let mut ctrl = build_controller(known).map_err(|e| e.to_string())?;
-    simulate_with(truth, &mut ctrl, recorder).map_err(|e| e.to_string())
+    let r = simulate_with(truth, &mut ctrl, recorder).map_err(|e| e.to_string())?;
+    Ok((r, ctrl.adapted()))
 }
 
 mod study;

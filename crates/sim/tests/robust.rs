@@ -38,16 +38,16 @@ fn one_seed_reproduces_byte_for_byte_on_any_thread_count() {
     let idx: Vec<u64> = (0..6).collect();
     let (sp, se) = (Spread::default(), SensorsSpec::REALISTIC);
     let a = samples_csv(
-        &run_study(&sc, &sp, &se, 7, &idx, 1, &|| {}),
+        &run_study(&sc, &sp, &se, 7, &idx, 1, 1, &|| {}),
         &Limits::default(),
     );
     let b = samples_csv(
-        &run_study(&sc, &sp, &se, 7, &idx, 2, &|| {}),
+        &run_study(&sc, &sp, &se, 7, &idx, 1, 2, &|| {}),
         &Limits::default(),
     );
     assert_eq!(a, b);
     let c = samples_csv(
-        &run_study(&sc, &sp, &se, 8, &idx, 2, &|| {}),
+        &run_study(&sc, &sp, &se, 8, &idx, 1, 2, &|| {}),
         &Limits::default(),
     );
     assert_ne!(a, c, "another seed, another study");

@@ -78,8 +78,9 @@ pub struct Tuning {
     /// property of the clutch, which changes slowly (oil temperature, wear); its uncertainty at
     /// a shift's start is the prior's.
     pub gain: f64,
-    /// Standard deviation of a gain error at power-up \[-\]: 0.1, about that of a gain
-    /// anywhere within ±15 % of its model.
+    /// Standard deviation of a gain error at power-up \[-\]: 0.17, that of a gain anywhere
+    /// within ±30 % of its model (uniform: `0.3/√3`), the spread the adaptation is specified
+    /// for.
     pub gain_sd_prior: f64,
     /// Largest standard deviation of a gain error \[-\]: 0.3.
     pub gain_sd_max: f64,
@@ -88,9 +89,11 @@ pub struct Tuning {
     pub gain_slip_min_rad_s: f64,
     /// ...and with more than this modelled capacity \[N·m\]: 50...
     pub gain_capacity_min_nm: f64,
-    /// ...changing by less than this fraction of itself per second \[1/s\]: 2. While a
-    /// capacity changes, what its actuator's lag gets wrong (the model's lag against the
-    /// true one, `Δtheta ċ`) would be learnt as a gain.
+    /// ...changing by less than this fraction of itself per second \[1/s\]: 10. While a
+    /// capacity changes fast, what its actuator's lag gets wrong (the model's lag against the
+    /// true one, `Δtheta ċ`) would be learnt as a gain; at 10/s a lag 30 % off a 40 ms model
+    /// errs by 12 % of the capacity at most, and the off-going clutch's torque phase and the
+    /// oncoming one's engagement stay observable.
     pub gain_steady_per_s: f64,
 }
 
@@ -103,11 +106,11 @@ impl Tuning {
         load_in_shift: 1.0e4,
         load_at_rest: 4.0e8,
         gain: 1e-4,
-        gain_sd_prior: 0.1,
+        gain_sd_prior: 0.17,
         gain_sd_max: 0.3,
         gain_slip_min_rad_s: 0.5,
         gain_capacity_min_nm: 50.0,
-        gain_steady_per_s: 2.0,
+        gain_steady_per_s: 10.0,
     };
 }
 

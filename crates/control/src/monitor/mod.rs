@@ -102,6 +102,9 @@ pub const HOLD_SUSTAIN_S: f64 = 0.01;
 pub struct ResponseModel {
     /// The motor's acceleration, `(T_m - T_c)/J_m` with the modelled torques \[rad/s²\].
     pub motor_accel_rad_s2: f64,
+    /// Its standard deviation from what the model is unsure of (the clutches' gains while
+    /// the estimator learns them) \[rad/s²\]: the response check allows three of it.
+    pub motor_accel_sd_rad_s2: f64,
     /// Which clutches the release check watches: the off-going one, once the model has it
     /// open.
     pub open: [bool; 2],
@@ -184,7 +187,9 @@ impl Monitor {
         if self.fault.is_some() {
             return self.fault;
         }
-        self.fault = self.response.check(t_s, omega_m, a, dt);
+        let sd = model.motor_accel_sd_rad_s2;
+        let sd = if sd.is_finite() { sd.max(0.0) } else { 0.0 };
+        self.fault = self.response.check(t_s, omega_m, a, sd, dt);
         self.fault
     }
 

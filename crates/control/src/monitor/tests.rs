@@ -73,6 +73,7 @@ fn release_case(predicted: f64, measured: impl Fn(f64) -> f64, n: usize) -> Opti
     let r1 = p.total_ratio(Gear::First);
     let mut m = mon();
     let model = ResponseModel {
+        motor_accel_sd_rad_s2: 0.0,
         motor_accel_rad_s2: predicted,
         open: [true, false],
     };
@@ -116,6 +117,7 @@ fn a_frozen_motor_reading_is_a_stuck_sensor_not_a_clutch_that_holds() {
     let w0 = r1 * 3.5;
     let mut m = mon();
     let model = ResponseModel {
+        motor_accel_sd_rad_s2: 0.0,
         motor_accel_rad_s2: -300.0,
         open: [true, false],
     };

@@ -5,6 +5,7 @@ use super::{
     BrakeControl, PaperController, ShiftTimes, constants, demand::Tracking, drag::DragCheck,
 };
 use crate::actuators::ActuatorModel;
+use crate::adaptation::{AdaptationConfig, Adapted};
 use crate::brake::{BrakeModel, ServiceBrake};
 use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
 use crate::limits::MotorLimits;
@@ -25,6 +26,10 @@ pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
 /// Allowed adapted friction-gain error at power-up \[-\]: a clutch whose capacity is off by
 /// more than half its command is a fault, not a calibration.
 pub const GAIN_ERROR_RANGE: Range = Range::closed(-0.5, 0.5);
+/// Allowed largest adaptation step of a gain error in one shift \[-\] (0: no adaptation).
+pub const ADAPTATION_STEP_RANGE: Range = Range::closed(0.0, 0.5);
+/// Allowed certainty an estimate needs to adapt from, one standard deviation \[-\].
+pub const ADAPTATION_TRUST_RANGE: Range = Range::closed(0.0, 0.3);
 /// The motor sensor's settings, as [`PaperConfig::validate`] names them.
 pub const MOTOR_SENSOR_FIELDS: [&str; 5] = [
     "estimator.motor.pulses_per_rev",
@@ -61,6 +66,9 @@ pub struct PaperConfig {
     /// The clutches' adapted friction-gain errors at power-up, `g_k` of
     /// [`crate::estimator`] (what a TCU keeps in non-volatile memory). Default 0.
     pub gain_error: [f64; 2],
+    /// How the gains adapt from shift to shift ([`crate::adaptation`]). Default
+    /// [`AdaptationConfig::DEFAULT`].
+    pub adaptation: AdaptationConfig,
 }
 
 impl PaperConfig {
@@ -74,6 +82,7 @@ impl PaperConfig {
             gamma_22: DEFAULT_GAMMA_22,
             estimator: EstimatorConfig::IDEAL,
             gain_error: [0.0; 2],
+            adaptation: AdaptationConfig::DEFAULT,
         }
     }
 
@@ -90,6 +99,21 @@ impl PaperConfig {
                 ("period_s", self.period_s, PERIOD_RANGE),
                 ("gain_error[0]", self.gain_error[0], GAIN_ERROR_RANGE),
                 ("gain_error[1]", self.gain_error[1], GAIN_ERROR_RANGE),
+                (
+                    "adaptation.step_max",
+                    self.adaptation.step_max,
+                    ADAPTATION_STEP_RANGE,
+                ),
+                (
+                    "adaptation.trusted_sd",
+                    self.adaptation.trusted_sd,
+                    ADAPTATION_TRUST_RANGE,
+                ),
+                (
+                    "adaptation.untrusted_sd",
+                    self.adaptation.untrusted_sd,
+                    Range::closed(self.adaptation.trusted_sd, ADAPTATION_TRUST_RANGE.hi),
+                ),
                 m[0],
                 m[1],
                 m[2],
@@ -149,6 +173,9 @@ impl PaperConfig {
             last: Command::default(),
             monitor: Monitor::new(p),
             drag: DragCheck::NEW,
+            adapted: Adapted::new(self.gain_error),
+            adaptation: self.adaptation,
+            shift_clean: false,
             brake: BrakeControl {
                 law: ServiceBrake::new(p.brake_torque_max_nm, p.theta_b_s, p.motor_speed_max_rad_s),
                 own: true,

@@ -85,14 +85,15 @@ mod selector;
 mod state;
 
 use crate::actuators::ActuatorModel;
+use crate::adaptation::{AdaptationConfig, Adapted};
 use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
 use crate::estimator::{Coupling, Estimate, Estimator, Inputs};
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
 use config::Constants;
 pub use config::{
-    DEFAULT_GAMMA_21, DEFAULT_GAMMA_22, GAIN_ERROR_RANGE, GAMMA_21_RANGE, GAMMA_22_RANGE,
-    PERIOD_RANGE, PaperConfig,
+    ADAPTATION_STEP_RANGE, ADAPTATION_TRUST_RANGE, DEFAULT_GAMMA_21, DEFAULT_GAMMA_22,
+    GAIN_ERROR_RANGE, GAMMA_21_RANGE, GAMMA_22_RANGE, PERIOD_RANGE, PaperConfig,
 };
 use demand::Tracking;
 use drag::DragCheck;
@@ -152,9 +153,20 @@ pub struct PaperController {
     monitor: Monitor,
     drag: DragCheck,
     pub(crate) brake: BrakeControl,
+    /// The friction gains adapted from shift to shift ([`crate::adaptation`]).
+    adapted: Adapted,
+    adaptation: AdaptationConfig,
+    /// The present shift has gone without abort, watchdog or fault reaction so far.
+    shift_clean: bool,
 }
 
 impl PaperController {
+    /// The adapted friction gains, what a TCU writes to non-volatile memory
+    /// ([`crate::adaptation`]); give them back at power-up as [`PaperConfig::gain_error`].
+    pub fn adapted(&self) -> Adapted {
+        self.adapted
+    }
+
     /// Present phase.
     pub fn phase(&self) -> Phase {
         self.state.phase()
@@ -230,16 +242,24 @@ impl PaperController {
                 demand_nm,
             } => {
                 self.times.request_s = t_s;
+                self.shift_clean = true;
                 self.drag.shift_requested(load_nm, demand_nm);
                 self.tracking.last_nm = demand_nm;
                 State::Normal(to)
             }
-            Transition::Next(to) => State::Normal(to),
+            Transition::Next(to) => {
+                if to == Normal::Drive && self.state.is(Normal::Clamp) && self.shift_clean {
+                    self.adapt();
+                }
+                State::Normal(to)
+            }
             Transition::Abort { to, .. } => {
+                self.shift_clean = false;
                 self.times.retry_after_s = t_s + constants::RETRY_HOLD_S;
                 State::Normal(to)
             }
             Transition::React { to, gear } => {
+                self.shift_clean = false;
                 self.gear = gear;
                 self.tracking.recovering = false;
                 State::Reaction(to)
@@ -267,6 +287,15 @@ impl PaperController {
         if !seen_lockup {
             self.est.set_coupling(wanted);
         }
+    }
+
+    /// A clean shift has ended: each clutch whose gain the estimator is sure of adapts.
+    fn adapt(&mut self) {
+        for k in 0..2 {
+            let filter = self.now.gain_filter[k];
+            self.adapted.learn(&self.adaptation, k, filter);
+        }
+        self.shift_clean = false;
     }
 
     /// Which clutch the present state has stuck, for the estimator's model.
@@ -553,7 +582,7 @@ impl PaperController {
     }
 
     /// The motor's acceleration the actuator model predicts, `(T_m - T_c)/J_m` with each
-    /// clutch at its modelled capacity in the direction of its measured slip, in the states
+    /// clutch at its estimated gain times its modelled capacity in the direction of its measured slip, in the states
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
     fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
         // A clutch the estimator has stuck (a lock-up still in doubt) turns the motor with the
@@ -565,6 +594,12 @@ impl PaperController {
             m,
             self.k.ratio,
             self.k.j_m,
+            // The clutches' estimated gains, and how sure of them the estimator is: a strong
+            // clutch is no motor that fails to respond.
+            [
+                (self.now.gain[0], self.now.gain_filter[0].1),
+                (self.now.gain[1], self.now.gain_filter[1].1),
+            ],
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
         ))

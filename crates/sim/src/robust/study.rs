@@ -1,5 +1,5 @@
 //! A study of many samples: success against [`Limits`], percentiles, and its CSV files.
-use super::{Sample, SensorsSpec, Spread, run_sample, sample_seed};
+use super::{Sample, SensorsSpec, Spread, run_machine, sample_seed};
 use crate::Scenario;
 use crate::shift::ShiftMetrics;
 
@@ -131,6 +131,8 @@ pub struct MetricSummary {
 pub struct StudyRow {
     /// The sample's own seed.
     pub seed: u64,
+    /// Which shift of its machine, from 1.
+    pub shift: u32,
     /// The metrics of a completed shift; `None` for any other sample.
     pub values: Option<[Option<f64>; STUDY_METRICS.len()]>,
 }
@@ -144,6 +146,7 @@ impl StudyRow {
         };
         StudyRow {
             seed: s.seed,
+            shift: s.shift,
             values,
         }
     }
@@ -152,13 +155,14 @@ impl StudyRow {
     /// shortest round-trip form.
     pub fn parse(line: &str) -> Option<StudyRow> {
         let metrics = crate::sweep::METRIC_COLUMNS;
-        let first = 3 + TRUTH_COLUMNS.len();
+        let first = 6 + TRUTH_COLUMNS.len();
         // The last column (why) is quoted and may hold commas, so it is never split.
         let f: Vec<&str> = line.splitn(first + metrics.len() + 1, ',').collect();
         if f.len() != first + metrics.len() + 1 {
             return None;
         }
         let seed = f[1].parse().ok()?;
+        let shift = f[2].parse().ok()?;
         let col = |name: &str| {
             metrics
                 .iter()
@@ -166,7 +170,11 @@ impl StudyRow {
                 .map(|i| f[first + i])
         };
         if col("completed")? != "1" {
-            return Some(StudyRow { seed, values: None });
+            return Some(StudyRow {
+                seed,
+                shift,
+                values: None,
+            });
         }
         let num = |name: &str| -> Option<Option<f64>> {
             let v = col(name)?;
@@ -187,6 +195,7 @@ impl StudyRow {
         ];
         Some(StudyRow {
             seed,
+            shift,
             values: Some(values),
         })
     }
@@ -226,26 +235,29 @@ pub fn summarize(rows: &[StudyRow]) -> Vec<MetricSummary> {
         .collect()
 }
 
-/// Runs samples `indices` of a study seeded `seed` on `threads` threads, in index order.
+/// Runs samples `indices` of a study seeded `seed` on `threads` threads, in index order: `shifts`
+/// shifts of each machine ([`run_machine`]), one row each.
 pub fn run_study(
     nominal: &Scenario,
     spread: &Spread,
     sensors: &SensorsSpec,
     seed: u64,
     indices: &[u64],
+    shifts: u32,
     threads: usize,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Sample> {
     use rayon::prelude::*;
     let work = || {
-        indices
+        let per: Vec<Vec<Sample>> = indices
             .par_iter()
             .map(|&i| {
-                let s = run_sample(nominal, spread, sensors, i, sample_seed(seed, i));
+                let s = run_machine(nominal, spread, sensors, i, sample_seed(seed, i), shifts);
                 tick();
                 s
             })
-            .collect()
+            .collect();
+        per.into_iter().flatten().collect()
     };
     match rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
@@ -279,7 +291,7 @@ pub const TRUTH_COLUMNS: [&str; 15] = [
 /// and why it failed.
 pub fn samples_csv(samples: &[Sample], limits: &Limits) -> String {
     use crate::recorder::fmt_f64;
-    let mut out = String::from("sample,seed");
+    let mut out = String::from("sample,seed,shift,adapted_clutch1_gain,adapted_clutch2_gain");
     for c in TRUTH_COLUMNS
         .iter()
         .chain(&["success"])
@@ -291,7 +303,11 @@ pub fn samples_csv(samples: &[Sample], limits: &Limits) -> String {
     out.push_str(",why\n");
     for s in samples {
         let m = &s.truth.machine;
-        let mut f = vec![s.index.to_string(), s.seed.to_string()];
+        let mut f = vec![s.index.to_string(), s.seed.to_string(), s.shift.to_string()];
+        match s.adapted_gain {
+            Some(g) => f.extend(g.map(fmt_f64)),
+            None => f.extend([String::new(), String::new()]),
+        }
         for v in [
             m.j_m_kg_m2,
             m.mass_kg,

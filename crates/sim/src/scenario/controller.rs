@@ -52,10 +52,10 @@ impl ControllerKind {
     /// The settings a kind takes besides `kind` and `period_s`.
     pub const fn settings(self) -> &'static [&'static str] {
         match self {
-            ControllerKind::Paper => &["gamma_21", "gamma_22"],
+            ControllerKind::Paper => &["gamma_21", "gamma_22", "gain_error"],
             ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
             ControllerKind::Hold => &["inertia_compensation"],
-            ControllerKind::Auto => &["gamma_21", "gamma_22"],
+            ControllerKind::Auto => &["gamma_21", "gamma_22", "gain_error"],
         }
     }
 }
@@ -77,6 +77,9 @@ pub struct ControllerSpec {
     pub gamma_21: f64,
     /// Paper controller: `Γ2,2` \[rad/s²\].
     pub gamma_22: f64,
+    /// Paper controller: each clutch's adapted friction-gain error at power-up \[-\], what
+    /// a TCU keeps in non-volatile memory ([`powershift_control::adaptation`]).
+    pub gain_error: [f64; 2],
     /// Open-loop baseline: overlap time \[s\].
     pub overlap_s: f64,
     /// Open-loop baseline: overpressure factor \[-\].
@@ -101,6 +104,7 @@ impl ControllerSpec {
             gamma_21: self.gamma_21,
             gamma_22: self.gamma_22,
             estimator: sensors.estimator_config(&model),
+            gain_error: self.gain_error,
             ..PaperConfig::new(model, gear, self.period_s)
         }
     }
@@ -153,6 +157,7 @@ pub(super) struct ControllerSection {
     inertia_compensation: Option<bool>,
     gamma_21: Option<f64>,
     gamma_22: Option<f64>,
+    gain_error: Option<[f64; 2]>,
     overlap_s: Option<f64>,
     overpressure: Option<f64>,
 }
@@ -173,6 +178,7 @@ impl Default for ControllerSection {
             inertia_compensation: None,
             gamma_21: None,
             gamma_22: None,
+            gain_error: None,
             overlap_s: None,
             overpressure: None,
         }
@@ -206,7 +212,8 @@ impl ControllerSection {
             self.jitter_s,
             powershift_plant::Range::closed(0.0, self.period_s),
         )?;
-        let given: [(&str, bool); 5] = [
+        let given: [(&str, bool); 6] = [
+            ("gain_error", self.gain_error.is_some()),
             ("inertia_compensation", self.inertia_compensation.is_some()),
             ("gamma_21", self.gamma_21.is_some()),
             ("gamma_22", self.gamma_22.is_some()),
@@ -239,6 +246,7 @@ impl ControllerSection {
             gamma_22: self
                 .gamma_22
                 .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22),
+            gain_error: self.gain_error.unwrap_or([0.0; 2]),
             overlap_s: self
                 .overlap_s
                 .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S),

@@ -58,6 +58,7 @@ impl Scenario {
             ControllerKind::Paper => {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
+                m.insert("gain_error".into(), serde_json::json!(c.gain_error));
             }
             ControllerKind::OpenLoop => {
                 m.insert("overlap_s".into(), c.overlap_s.into());
@@ -69,6 +70,7 @@ impl Scenario {
             ControllerKind::Auto => {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
+                m.insert("gain_error".into(), serde_json::json!(c.gain_error));
                 m.insert("manager".into(), self.manager.to_json());
             }
         }
