@@ -8,6 +8,7 @@ mod compare;
 mod files;
 mod fmu;
 mod merge;
+mod optimal;
 mod params;
 mod presets;
 mod report;
@@ -45,6 +46,10 @@ enum Command {
     Merge(merge::Args),
     /// Write one self-contained HTML report comparing run folders written by `run`.
     Report(report::Args),
+    /// The optimal-control reference of a scenario's shift: the minimum-ISE or minimum-time
+    /// shift on the plant's rigid model, written as a run (DIR/trace.csv, DIR/summary.json,
+    /// its figure), or with --front the minimum time against the step and RMS bounds.
+    Optimal(optimal::Args),
     /// Check a scenario and print every value it resolves to, as JSON.
     Check(check::Args),
     /// List the machine presets with their key figures.
@@ -84,6 +89,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Robust(a) => robust::run(&a),
         Command::Merge(a) => merge::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Optimal(a) => optimal::run(&a),
         Command::Check(a) => check::run(&a),
         Command::Presets => presets::run(),
         Command::Params => params::run(),
