@@ -26,26 +26,26 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub objective: Goal,
     /// Largest |lock-up torque step| [N m] [default: 1 % of the demand at the request].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_step_nm: Option<f64>,
     /// With --objective time: largest tracking RMS over the mean demand [-] [default: 0.005].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_rms_rel: Option<f64>,
     /// Largest tracking error of any sample over the demand [-] (the 20 ms after lock-up
     /// aside) [default: none].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_error_rel: Option<f64>,
     /// With --objective ise: lock up this long after the request [s] [default: the shortest
     /// shift within 1 % of the least ISE].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration_s: Option<f64>,
     /// Lowest motor torque command [N m] [default: minus the machine's torque limit; 0 keeps
     /// the motor from braking].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub motor_torque_min_nm: Option<f64>,
     /// Largest capacity of a clutch slipping backwards [N m] [default: 1, below which the
     /// shift metrics count no slip reversal].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub open_capacity_nm: Option<f64>,
     /// With --objective time: write DIR/front.csv, the minimum time at step bounds of 1..10 %
     /// of the demand (at --max-rms-rel) and at RMS bounds of 0.1..5 % (at --max-step-nm),

@@ -31,10 +31,18 @@ pub struct Args {
     /// Overwrite existing outputs.
     #[arg(long)]
     pub force: bool,
+    /// Draw the optimum's minimum time against the step and RMS bounds on DIR/pareto.svg: a
+    /// front.csv written by `powershift optimal --objective time --front`.
+    #[arg(long, value_name = "FRONT_CSV")]
+    pub optimum: Option<PathBuf>,
 }
 
 /// Runs the sweep and writes its files.
 pub fn run(a: &Args) -> Result<()> {
+    let bounds = match &a.optimum {
+        None => Vec::new(),
+        Some(p) => optimum_bounds(p)?,
+    };
     sweep_into(
         &a.scenario,
         &a.grid,
@@ -43,7 +51,45 @@ pub fn run(a: &Args) -> Result<()> {
         &a.sets,
         a.shard.as_deref(),
         a.force,
+        &bounds,
     )
+}
+
+/// The two curves of an optimum's `front.csv`, for the Pareto figure.
+fn optimum_bounds(path: &Path) -> Result<Vec<powershift_report::pareto::Bound>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("--optimum {}", path.display()))?;
+    let points = powershift_optimal::front::parse_csv(&text)
+        .map_err(|e| anyhow::anyhow!("--optimum {}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    for (front, what) in [("step", "RMS"), ("rms", "|step|")] {
+        let pts: Vec<_> = points.iter().filter(|p| p.curve == front).collect();
+        let drawn: Vec<(f64, f64)> = pts
+            .iter()
+            .filter_map(|p| {
+                let y = if front == "step" {
+                    p.step_bound_nm
+                } else {
+                    p.rms_bound_rel
+                };
+                p.min_time_s.map(|t| (t, y))
+            })
+            .collect();
+        if drawn.is_empty() {
+            continue;
+        }
+        let at = if front == "step" {
+            format!("{:.2} %", 100.0 * pts[0].rms_bound_rel)
+        } else {
+            format!("{:.0} N m", pts[0].step_bound_nm)
+        };
+        out.push(powershift_report::pareto::Bound {
+            front: front.to_string(),
+            label: format!("optimum: minimum time, {what} <= {at}"),
+            points: drawn,
+        });
+    }
+    Ok(out)
 }
 
 /// Runs the sweep of the scenario at `path` over `grid` and writes its files into `out`.
@@ -55,6 +101,7 @@ fn sweep_into(
     sets: &[String],
     shard: Option<&str>,
     force: bool,
+    bounds: &[powershift_report::pareto::Bound],
 ) -> Result<()> {
     let axes = grid
         .iter()
@@ -148,7 +195,7 @@ fn sweep_into(
         crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
     } else {
         let keys: Vec<String> = g.axes.iter().map(|a| a.key.clone()).collect();
-        write_fronts_streamed(out, &keys, &fronts)?;
+        write_fronts_bounded(out, &keys, &fronts, bounds)?;
     }
     let of = shard.map_or(String::new(), |s| {
         format!(", shard {}/{} of {}", s.k, s.n, g.len())
@@ -167,6 +214,16 @@ fn sweep_into(
 /// `pareto.csv` from the fronts, and `pareto.svg` with its grey cloud read back row by row from
 /// the `sweep.csv` just written, so that no point is held for the figure either.
 pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Result<()> {
+    write_fronts_bounded(out, keys, fronts, &[])
+}
+
+/// [`write_fronts_streamed`] with the optimum's `bounds` drawn on the figure.
+fn write_fronts_bounded(
+    out: &Path,
+    keys: &[String],
+    fronts: &Fronts,
+    bounds: &[powershift_report::pareto::Bound],
+) -> Result<()> {
     crate::files::write_atomic(out, "pareto.csv", fronts.csv(keys))?;
     let csv = out.join("sweep.csv");
     let reader = BufReader::new(
@@ -193,7 +250,7 @@ pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Re
     crate::files::write_atomic(
         out,
         "pareto.svg",
-        powershift_report::pareto::pareto_svg_of(&fs, &clouds)
+        powershift_report::pareto::pareto_svg_bounded(&fs, &clouds, bounds)
             .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
     )
 }

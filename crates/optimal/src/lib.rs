@@ -110,6 +110,19 @@ pub enum OptimalError {
     /// A bound out of range.
     #[error("{0}")]
     Range(#[from] RangeError),
+    /// The step bound is below the step of the slowest lock-up the transcription allows.
+    #[error(
+        "max_step_nm = {value} is outside the allowed range [{min:.2}, {max}]: the slowest lock-up allowed, {rate} rad/s² of slip rate (a crossing, not a touch), gives a step of {min:.2} N m",
+        rate = problem::LOCKUP_RATE_MIN_RAD_S2
+    )]
+    StepBelowSlowestLockup {
+        /// The bound asked for \[N·m\].
+        value: f64,
+        /// The step of the slowest lock-up \[N·m\].
+        min: f64,
+        /// The largest bound \[N·m\].
+        max: f64,
+    },
     /// No shift within the run meets the bounds.
     #[error("{0}")]
     Infeasible(String),
@@ -174,11 +187,13 @@ pub fn problem_of(sc: &Scenario, req: &Request) -> Result<(Problem, Bounds), Opt
         .max_step_nm
         .unwrap_or(DEFAULT_MAX_STEP_REL * p.demand(0).abs());
     // The slowest lock-up allowed has a step of its own.
-    check(
-        "max_step_nm",
-        step,
-        powershift_plant::Range::closed(p.min_step_nm(), STEP_RANGE.hi),
-    )?;
+    if step < p.min_step_nm() {
+        return Err(OptimalError::StepBelowSlowestLockup {
+            value: step,
+            min: p.min_step_nm(),
+            max: STEP_RANGE.hi,
+        });
+    }
     Ok((
         p,
         Bounds {

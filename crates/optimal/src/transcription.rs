@@ -14,8 +14,9 @@
 //! * commands within the actuators' ranges: `T_m' ∈ [T_min, T_max]`, `c_k' ∈ [0, c_max]`; the
 //!   oncoming clutch commanded to its clamp after lock-up, as every controller does;
 //! * a clutch that slips in direction `d` keeps `d s >= 0`; one that slips backwards is open,
-//!   `g c <= c_open`; a stuck one carries `|T| <= peak g c` and its slip is zero at the start
-//!   of its phase (the 1-DOF step keeps it zero);
+//!   `g c <= c_open`; a stuck one carries `|T| <= peak g c - 0.01 N m`, at the nodes and at the
+//!   quarters of each interval (where it does not break away), and its slip is zero at the start of its phase (the 1-DOF step keeps it
+//!   zero);
 //! * at a phase boundary where a clutch breaks away or its slip crosses zero, its slip rate
 //!   just after has the new direction (the plant's break-away condition);
 //! * the power flows to the wheels, `T_d >= 0`; the motor turns below its speed limit;
@@ -46,6 +47,15 @@ use powershift_plant::Dir;
 /// hold to this fraction of a row's scale (speeds in 100 rad/s, torques in 1000 N m). Tighter
 /// tolerances end in "almost solved" on some plans.
 pub const TOLERANCE: f64 = 1e-8;
+
+/// How far within its static capacity a stuck clutch's torque is held at the nodes and the
+/// quarters of the intervals \[N·m\]: between them the torque can exceed a bound it rides, and
+/// the plant would break the clutch away.
+pub const STUCK_MARGIN_NM: f64 = 0.01;
+
+/// Points inside each interval where a stuck clutch's torque bound is checked besides the
+/// nodes (at the quarters).
+pub const INNER_CHECKS: usize = 3;
 
 /// Weight of the commands' changes in the objective \[s\] (see the module docs).
 pub const REGULARISATION: f64 = 1e-8;
@@ -216,6 +226,29 @@ impl Problem {
         a1.plus(-1.0, a0).times(crate::problem::LOCKUP_LEAD_S)
     }
 
+    /// The terms of an affine form of the state at fraction `frac` of interval `k`, over its
+    /// start node, its command and its end node: the lags exact (`x(τ) = a x_k + (1 - a) u`),
+    /// the speeds interpolated between the nodes. Returns the terms and the constant.
+    fn inner_terms(
+        &self,
+        lay: &Layout,
+        k: usize,
+        frac: f64,
+        form: &Lin,
+    ) -> (Vec<(usize, f64)>, f64) {
+        let mut t = Vec::with_capacity(2 * NX + NU);
+        for i in [WM, WV] {
+            t.push((lay.x(k, i), (1.0 - frac) * form.c[i]));
+            t.push((lay.x(k + 1, i), frac * form.c[i]));
+        }
+        for (n, idx) in [TM, cap(0), cap(1)].into_iter().enumerate() {
+            let (a, _) = self.model.lag(n, frac * self.h);
+            t.push((lay.x(k, idx), a * form.c[idx]));
+            t.push((lay.u(k, n), (1.0 - a) * form.c[idx]));
+        }
+        (t, form.k)
+    }
+
     /// The oncoming slip's rate at the lock-up instant, `LOCKUP_LEAD_S` before node `N`, to
     /// first order back from the node: its part over node `N`'s state and its coefficients on
     /// the last command before the node.
@@ -302,6 +335,21 @@ impl Problem {
                 }
                 eq.push(&t, if r == 1 { *rhs - shift } else { *rhs });
             }
+            // A stuck clutch holds its torque between the nodes too: checked at the quarters
+            // of the interval, where the lags are exact in the node and the command.
+            if let Some(i) = mode.stuck() {
+                let hold = d.peak * m.gain_friction[i];
+                for q in 1..INNER_CHECKS + 1 {
+                    let frac = q as f64 / (INNER_CHECKS + 1) as f64;
+                    let wv = (1.0 - frac) * lin.omega_v[k] + frac * lin.omega_v[k + 1];
+                    let f = m.node(&mode, wv);
+                    for sgn in [1.0, -1.0] {
+                        let form = f.clutch_torque[i].times(sgn).plus(-hold, Lin::var(cap(i)));
+                        let (t, c0) = self.inner_terms(&lay, k, frac, &form);
+                        le.push(&t, -c0 - STUCK_MARGIN_NM);
+                    }
+                }
+            }
             le.push(&[(lay.u(k, 0), 1.0)], p.motor_torque_max_nm);
             le.push(&[(lay.u(k, 0), -1.0)], -self.limits.motor_torque_min_nm);
             for c in 0..2 {
@@ -344,10 +392,13 @@ impl Problem {
                         }
                         Role::Stuck => {
                             let hold = d.peak * m.gain_friction[c];
+                            // Where the clutch breaks away its torque reaches its capacity.
+                            let breaks = node < kk && self.mode(plan, node).role[c] != Role::Stuck;
+                            let margin = if breaks { 0.0 } else { STUCK_MARGIN_NM };
                             for s in [1.0, -1.0] {
                                 let (mut t, k) = lay.lin(node, &f.clutch_torque[c], s);
                                 t.push((lay.x(node, cap(c)), -hold));
-                                le.push(&t, -k);
+                                le.push(&t, -k - margin);
                             }
                         }
                     }

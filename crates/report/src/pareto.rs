@@ -1,6 +1,7 @@
 //! The Pareto figure of a sweep: shift duration against |lock-up step| and against tracking
 //! RMS, every completed point in grey and the front in red, each front point labelled with its
-//! settings. Its data is `pareto.csv` (the fronts) and `sweep.csv` (every point).
+//! settings; optionally the optimum's bound in blue ([`Bound`]). Its data is `pareto.csv` (the
+//! fronts) and `sweep.csv` (every point), and the optimum's `front.csv`.
 //!
 //! The grey cloud is drawn from a [`Cloud`] raster, one dot an occupied cell, so that the
 //! figure of a sweep of 10⁶ points is no larger than that of 10⁴.
@@ -29,10 +30,32 @@ pub fn clouds<'a>(fronts: &Fronts, points: impl Iterator<Item = &'a Objectives>)
     clouds
 }
 
+/// A curve drawn over a front's panel besides its points: the optimum's bound, the minimum
+/// shift duration at each bound on the panel's other objective (`powershift optimal --front`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bound {
+    /// The front whose panel it goes on: `step` or `rms` ([`Front::name`]).
+    pub front: String,
+    /// Its legend text.
+    pub label: String,
+    /// `(shift duration, bound)` points, in order.
+    pub points: Vec<(f64, f64)>,
+}
+
 /// The figure of two fronts, each over the grey dots of its cloud, as SVG text.
 pub fn pareto_svg_of(
     fronts: &[Front],
     clouds: &[Cloud],
+) -> Result<String, Box<dyn std::error::Error>> {
+    pareto_svg_bounded(fronts, clouds, &[])
+}
+
+/// [`pareto_svg_of`] with `bounds` drawn on their fronts' panels (in blue, with a legend), the
+/// axes widened to show them.
+pub fn pareto_svg_bounded(
+    fronts: &[Front],
+    clouds: &[Cloud],
+    bounds: &[Bound],
 ) -> Result<String, Box<dyn std::error::Error>> {
     crate::font::register();
     let mut svg = String::new();
@@ -48,8 +71,13 @@ pub fn pareto_svg_of(
                     (0.0, 1.0)
                 }
             };
-            let (x0, x1) = span(f.bounds.0, f.bounds.1);
-            let (y0, y1) = span(f.bounds.2, f.bounds.3);
+            let mine: Vec<&Bound> = bounds.iter().filter(|b| b.front == f.name).collect();
+            let mut r = f.bounds;
+            for (x, y) in mine.iter().flat_map(|b| b.points.iter()) {
+                r = (r.0.min(*x), r.1.max(*x), r.2.min(*y), r.3.max(*y));
+            }
+            let (x0, x1) = span(r.0, r.1);
+            let (y0, y1) = span(r.2, r.3);
             let mut c = ChartBuilder::on(area)
                 .margin(15)
                 .caption(
@@ -75,6 +103,26 @@ pub fn pareto_svg_of(
                     .iter()
                     .map(|p| Circle::new((p.x, p.y), 5, RGBColor(200, 0, 0).filled())),
             )?;
+            let blue = RGBColor(31, 90, 200);
+            for b in &mine {
+                c.draw_series(LineSeries::new(
+                    b.points.iter().copied(),
+                    blue.stroke_width(2),
+                ))?
+                .label(b.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
+                });
+                c.draw_series(b.points.iter().map(|p| Circle::new(*p, 4, blue.filled())))?;
+            }
+            if !mine.is_empty() {
+                c.configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .position(SeriesLabelPosition::LowerMiddle)
+                    .draw()?;
+            }
             // Points with the same objectives (an axis that does not act on this shift) are all
             // on the front; they get one label, with their number.
             let mut alike = std::collections::HashMap::<(u64, u64), usize>::new();
