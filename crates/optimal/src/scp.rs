@@ -40,7 +40,7 @@ impl Problem {
         weights: Weights,
         start: Option<&Solution>,
     ) -> Result<Converged, Failure> {
-        if !plan.is_valid() {
+        if !plan.is_valid() || !self.crossings_are_empty(plan) {
             return Err(Failure::InvalidPlan);
         }
         let mut lin = match start {

@@ -18,7 +18,9 @@
 //!   quarters of each interval (where it does not break away), and its slip is zero at the start of its phase (the 1-DOF step keeps it
 //!   zero);
 //! * at a phase boundary where a clutch breaks away or its slip crosses zero, its slip rate
-//!   just after has the new direction (the plant's break-away condition);
+//!   just after has the new direction (the plant's break-away condition); a clutch whose slip
+//!   crosses zero is empty until it does (commanded to zero, and a plan whose clutch cannot
+//!   have emptied by then is not solved);
 //! * the power flows to the wheels, `T_d >= 0`; the motor turns below its speed limit;
 //! * the motor's power limit `|T_m| w_m <= P`, replaced by its tangent at the last iterate
 //!   `w̄_m`: `|T_m| <= P (2 w̄_m - w_m) / w̄_m²`. `P / w` is convex, so the tangent lies below
@@ -249,6 +251,40 @@ impl Problem {
         (t, form.k)
     }
 
+    /// The nodes where a slipping clutch's slip changes direction under `plan`, with the clutch
+    /// (the downshift's oncoming clutch between its second and third phases; the upshift's
+    /// off-going one if its second phase is not empty).
+    pub fn crossings(&self, plan: &Plan) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for ph in 1..3 {
+            let b = plan.b[ph];
+            if b == 0 || plan.b[ph + 1] == b {
+                continue;
+            }
+            let before = self.mode(plan, b - 1);
+            let after = self.phases[ph];
+            for c in 0..2 {
+                if let (Role::Slip(x), Role::Slip(y)) = (before.role[c], after.role[c])
+                    && x != y
+                {
+                    out.push((b, c));
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether every clutch whose slip changes direction can be empty there: its capacity,
+    /// commanded to zero from the request, has decayed to nothing (1e-9 N m). A clutch that
+    /// carries torque as its slip reverses is the slip reversal the constraints exclude, and
+    /// even the open capacity would make the sample at the node ambiguous by `2 eta R c`.
+    pub fn crossings_are_empty(&self, plan: &Plan) -> bool {
+        self.crossings(plan).iter().all(|&(b, c)| {
+            let (a, _) = self.model.lag(1 + c, b as f64 * self.h);
+            self.model.gain_friction[c] * self.x0[cap(c)] * a <= 1e-9
+        })
+    }
+
     /// The oncoming slip's rate at the lock-up instant, `LOCKUP_LEAD_S` before node `N`, to
     /// first order back from the node: its part over node `N`'s state and its coefficients on
     /// the last command before the node.
@@ -291,7 +327,7 @@ impl Problem {
         weights: Weights,
         lin: &Linearisation,
     ) -> Result<Solution, Failure> {
-        if !plan.is_valid() {
+        if !plan.is_valid() || !self.crossings_are_empty(plan) {
             return Err(Failure::InvalidPlan);
         }
         let kk = self.intervals(plan);
@@ -359,6 +395,12 @@ impl Problem {
             if k >= n_lock {
                 // After lock-up the oncoming clutch is clamped.
                 eq.push(&[(lay.u(k, 1 + on), 1.0)], p.clutch_capacity_max_nm);
+            }
+            // A clutch whose slip will change direction stays empty until it does.
+            for (b, c) in self.crossings(plan) {
+                if k < b {
+                    eq.push(&[(lay.u(k, 1 + c), 1.0)], 0.0);
+                }
             }
         }
         // Node constraints, in the mode of each interval the node bounds.

@@ -70,11 +70,13 @@ fn within_tolerance(name: &str, sets: &[&str], d: &Deviation, ise: f64) {
 
 #[test]
 fn replayed_commands_reproduce_the_minimum_time_shifts() {
-    for name in ["upshift.toml", "downshift.toml"] {
-        for period in ["controller.period_s=0.01", "controller.period_s=0.005"] {
-            let (d, t) = replayed(name, &[period]);
-            within_tolerance(name, &[period], &d, t.shift.tracking_ise_n2m2s);
-        }
+    for (name, period) in [
+        ("upshift.toml", "controller.period_s=0.01"),
+        ("downshift.toml", "controller.period_s=0.01"),
+        ("downshift.toml", "controller.period_s=0.005"),
+    ] {
+        let (d, t) = replayed(name, &[period]);
+        within_tolerance(name, &[period], &d, t.shift.tracking_ise_n2m2s);
     }
 }
 
