@@ -25,6 +25,7 @@
 //! * the motor's power limit `|T_m| w_m <= P`, replaced by its tangent at the last iterate
 //!   `w̄_m`: `|T_m| <= P (2 w̄_m - w_m) / w̄_m²`. `P / w` is convex, so the tangent lies below
 //!   it and every iterate keeps the true limit at the nodes (sequential convexification);
+//! * the shift ends with the off-going clutch open: `g c_o <= c_open` at the window's end;
 //! * lock-up at node `N`: the oncoming slip reaches zero there (precisely
 //!   [`crate::problem::LOCKUP_LEAD_S`] before it), approached from above at least as fast as
 //!   [`crate::problem::LOCKUP_RATE_MIN_RAD_S2`] (`ṡ(N-) <= -1 rad/s²`: a crossing, not a touch), and the drive-torque step `T_d(N+) - T_d(N-)` (the 1-DOF and the 2-DOF
@@ -509,6 +510,12 @@ impl Problem {
                 }
             }
         }
+        // The shift ends with the off-going clutch open: empty by the end of the window.
+        let o = self.off();
+        le.push(
+            &[(lay.x(kk, cap(o)), m.gain_friction[o])],
+            self.limits.open_capacity_nm,
+        );
         // Lock-up, LOCKUP_LEAD_S before node N: the slip rate there (first order back from
         // the node) at least LOCKUP_RATE_MIN fast, and the step it gives by eq. TorqueDrop
         // within the bound.
