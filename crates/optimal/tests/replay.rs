@@ -10,12 +10,13 @@
 //!   second order over a shift, about 1e-9 rad/s on the paper's machine at 10 ms;
 //! * the interior point solves the equalities to 1e-8 of each row's scale (speeds in units of
 //!   100 rad/s, torques of 1000 N m): 1e-6 rad/s and 1e-5 N m;
-//! * the lock-up is placed `LOCKUP_LEAD_S` = 1 µs before its node, and the plant locates it
-//!   to 1e-12 s: its time and step agree to the speeds' error over the slip rate.
+//! * the lock-up is placed `LOCKUP_LEAD_S` = 20 µs before its node, its slip rate there taken
+//!   to first order back from the node: its time is off by `s̈ δ²/(2 ṡ)` (below 1e-6 s) and its
+//!   step by `c s⃛ δ²/2` (eq. TorqueDrop's gain `c`; 0.25 N m measured at 1 ms).
 //!
-//! Hence: speeds within 1e-6 rad/s (motor) and 1e-7 rad/s (wheels), the drive torque within
-//! 1e-4 N m at every sample, the lock-up within 1e-6 s and its step within 0.1 N m, the ISE
-//! within 1e-6 of itself, the same mode events. On a machine whose drag is 625 times the
+//! Hence: speeds within 1e-5 rad/s (motor) and 1e-6 rad/s (wheels), the drive torque within
+//! 1e-3 N m at every sample, the lock-up within 2 µs and its step within 0.5 N m, the ISE within
+//! 1e-6 of itself, the same mode events. On a machine whose drag is 625 times the
 //! paper's the drag term dominates, and its error must shrink with the step (second order:
 //! at least halving from 10 ms to 5 ms).
 
@@ -64,7 +65,7 @@ fn within_tolerance(name: &str, sets: &[&str], d: &Deviation, ise: f64) {
     assert!(d.omega_v_rad_s <= 1e-6, "{ctx}");
     assert!(d.drive_torque_all_nm <= 1e-3, "{ctx}");
     assert!(d.lockup_s.abs() <= 2e-6, "{ctx}");
-    assert!(d.lockup_step_nm.abs() <= 0.1, "{ctx}");
+    assert!(d.lockup_step_nm.abs() <= 0.5, "{ctx}");
     assert!(d.tracking_ise_n2m2s.abs() <= 1e-6 * ise + 1e-3, "{ctx}");
 }
 
