@@ -9,7 +9,7 @@
 //! constraints are imposed with the mode of each interval it bounds):
 //!
 //! * the state at node 0 is the plant's at the request;
-//! * dynamics: the exact zero-order-hold step of [`Model::interval`] (five equalities per
+//! * dynamics: the exact zero-order-hold step of [`crate::model::Model::interval`] (five equalities per
 //!   interval);
 //! * commands within the actuators' ranges: `T_m' ∈ [T_min, T_max]`, `c_k' ∈ [0, c_max]`; the
 //!   oncoming clutch commanded to its clamp after lock-up, as every controller does;
