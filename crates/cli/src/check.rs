@@ -17,6 +17,6 @@ pub struct Args {
 /// Loads the scenario and prints it resolved.
 pub fn run(a: &Args) -> Result<()> {
     let sc = load(&a.scenario, &a.sets)?;
-    println!("{}", serde_json::to_string_pretty(&sc.to_json())?);
+    say!("{}", serde_json::to_string_pretty(&sc.to_json())?);
     Ok(())
 }

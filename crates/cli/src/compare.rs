@@ -143,22 +143,22 @@ pub fn run(a: &Args) -> Result<()> {
         ("slip_reversals", |m| Some(m.slip_reversals as f64), 1.0, 0),
     ];
     let width = cols.iter().map(|c| c.0.len()).max().unwrap_or(10).max(12);
-    print!("{:<28}", "metric");
+    say_raw!("{:<28}", "metric");
     for c in &cols {
-        print!(" {:>width$}", c.0);
+        say_raw!(" {:>width$}", c.0);
     }
-    println!();
+    say!();
     for (name, f, scale, prec) in rows {
-        print!("{name:<28}");
+        say_raw!("{name:<28}");
         for c in &cols {
             let v = c.1.as_ref().and_then(f);
-            print!(" {:>width$}", opt(v, scale, prec));
+            say_raw!(" {:>width$}", opt(v, scale, prec));
         }
-        println!();
+        say!();
     }
     if let Some(file) = report {
         powershift_report::report::write(&dirs, file, force)?;
-        println!(
+        say!(
             "wrote {} and the runs under {}",
             file.display(),
             dirs.first()

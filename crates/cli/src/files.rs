@@ -5,9 +5,16 @@ use anyhow::{Context, Result};
 use powershift_sim::Scenario;
 use std::path::Path;
 
-/// Loads the scenario at `path` with the overrides `sets`.
+/// Loads the scenario at `path` with the overrides `sets`; what an override did beside setting
+/// its key (a switch of the controller's kind drops the file's settings of other kinds) is
+/// said on standard error.
 pub fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
-    Scenario::load(path, sets).with_context(|| format!("in scenario {}", path.display()))
+    let (sc, notes) = Scenario::load_noted(path, sets)
+        .with_context(|| format!("in scenario {}", path.display()))?;
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    Ok(sc)
 }
 
 /// A folder name from a scenario name: letters, digits, `-`, `_` and `.` kept, anything else
@@ -30,26 +37,34 @@ pub fn folder_name(name: &str) -> String {
     }
 }
 
-/// Refuses to overwrite any of `files` in `out` unless `force`.
+/// Refuses an output folder that is a file, or that holds any of `files` unless `force`.
 pub fn refuse_overwrite(out: &Path, files: &[&str], force: bool) -> Result<()> {
-    if !force {
-        for f in files {
-            anyhow::ensure!(
-                !out.join(f).exists(),
-                "{} exists; pass --force to overwrite it",
-                out.join(f).display()
-            );
-        }
-    }
-    Ok(())
+    Ok(powershift_sim::output::check_folder(out, files, force)?)
+}
+
+/// Creates the output folder `out` (and its parents).
+pub fn create_folder(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| {
+        anyhow::anyhow!(
+            "cannot create the folder {}: {}",
+            out.display(),
+            powershift_sim::error::os_words(&e)
+        )
+    })
 }
 
 /// Writes through a temporary file and a rename, so that no half-written file is left.
 pub fn write_atomic(out: &Path, name: &str, body: String) -> Result<()> {
     let tmp = out.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, body).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, out.join(name))
-        .with_context(|| format!("writing {}", out.join(name).display()))?;
+    let words = |p: &Path, e: std::io::Error| {
+        anyhow::anyhow!(
+            "cannot write {}: {}",
+            p.display(),
+            powershift_sim::error::os_words(&e)
+        )
+    };
+    std::fs::write(&tmp, body).map_err(|e| words(&tmp, e))?;
+    std::fs::rename(&tmp, out.join(name)).map_err(|e| words(&out.join(name), e))?;
     Ok(())
 }
 

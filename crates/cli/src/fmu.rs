@@ -139,7 +139,7 @@ fn build(b: &Build) -> Result<()> {
     let tmp = b.out.with_extension("fmu.tmp");
     std::fs::write(&tmp, buf.into_inner()).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, b.out).with_context(|| format!("writing {}", b.out.display()))?;
-    println!(
+    say!(
         "powershift fmu: {} ({}, scenario {}, {} variables)",
         b.out.display(),
         variant.model_identifier(),

@@ -2,6 +2,26 @@
 //!
 //! One module per command, with its arguments and what it does; `files.rs` holds what they
 //! share: loading a scenario, output folders, writing a file all or nothing.
+//!
+//! What the commands print goes through [`say!`]: a reader that goes away (`powershift run
+//! ... | head -1`) does not stop the command, which finishes its files and exits quietly, as
+//! Unix tools do.
+
+/// Prints a line to standard output, ignoring a closed pipe (the command's work goes on).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// Prints to standard output without a newline, ignoring a closed pipe.
+macro_rules! say_raw {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
 
 mod check;
 mod compare;
@@ -36,7 +56,8 @@ enum Command {
     Run(run::Args),
     /// Run scenarios side by side and print their shift metrics (no files are written).
     Compare(compare::Args),
-    /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg.
+    /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg
+    /// and DIR/pareto.png.
     Sweep(sweep::Args),
     /// Monte Carlo: the nominal controller against machines drawn around its model, with noisy,
     /// quantized sensors: DIR/samples.csv, DIR/summary.csv, DIR/histograms.svg.
@@ -65,7 +86,11 @@ fn main() -> ExitCode {
             // something.
             let mut msg = e.to_string();
             for cause in e.chain().skip(1) {
-                let c = cause.to_string();
+                // An operating system's error in words, as the messages above it say it.
+                let c = match cause.downcast_ref::<std::io::Error>() {
+                    Some(io) => powershift_sim::error::os_words(io),
+                    None => cause.to_string(),
+                };
                 if !msg.contains(&c) {
                     msg = format!("{msg}: {c}");
                 }

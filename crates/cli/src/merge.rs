@@ -68,22 +68,22 @@ pub fn run(a: &Args) -> Result<()> {
         return crate::robust::merge(&shards, out, force);
     }
     let m = powershift_sim::shard::merge(&shards).map_err(|e| anyhow::anyhow!(e))?;
-    let files = ["sweep.csv", "pareto.csv", "pareto.svg"];
+    let files = ["sweep.csv", "pareto.csv", "pareto.svg", "pareto.png"];
     refuse_overwrite(out, &files, force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     write_atomic(out, "sweep.csv", m.sweep_csv)?;
     crate::sweep::write_fronts_streamed(
         out,
         &m.keys,
         &powershift_sim::sweep::fronts(&m.objectives),
     )?;
-    println!(
+    say!(
         "powershift merge: {} sweep shards, {} points",
         dirs.len(),
         m.objectives.len()
     );
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

@@ -5,12 +5,14 @@ use powershift_plant::FIELDS;
 
 /// Prints the table of parameters.
 pub fn run() -> Result<()> {
-    println!(
+    say!(
         "{:<24} {:<8} {:<16} description",
-        "key (under [machine])", "unit", "allowed"
+        "key (under [machine])",
+        "unit",
+        "allowed"
     );
     for f in FIELDS {
-        println!(
+        say!(
             "{:<24} {:<8} {:<16} {}",
             f.name,
             f.unit,

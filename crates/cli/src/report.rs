@@ -20,6 +20,6 @@ pub struct Args {
 /// Writes the report.
 pub fn run(a: &Args) -> Result<()> {
     powershift_report::report::write(&a.runs, &a.out, a.force)?;
-    println!("wrote {} ({} runs)", a.out.display(), a.runs.len());
+    say!("wrote {} ({} runs)", a.out.display(), a.runs.len());
     Ok(())
 }

@@ -149,7 +149,7 @@ fn study(st: &Study) -> Result<()> {
             );
         }
         let s = mc::run_sample(&nominal, &st.spread, &st.sensors, index.unwrap_or(0), seed);
-        print!("{}", mc::samples_csv(&[s], &limits));
+        say_raw!("{}", mc::samples_csv(&[s], &limits));
         return Ok(());
     }
     let Some(out) = st.out else {
@@ -166,7 +166,7 @@ fn study(st: &Study) -> Result<()> {
         &["samples.csv", "summary.csv", "histograms.svg"]
     };
     crate::files::refuse_overwrite(out, files, st.force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     let threads = st.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -205,7 +205,7 @@ fn study(st: &Study) -> Result<()> {
             fingerprint: fingerprint(&text, &settings, st.sets),
         };
         crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
-        println!(
+        say!(
             "powershift robust: {} (shard {}/{}: {} of {} samples); join with powershift merge",
             nominal.name,
             s.k,
@@ -214,7 +214,7 @@ fn study(st: &Study) -> Result<()> {
             st.samples
         );
         for f in files {
-            println!("  wrote {}", out.join(f).display());
+            say!("  wrote {}", out.join(f).display());
         }
         return Ok(());
     }
@@ -224,11 +224,13 @@ fn study(st: &Study) -> Result<()> {
     let ok = verdicts.iter().filter(|v| v.is_none()).count();
     crate::files::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
     write_summary(out, &summary)?;
-    println!(
+    say!(
         "powershift robust: {} ({} samples, seed {}, {threads} threads)",
-        nominal.name, st.samples, st.seed
+        nominal.name,
+        st.samples,
+        st.seed
     );
-    println!(
+    say!(
         "  success rate {:.1} % ({ok} of {}; limits: shift <= {} s, RMS <= {}, max <= {}, |step| <= {} N m, no slip reversal)",
         100.0 * ok as f64 / samples.len() as f64,
         samples.len(),
@@ -238,15 +240,24 @@ fn study(st: &Study) -> Result<()> {
         limits.lockup_step_nm
     );
     let completed = rows.iter().filter(|r| r.values.is_some()).count();
-    println!("  percentiles over the {completed} completed shifts:");
-    println!(
+    say!("  percentiles over the {completed} completed shifts:");
+    say!(
         "  {:<28} {:>12} {:>12} {:>12} {:>12}  worst seed",
-        "metric", "p50", "p95", "p99", "worst"
+        "metric",
+        "p50",
+        "p95",
+        "p99",
+        "worst"
     );
     for m in &summary {
-        println!(
+        say!(
             "  {:<28} {:>12.5} {:>12.5} {:>12.5} {:>12.5}  {}",
-            m.name, m.p50, m.p95, m.p99, m.worst, m.worst_seed
+            m.name,
+            m.p50,
+            m.p95,
+            m.p99,
+            m.worst,
+            m.worst_seed
         );
     }
     if let Some((s, why)) = samples
@@ -254,11 +265,12 @@ fn study(st: &Study) -> Result<()> {
         .zip(&verdicts)
         .find_map(|(s, v)| v.as_ref().map(|w| (s, w)))
     {
-        println!(
+        say!(
             "  first failure: sample {} (seed {}): {why}",
-            s.index, s.seed
+            s.index,
+            s.seed
         );
-        println!(
+        say!(
             "  rerun it alone: powershift robust {} --seed {} --samples {} --rerun {} (with the same spread and sensor flags)",
             st.scenario.display(),
             st.seed,
@@ -267,7 +279,7 @@ fn study(st: &Study) -> Result<()> {
         );
     }
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }
@@ -287,16 +299,16 @@ pub fn merge(shards: &[(String, String, String)], out: &Path, force: bool) -> Re
     let (csv, rows) = powershift_sim::shard::merge_study(shards).map_err(|e| anyhow::anyhow!(e))?;
     let files = ["samples.csv", "summary.csv", "histograms.svg"];
     crate::files::refuse_overwrite(out, &files, force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     crate::files::write_atomic(out, "samples.csv", csv)?;
     write_summary(out, &mc::summarize(&rows))?;
     let ok = rows.len();
-    println!(
+    say!(
         "powershift merge: {} robust shards, {ok} samples",
         shards.len()
     );
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

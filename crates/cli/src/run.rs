@@ -4,8 +4,11 @@
 use crate::files::{folder_name, load};
 use anyhow::Result;
 use powershift_sim::Scenario;
-use powershift_sim::output::{RunFiles, run_to_dir};
+use powershift_sim::output::{RunFiles, RunOptions, run_to_dir_with};
+use powershift_sim::recorder::{Recorder, Tee, TraceRow};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// The arguments of `powershift run`.
 #[derive(clap::Args)]
@@ -18,60 +21,147 @@ pub struct Args {
     /// Overwrite existing outputs.
     #[arg(long)]
     pub force: bool,
-    /// Override a scenario key, e.g. --set road.grade_percent=15 (repeatable).
+    /// Override a scenario key, e.g. --set road.grade_percent=15 (repeatable); an empty value
+    /// (--set controller.gamma_21=) unsets the key; --set controller.kind=KIND switches the
+    /// controller and drops the file's settings of other kinds.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Run with this controller kind (paper, open-loop, hold, auto): the same as
+    /// --set controller.kind=KIND.
+    #[arg(long, value_name = "KIND")]
+    pub controller: Option<String>,
+    /// Write every N-th sample to the trace (the samples at 0, N T, 2 N T, ... with T the
+    /// controller period); the summary and the figures still use every sample.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub trace_every: u64,
+    /// Also write DIR/trace.mf4 (ASAM MDF 4: every trace channel with its unit, the phase and
+    /// the reasons as value-to-text conversions) for CANape, INCA or asammdf.
+    #[arg(long)]
+    pub mdf: bool,
     /// Do not draw DIR/plot.svg and DIR/plot.png.
     #[arg(long)]
     pub no_plot: bool,
 }
 
+/// The overrides of `a`: its `--set`s, and `--controller` as the last.
+pub fn sets_of(sets: &[String], controller: Option<&str>) -> Vec<String> {
+    let mut out = sets.to_vec();
+    if let Some(k) = controller {
+        out.push(format!("controller.kind={k}"));
+    }
+    out
+}
+
+/// A progress bar on standard error, shown when it is a terminal and the run has lasted a
+/// second.
+pub struct Progress {
+    start: Instant,
+    total: u64,
+    seen: u64,
+    terminal: bool,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    /// A bar for a run of `total` samples.
+    pub fn new(total: u64) -> Self {
+        Self {
+            start: Instant::now(),
+            total,
+            seen: 0,
+            terminal: std::io::stderr().is_terminal(),
+            bar: None,
+        }
+    }
+
+    /// Clears the bar, if it showed.
+    pub fn finish(self) {
+        if let Some(b) = self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Recorder for Progress {
+    fn record(&mut self, _row: &TraceRow) -> std::io::Result<()> {
+        self.seen += 1;
+        if !self.seen.is_multiple_of(2048) || !self.terminal {
+            return Ok(());
+        }
+        match &self.bar {
+            Some(b) => b.set_position(self.seen),
+            None if self.start.elapsed() >= Duration::from_secs(1) => {
+                let b = indicatif::ProgressBar::new(self.total);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {percent:>3} % of the run, {eta} left",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                b.set_position(self.seen);
+                self.bar = Some(b);
+            }
+            None => {}
+        }
+        Ok(())
+    }
+}
+
 /// Runs the scenario, writes its files and prints what happened.
 pub fn run(a: &Args) -> Result<()> {
-    let sc = load(&a.scenario, &a.sets)?;
+    let sc = load(&a.scenario, &sets_of(&a.sets, a.controller.as_deref()))?;
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(folder_name(&sc.name)));
-    if !a.force && !a.no_plot {
-        for f in [powershift_report::SVG_FILE, powershift_report::PNG_FILE] {
-            anyhow::ensure!(
-                !dir.join(f).exists(),
-                "{} exists; pass --force to overwrite it, or choose another --out folder",
-                dir.join(f).display()
-            );
+    let opts = RunOptions {
+        force: a.force,
+        trace_every: a.trace_every,
+        mdf: a.mdf,
+        also_files: if a.no_plot {
+            Vec::new()
+        } else {
+            powershift_report::FIGURE_FILES.to_vec()
+        },
+    };
+    let total = powershift_sim::run::sample_count(&sc) as u64 + 1;
+    let mut progress = Progress::new(total);
+    let mut table = (!a.no_plot).then(|| powershift_report::table_recorder(&sc));
+    let files = {
+        let mut also: Vec<&mut dyn Recorder> = vec![&mut progress];
+        if let Some(t) = table.as_mut() {
+            also.push(t);
         }
-    }
-    let files = run_to_dir(&sc, &dir, a.force)?;
-    print_summary(&a.scenario, &sc, &files);
-    if a.no_plot {
-        // Figures of an earlier run would no longer match this trace.
-        for f in [
-            powershift_report::SVG_FILE,
-            powershift_report::PNG_FILE,
-            powershift_report::PLOT_CSV_FILE,
-            powershift_report::cycle::SVG_FILE,
-            powershift_report::cycle::PNG_FILE,
-            powershift_report::cycle::CSV_FILE,
-        ] {
-            let _ = std::fs::remove_file(dir.join(f));
+        run_to_dir_with(&sc, &dir, &opts, &mut Tee(also))
+    };
+    progress.finish();
+    let files = files?;
+    print_summary(&a.scenario, &sc, &files, a.trace_every);
+    match table {
+        None => {
+            // Figures of an earlier run would no longer match this trace.
+            for f in powershift_report::FIGURE_FILES {
+                let _ = std::fs::remove_file(dir.join(f));
+            }
         }
-    } else {
-        let (svg, png) = powershift_report::write_figures(&dir)?;
-        println!("        {}", svg.display());
-        println!("        {}", png.display());
-        println!(
-            "        {} (the data the figure plots)",
-            dir.join(powershift_report::PLOT_CSV_FILE).display()
-        );
-        let cycle = dir.join(powershift_report::cycle::SVG_FILE);
-        if cycle.exists() {
-            println!(
-                "        {}, {} and {} (gear and shifts over the cycle)",
-                cycle.display(),
-                dir.join(powershift_report::cycle::PNG_FILE).display(),
-                dir.join(powershift_report::cycle::CSV_FILE).display()
+        Some(t) => {
+            let summary = powershift_sim::output::summary_json(&sc, &files.result);
+            let (svg, png) = powershift_report::write_figures_of(&dir, &t.finish(), &summary)?;
+            say!("        {}", svg.display());
+            say!("        {}", png.display());
+            say!(
+                "        {} (the data the figure plots)",
+                dir.join(powershift_report::PLOT_CSV_FILE).display()
             );
+            let cycle = dir.join(powershift_report::cycle::SVG_FILE);
+            if cycle.exists() {
+                say!(
+                    "        {}, {} and {} (gear and shifts over the cycle)",
+                    cycle.display(),
+                    dir.join(powershift_report::cycle::PNG_FILE).display(),
+                    dir.join(powershift_report::cycle::CSV_FILE).display()
+                );
+            }
         }
     }
     Ok(())
@@ -79,11 +169,11 @@ pub fn run(a: &Args) -> Result<()> {
 
 /// What the run did, in a few lines: the machine and controller, the end state, the heat and
 /// the energy balance, the cycle's shifts or the requested shift, the controller's reasons.
-fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
+fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles, every: u64) {
     let r = &files.result;
     let m = &sc.machine;
-    println!("powershift run: {} ({})", sc.name, path.display());
-    println!(
+    say!("powershift run: {} ({})", sc.name, path.display());
+    say!(
         "  machine {}, controller {} at {} ms, {} s simulated, {} samples, {} events",
         sc.machine_preset,
         sc.controller.kind.name(),
@@ -92,7 +182,13 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         r.samples,
         r.event_count
     );
-    println!(
+    for f in &sc.faults {
+        say!(
+            "  injected fault: {} (the trace's fault_injected column names it while active)",
+            powershift_report::figure::fault_text(&f.to_json())
+        );
+    }
+    say!(
         "  end: {:.3} m/s in gear {}; highest motor speed {:.1} rad/s (limit {:.1}){}",
         r.final_speed_m_s,
         r.final_gear,
@@ -104,7 +200,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
             String::new()
         }
     );
-    println!(
+    say!(
         "  clutch heat {:.1} J (clutch 1 {:.1} J, clutch 2 {:.1} J); lock transitions clutch 1: {}, clutch 2: {}",
         r.friction_energy_j,
         r.energy.clutch1_friction_j,
@@ -112,7 +208,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         r.lock_transitions.clutch1,
         r.lock_transitions.clutch2
     );
-    println!(
+    say!(
         "  energy balance error {:.2e} of {:.1} kJ throughput (motor work {:.1} kJ)",
         r.energy_balance_rel_error,
         r.energy.throughput_j / 1e3,
@@ -120,7 +216,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
     );
     if let Some(c) = &r.cycle {
         let s = &c.shifts;
-        println!(
+        say!(
             "  cycle: {} shifts (power up {}, down {}; interrupted up {}, down {}; aborted {}, unfinished {}), {:.1} m; traction interrupted {:.2} s, lost impulse {:.0} N m s; tracking RMS {:.1} % of the demand, {:.1} % of what the gear could deliver; refused {}",
             s.total,
             s.power_upshifts,
@@ -137,7 +233,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
             c.refusals.iter().map(|r| r.count).sum::<u32>()
         );
         for x in &c.shift_log {
-            println!(
+            say!(
                 "    {:>8.3} s at {:>6.1} m, {:.2} m/s, grade {:.1} % (estimated {:.1} %): {} {} {} -> {} ({}; {}), {:.2} s, {:.0} J, traction interrupted {:.2} s",
                 x.start_s,
                 x.distance_m,
@@ -158,7 +254,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
     }
     if let Some(m) = &r.shift {
         match m.lockup_s {
-            Some(t) => println!(
+            Some(t) => say!(
                 "  {} {} -> {}: lock-up at {:.3} s, {:.3} s after the request; tracking RMS {:.2} %, max {:.2} %; lock-up step {:.0} N m (eq. TorqueDrop: {:.0})",
                 m.direction,
                 m.from_gear,
@@ -170,7 +266,7 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
                 m.lockup_torque_step_nm.unwrap_or(f64::NAN),
                 m.lockup_torque_step_predicted_nm.unwrap_or(f64::NAN)
             ),
-            None => println!(
+            None => say!(
                 "  {} {} -> {}: NOT COMPLETED: {}",
                 m.direction,
                 m.from_gear,
@@ -180,11 +276,21 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles) {
         }
     }
     for reason in &r.reasons {
-        println!(
+        say!(
             "  controller said {:?} from {:.3} s on ({} samples)",
-            reason.reason, reason.first_t_s, reason.samples
+            reason.reason,
+            reason.first_t_s,
+            reason.samples
         );
     }
-    println!("  wrote {} ({} rows)", files.trace.display(), r.samples);
-    println!("        {}", files.summary.display());
+    let rows = if every > 1 {
+        format!("{} rows, every {every}th sample", files.trace_rows)
+    } else {
+        format!("{} rows", files.trace_rows)
+    };
+    say!("  wrote {} ({rows})", files.trace.display());
+    if let Some(m) = &files.mdf {
+        say!("        {} (ASAM MDF 4, the same channels)", m.display());
+    }
+    say!("        {}", files.summary.display());
 }

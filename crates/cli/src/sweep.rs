@@ -83,10 +83,10 @@ fn sweep_into(
     let files: &[&str] = if shard.is_some() {
         &["sweep.csv", "shard.toml"]
     } else {
-        &["sweep.csv", "pareto.csv", "pareto.svg"]
+        &["sweep.csv", "pareto.csv", "pareto.svg", "pareto.png"]
     };
     crate::files::refuse_overwrite(out, files, force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     let s = shard.unwrap_or(Shard::ALL);
     let owned = (0..g.len()).filter(|&i| s.owns(i)).count();
     let threads = jobs.unwrap_or_else(|| {
@@ -153,18 +153,18 @@ fn sweep_into(
     let of = shard.map_or(String::new(), |s| {
         format!(", shard {}/{} of {}", s.k, s.n, g.len())
     });
-    println!(
+    say!(
         "powershift sweep: {} ({rows} points on {threads} threads{of})",
         base.name
     );
-    println!("  {completed} shifts completed, {failed} points failed (their rows say why)");
+    say!("  {completed} shifts completed, {failed} points failed (their rows say why)");
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }
 
-/// `pareto.csv` from the fronts, and `pareto.svg` with its grey cloud read back row by row from
+/// `pareto.csv` from the fronts, and `pareto.svg` and `pareto.png` with their grey cloud read back row by row from
 /// the `sweep.csv` just written, so that no point is held for the figure either.
 pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Result<()> {
     crate::files::write_atomic(out, "pareto.csv", fronts.csv(keys))?;
@@ -195,5 +195,11 @@ pub fn write_fronts_streamed(out: &Path, keys: &[String], fronts: &Fronts) -> Re
         "pareto.svg",
         powershift_report::pareto::pareto_svg_of(&fs, &clouds)
             .map_err(|e| anyhow::anyhow!("drawing pareto.svg: {e}"))?,
-    )
+    )?;
+    // The bitmap backend picks its encoder from the file name: the temporary keeps `.png`.
+    let tmp = out.join(".pareto.tmp.png");
+    powershift_report::pareto::pareto_png_of(&fs, &clouds, &tmp)
+        .map_err(|e| anyhow::anyhow!("drawing pareto.png: {e}"))?;
+    std::fs::rename(&tmp, out.join("pareto.png"))
+        .with_context(|| format!("writing {}", out.join("pareto.png").display()))
 }

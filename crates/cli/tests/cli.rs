@@ -72,7 +72,13 @@ fn two_runs_are_byte_identical() {
             let y = std::fs::read(b.path().join(f)).unwrap();
             assert!(x == y, "{s}: {f} differs between runs");
         }
-        for f in ["trace.csv", "summary.json", "plot.svg", "plot.png"] {
+        for f in [
+            "trace.csv",
+            "summary.json",
+            "plot.svg",
+            "plot.png",
+            "plot.csv",
+        ] {
             let x = std::fs::read(a.path().join(f)).unwrap();
             let y = std::fs::read(b.path().join(f)).unwrap();
             assert!(x == y, "{s}: {f} differs between runs");
@@ -411,7 +417,8 @@ fn sweep_writes_its_table_fronts_and_figure() {
     let csv = std::fs::read_to_string(tmp.path().join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5);
     let svg = std::fs::read_to_string(tmp.path().join("pareto.svg")).unwrap();
-    assert!(svg.contains("Pareto front"));
+    assert!(svg.contains("numbered front points"));
+    assert!(tmp.path().join("pareto.png").exists());
     // The front of duration against step holds every point: a larger |Γ2,2| is faster and
     // rougher, so no point beats another in both.
     let pareto = std::fs::read_to_string(tmp.path().join("pareto.csv")).unwrap();

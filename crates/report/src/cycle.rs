@@ -1,17 +1,19 @@
 //! The cycle figure of a run with shift management: where and why each shift happened.
 //!
-//! Three panels over time, sharing the shifts as shaded spans (power shifts orange,
-//! interrupted shifts blue), each labelled with its direction, kind and the manager's
-//! decision:
+//! Four panels over time, sharing the shifts as shaded spans (power shifts orange,
+//! interrupted shifts blue): the vehicle speed and the driver's target \[m/s\], the road
+//! grade \[%\], the drive torque delivered and demanded \[kN·m\], and the gear whose clutch
+//! carries the drive. Above them, each shift's label, its kind and direction, and when there
+//! is room the manager's decision and the kind's reason, placed in rows where it meets no
+//! other (a label with no room is shortened, then left out; `summary.json`'s
+//! `cycle.shift_log` and the HTML report list every shift). An injected fault is a red strip
+//! at the foot of each panel.
 //!
-//! * speed: the vehicle speed and the driver's target \[m/s\] (left), the road grade \[%\]
-//!   (right);
-//! * drive torque: delivered and demanded \[kN·m\];
-//! * gear: the gear whose clutch carries the drive.
-//!
-//! The spans come from `summary.json` (`cycle.shift_log`), the lines from `trace.csv`. The data
-//! the figure plots is written beside it as `cycle.csv`.
+//! The spans come from `summary.json` (`cycle.shift_log`), the lines from the run's
+//! [`TraceTable`]. The data the figure plots is written beside it as `cycle.csv`.
 
+use crate::figure::{FAULT_COLOR, LABEL_ROW_H, LABEL_ROWS, over_white, panel};
+use crate::layout::{Rows, text_size};
 use crate::table::TraceTable;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -25,6 +27,7 @@ pub const CSV_FILE: &str = "cycle.csv";
 
 /// Width and height \[px\].
 pub const SIZE: (u32, u32) = (1600, 1000);
+const LEGEND_X: i32 = 1270;
 
 /// One shift of the log, as the figure marks it.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,13 +58,7 @@ const LINES: [(&str, &str, u8, RGBColor, f64); 6] = [
         RGBColor(255, 127, 14),
         1.0,
     ),
-    (
-        "grade (right axis)",
-        "grade_percent",
-        1,
-        RGBColor(140, 86, 75),
-        1.0,
-    ),
+    ("grade", "grade_percent", 1, RGBColor(140, 86, 75), 1.0),
     (
         "drive torque T_d",
         "drive_torque_nm",
@@ -78,6 +75,13 @@ const LINES: [(&str, &str, u8, RGBColor, f64); 6] = [
     ),
     ("gear", "gear", 3, RGBColor(31, 119, 180), 1.0),
 ];
+
+/// The trace columns the figure plots, the time first.
+pub fn columns() -> Vec<&'static str> {
+    std::iter::once("t_s")
+        .chain(LINES.iter().map(|l| l.1))
+        .collect()
+}
 
 const POWER: RGBColor = RGBColor(255, 160, 60);
 const INTERRUPTED: RGBColor = RGBColor(80, 140, 230);
@@ -130,6 +134,11 @@ fn range(vs: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 
+const TITLE_H: i32 = 40;
+const PANELS_TOP: i32 = TITLE_H + LABEL_ROW_H * LABEL_ROWS as i32 + 6;
+/// Heights of the speed, grade, drive-torque and gear panels \[px\] (the last takes the rest).
+const HEIGHTS: [i32; 3] = [270, 150, 270];
+
 /// Draws the cycle figure onto `root`.
 pub fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -142,35 +151,21 @@ where
 {
     crate::font::register();
     root.fill(&WHITE)?;
-    let (title_area, body) = root.split_vertically(50);
-    title_area.draw(&Text::new(
+    root.draw(&Text::new(
         title.to_string(),
-        (20, 15),
-        ("sans-serif", 20).into_font().color(&BLACK),
+        (16, 10),
+        ("sans-serif", 19).into_font().color(&BLACK),
     ))?;
-    let (charts, legend) = body.split_horizontally(SIZE.0 - 300);
-    let h = (SIZE.1 - 50) as i32;
-    let (speed_area, rest) = charts.split_vertically(h * 2 / 5);
-    let (torque_area, gear_area) = rest.split_vertically(h * 2 / 5);
     let time = t.col("t_s").unwrap_or(&[]);
-    let (t0, t1) = (
-        time.first().copied().unwrap_or(0.0),
-        time.last().copied().unwrap_or(1.0).max(1e-9),
-    );
+    let (t0, t1) = t.span();
+    let t1 = t1.max(t0 + 1e-9);
     let v: Vec<Vec<f64>> = LINES.iter().map(|l| values(t, l.1, l.4)).collect();
-    let panel = |p: u8| {
+    let panel_values = |p: u8| {
         LINES
             .iter()
             .zip(&v)
             .filter(move |(l, _)| l.2 == p)
             .flat_map(|(_, x)| x.iter().copied())
-    };
-    let line = |i: usize| {
-        time.iter()
-            .copied()
-            .zip(v[i].iter().copied())
-            .filter(|p| p.1.is_finite())
-            .collect::<Vec<_>>()
     };
     let color_of = |s: &ShiftSpan| {
         if s.kind == "power" {
@@ -179,132 +174,161 @@ where
             INTERRUPTED
         }
     };
-
-    // Speed, with the grade on the right axis.
-    let (lo, hi) = range(panel(0), 1.0);
-    let hi = hi + 0.25 * (hi - lo);
-    let (glo, ghi) = range(panel(1), 2.0);
-    let mut c = ChartBuilder::on(&speed_area)
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .right_y_label_area_size(60)
-        .caption("speed and grade", ("sans-serif", 18))
-        .build_cartesian_2d(t0..t1, lo..hi)?
-        .set_secondary_coord(t0..t1, glo..ghi);
-    c.configure_mesh()
-        .y_desc("speed [m/s]")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    c.configure_secondary_axes()
-        .y_desc("grade [%]")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for (k, s) in shifts.iter().enumerate() {
-        c.draw_series(std::iter::once(Rectangle::new(
-            [(s.span_s.0, lo), (s.span_s.1, hi)],
-            color_of(s).mix(0.25).filled(),
-        )))?;
-        let y = hi - (hi - lo) * (0.05 + 0.09 * (k % 2) as f64);
-        c.draw_series(std::iter::once(Text::new(
-            format!("{} {}", s.kind, s.direction),
-            (s.span_s.0, y),
-            ("sans-serif", 13).into_font().color(&BLACK),
-        )))?;
+    let mut tops = Vec::new();
+    let mut top = PANELS_TOP;
+    let mut plot_x = (0, LEGEND_X);
+    for p in 0..4u8 {
+        let h = HEIGHTS
+            .get(p as usize)
+            .copied()
+            .unwrap_or(SIZE.1 as i32 - top);
+        let area = root.clone().shrink((0, top), (LEGEND_X as u32, h as u32));
+        top += h;
+        let ((lo, hi), desc) = match p {
+            0 => (range(panel_values(0), 1.0), "speed [m/s]"),
+            1 => (range(panel_values(1), 2.0), "grade [%]"),
+            2 => (range(panel_values(2), 1.0), "drive torque [kN m]"),
+            _ => ((0.6, 2.4), "gear"),
+        };
+        let gear_ticks = vec![(1.0, "1".to_string()), (2.0, "2".to_string())];
+        let mut c = panel(
+            &area,
+            (t0, t1),
+            (lo, hi),
+            desc,
+            (p == 3).then_some("time [s]"),
+            (p == 3).then_some(gear_ticks),
+        )?;
+        let (xr, yr) = c.plotting_area().get_pixel_range();
+        plot_x = (xr.start, xr.end);
+        tops.push(yr.start);
+        for s in shifts {
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(s.span_s.0, lo), (s.span_s.1, hi)],
+                color_of(s).mix(0.25).filled(),
+            )))?;
+        }
+        let strip = (hi - lo) * 8.0 / (yr.end - yr.start).max(1) as f64;
+        for f in &t.faults {
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(f.start_s, lo), (f.end_s, lo + strip)],
+                FAULT_COLOR.mix(0.55).filled(),
+            )))?;
+        }
+        // The demand under the delivered torque, so that a gap in traction shows.
+        let order: &[usize] = match p {
+            0 => &[1, 0],
+            1 => &[2],
+            2 => &[4, 3],
+            _ => &[5],
+        };
+        for &i in order {
+            let pts = time
+                .iter()
+                .copied()
+                .zip(v[i].iter().copied())
+                .filter(|q| q.1.is_finite());
+            c.draw_series(LineSeries::new(pts, LINES[i].3.stroke_width(2)))?;
+        }
     }
-    for i in [0, 1] {
-        c.draw_series(LineSeries::new(line(i), LINES[i].3.stroke_width(2)))?;
-    }
-    c.draw_secondary_series(LineSeries::new(line(2), LINES[2].3.stroke_width(1)))?;
-
-    // Drive torque.
-    let (lo, hi) = range(panel(2), 1.0);
-    let mut c = ChartBuilder::on(&torque_area)
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .right_y_label_area_size(60)
-        .caption("drive torque at the wheels", ("sans-serif", 18))
-        .build_cartesian_2d(t0..t1, lo..hi)?;
-    c.configure_mesh()
-        .y_desc("torque [kN m]")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for s in shifts {
-        c.draw_series(std::iter::once(Rectangle::new(
-            [(s.span_s.0, lo), (s.span_s.1, hi)],
-            color_of(s).mix(0.25).filled(),
-        )))?;
-    }
-    for i in [4, 3] {
-        c.draw_series(LineSeries::new(line(i), LINES[i].3.stroke_width(2)))?;
-    }
-
-    // Gear, with each shift's reason.
-    let mut c = ChartBuilder::on(&gear_area)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .right_y_label_area_size(60)
-        .caption("gear, and why each shift", ("sans-serif", 18))
-        .build_cartesian_2d(t0..t1, 0.5f64..3.2f64)?;
-    c.configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("gear")
-        .y_labels(3)
-        .y_label_formatter(&|g| format!("{g:.0}"))
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for (k, s) in shifts.iter().enumerate() {
-        c.draw_series(std::iter::once(Rectangle::new(
-            [(s.span_s.0, 0.5), (s.span_s.1, 3.2)],
-            color_of(s).mix(0.25).filled(),
-        )))?;
-        c.draw_series(std::iter::once(Text::new(
-            s.why.clone(),
-            (s.span_s.0, 2.95 - 0.3 * (k % 2) as f64),
-            ("sans-serif", 12).into_font().color(&BLACK),
-        )))?;
-    }
-    c.draw_series(LineSeries::new(line(5), LINES[5].3.stroke_width(2)))?;
-
-    // Legend.
-    let entry = |row: i32, color: RGBColor, name: &str, width: u32| -> DrawResult<()> {
-        let y = 40 + 26 * row;
-        legend.draw(&PathElement::new(
-            vec![(10, y), (40, y)],
-            color.stroke_width(width),
-        ))?;
-        legend.draw(&Text::new(
-            name.to_string(),
-            (48, y - 9),
-            ("sans-serif", 17).into_font().color(&BLACK),
-        ))?;
-        Ok(())
-    };
-    for (row, l) in LINES.iter().enumerate() {
-        entry(row as i32, l.3, l.0, 3)?;
-    }
-    entry(
-        LINES.len() as i32,
-        over_white(POWER, 0.25),
-        "power shift",
-        12,
-    )?;
-    entry(
-        LINES.len() as i32 + 1,
-        over_white(INTERRUPTED, 0.25),
-        "interrupted shift",
-        12,
-    )?;
+    labels(root, t, shifts, plot_x, (t0, t1))?;
+    legend(root, t, &tops)?;
     root.present()?;
     Ok(())
 }
 
-/// A band's colour at opacity `a` over white, for the legend's swatch.
-fn over_white(c: RGBColor, a: f64) -> RGBColor {
-    let mix = |x: u8| (f64::from(x) * a + 255.0 * (1.0 - a)).round() as u8;
-    RGBColor(mix(c.0), mix(c.1), mix(c.2))
+/// Each shift's label above the panels: kind, direction and why; or kind and direction; or
+/// nothing, whichever fits first.
+fn labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &TraceTable,
+    shifts: &[ShiftSpan],
+    plot_x: (i32, i32),
+    (t0, t1): (f64, f64),
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let px = |ts: f64| {
+        plot_x.0 + ((ts - t0) / (t1 - t0) * f64::from(plot_x.1 - plot_x.0)).round() as i32
+    };
+    let mut rows = Rows::new(plot_x.0, plot_x.1, TITLE_H, LABEL_ROW_H, LABEL_ROWS);
+    let style: TextStyle = ("sans-serif", 13).into_font().into();
+    for f in &t.faults {
+        let text = format!("injected fault: {}", f.name);
+        let (w, _) = text_size(&text, &style);
+        let x = px(f.start_s);
+        if let Some((x, y)) = rows.place(x, x.min(px(f.end_s) - w), w, 3) {
+            root.draw(&Text::new(
+                text,
+                (x, y + 1),
+                style.clone().color(&FAULT_COLOR),
+            ))?;
+        }
+    }
+    // A label starts where its shift does; at the right edge it may move left, as long as it
+    // still spans the shift's end.
+    for s in shifts {
+        let (x, end) = (px(s.span_s.0), px(s.span_s.1));
+        for text in [
+            format!("{} {}: {}", s.kind, s.direction, s.why),
+            format!("{} {}", s.kind, s.direction),
+        ] {
+            let (w, _) = text_size(&text, &style);
+            if let Some((x, y)) = rows.place(x, x.min(end - w), w, 3) {
+                root.draw(&Text::new(text, (x, y + 1), style.clone().color(&BLACK)))?;
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The legend column: beside each panel its lines; under the speed the shifts' shades and an
+/// injected fault.
+fn legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &TraceTable,
+    tops: &[i32],
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 15).into_font();
+    let x = LEGEND_X + 10;
+    let entry = |y: i32, color: RGBColor, name: &str, width: u32| -> DrawResult<()> {
+        root.draw(&PathElement::new(
+            vec![(x, y + 8), (x + 28, y + 8)],
+            color.stroke_width(width),
+        ))?;
+        root.draw(&Text::new(
+            name.to_string(),
+            (x + 36, y),
+            font.clone().color(&BLACK),
+        ))?;
+        Ok(())
+    };
+    for (p, top) in tops.iter().enumerate() {
+        let mut y = *top;
+        for l in LINES.iter().filter(|l| l.2 as usize == p) {
+            entry(y, l.3, l.0, 3)?;
+            y += 22;
+        }
+        if p == 0 {
+            y += 6;
+            entry(y, over_white(POWER, 0.25), "power shift", 12)?;
+            entry(
+                y + 22,
+                over_white(INTERRUPTED, 0.25),
+                "interrupted shift",
+                12,
+            )?;
+            if !t.faults.is_empty() {
+                entry(y + 44, over_white(FAULT_COLOR, 0.55), "injected fault", 8)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The data the cycle figure plots, as CSV: `t_s` and one column per line, with its unit.
@@ -319,10 +343,7 @@ pub fn to_csv(t: &TraceTable) -> String {
             2 => "kN m",
             _ => "-",
         };
-        out.push_str(&format!(
-            ",{} [{unit}]",
-            l.0.trim_end_matches(" (right axis)")
-        ));
+        out.push_str(&format!(",{} [{unit}]", l.0));
     }
     out.push('\n');
     for (i, ti) in time.iter().enumerate() {
@@ -375,4 +396,12 @@ pub fn to_png(
 ) -> DrawResult<()> {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     draw(&root, t, &title(summary), &spans(summary))
+}
+
+/// The boxes of every text the figure draws (for the tests: no two may overlap).
+pub fn text_boxes(
+    t: &TraceTable,
+    summary: &serde_json::Value,
+) -> DrawResult<Vec<crate::layout::TextBox>> {
+    crate::layout::boxes_of(SIZE, |root| draw(root, t, &title(summary), &spans(summary)))
 }

@@ -1,21 +1,24 @@
-//! The run figure, laid out like the paper's figure pairs ("Simulation results illustrating
-//! the control strategy..." and "Control variables during..."):
+//! The run figure, after the paper's figure pairs ("Simulation results illustrating the
+//! control strategy..." and "Control variables during..."), in three panels over one time
+//! axis:
 //!
-//! * top panel, torques: motor torque, both clutch torques and capacities on the left axis
-//!   \[N·m\]; the drive-torque demand and the actual drive torque at the wheels on the right axis
-//!   \[kN·m\];
-//! * bottom panel, speeds: `w_m`, the output speed of each clutch `R_k w_v`, both slips
-//!   \[rad/s\];
-//! * over both: the controller's phases as shaded, labelled bands, and lock-up and break-away
-//!   events as vertical lines;
-//! * a title line with the scenario, the controller and the key shift metrics.
+//! * the drive torque at the wheels and its demand \[kN·m\];
+//! * the motor torque, both clutch torques and capacities \[N·m\];
+//! * the speeds: `w_m`, the output speed of each clutch `R_k w_v`, both slips \[rad/s\].
 //!
-//! The legends sit in their own column to the right of the panels, so they never hide data.
-//! Text is drawn with the DejaVu Sans font embedded in the binary ([`crate::font`]): no system
-//! font or fontconfig is needed. The figure plots the run's `trace.csv` columns named in
-//! [`SERIES`] and nothing else.
+//! Over all three: the controller's phases as shaded bands, an injected fault as a red strip
+//! along the foot of each panel, and lock-up, break-away and the shift request as vertical
+//! lines. Their labels sit in rows above the panels, each where it meets no other label (see
+//! [`crate::layout::Rows`]); a label with no room is left out, and the legend still names
+//! every phase by its shade. The legends sit in their own column to the right, so they never
+//! hide data. Ticks are round numbers with only the decimals their step needs.
+//!
+//! The figure plots the [`TraceTable`] of the run (a long run thinned to each pixel column's
+//! extremes, [`crate::table`]) and nothing else; [`to_csv`] writes exactly those points. Text
+//! is drawn with the DejaVu Sans font embedded in the binary ([`crate::font`]).
 
-use crate::table::TraceTable;
+use crate::layout::{Rows, TickAxis, text_size, ticks};
+use crate::table::{Band, TraceTable};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -23,13 +26,15 @@ use plotters::prelude::*;
 pub const WIDTH: u32 = 1600;
 /// Height of the figure \[px\].
 pub const HEIGHT: u32 = 1000;
+/// Left edge of the legend column \[px\]: the panels are left of it.
+pub const LEGEND_X: i32 = 1270;
 
 /// One plotted signal: legend name, and how it is computed from the trace.
 #[derive(Debug, Clone, Copy)]
 pub struct Series {
     /// Legend name.
     pub name: &'static str,
-    /// Panel: 0 torques (left axis), 1 wheel torques (right axis), 2 speeds.
+    /// Panel: 0 torques, 1 drive torques at the wheels, 2 speeds.
     pub panel: u8,
     /// The trace column, or the product `column × ratio of gear k` for clutch output speeds.
     pub column: &'static str,
@@ -135,6 +140,17 @@ pub const SERIES: [Series; 13] = [
     },
 ];
 
+/// The trace columns the figure plots, the time first.
+pub fn columns() -> Vec<&'static str> {
+    let mut out = vec!["t_s"];
+    for s in SERIES.iter().filter(|s| !s.column.is_empty()) {
+        if !out.contains(&s.column) {
+            out.push(s.column);
+        }
+    }
+    out
+}
+
 /// What the figure needs besides the trace.
 #[derive(Debug, Clone, Default)]
 pub struct FigureInfo {
@@ -144,6 +160,34 @@ pub struct FigureInfo {
     pub ratio: [f64; 2],
     /// Events to mark: time and label (`lock-up clutch 2`, ...).
     pub events: Vec<(f64, String)>,
+}
+
+/// A fault of a resolved scenario's `faults` list in words: its kind, its settings and when
+/// it acts (`sensor-dropout (sensor motor, reading zero) from 1 s to the end`).
+pub fn fault_text(f: &serde_json::Value) -> String {
+    let mut settings = Vec::new();
+    if let Some(m) = f.as_object() {
+        for (k, v) in m {
+            if matches!(k.as_str(), "kind" | "start_s" | "end_s") || v.is_null() {
+                continue;
+            }
+            let v = v.as_str().map_or_else(|| v.to_string(), str::to_string);
+            settings.push(format!("{k} {v}"));
+        }
+    }
+    let until = f["end_s"]
+        .as_f64()
+        .map_or("the end".to_string(), |e| format!("{e} s"));
+    format!(
+        "{}{} from {} s to {until}",
+        f["kind"].as_str().unwrap_or("fault"),
+        if settings.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", settings.join(", "))
+        },
+        f["start_s"].as_f64().unwrap_or(0.0)
+    )
 }
 
 impl FigureInfo {
@@ -181,6 +225,10 @@ impl FigureInfo {
                 ));
             }
         }
+        if let Some(faults) = sc["faults"].as_array().filter(|f| !f.is_empty()) {
+            let f: Vec<String> = faults.iter().map(fault_text).collect();
+            title.push_str(&format!("; injected: {}", f.join("; ")));
+        }
         let mut events: Vec<(f64, String)> = summary["events"]
             .as_array()
             .map(|evs| {
@@ -210,7 +258,7 @@ impl FigureInfo {
     }
 }
 
-/// Values of series `s` in the trace.
+/// Values of series `s` at the table's kept samples.
 pub fn series_values(t: &TraceTable, s: &Series, info: &FigureInfo) -> Vec<f64> {
     if s.column.is_empty() {
         return vec![0.0; t.len()];
@@ -226,7 +274,8 @@ pub fn series_values(t: &TraceTable, s: &Series, info: &FigureInfo) -> Vec<f64> 
     }
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The range of `values` with 6 % of padding, and at least `min_span`.
+fn range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -235,50 +284,62 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let pad = ((hi - lo) * 0.06).max(1e-6 * hi.abs().max(1.0));
-    (lo - pad, hi + pad)
+    let span = (hi - lo).max(min_span).max(1e-6 * hi.abs().max(1.0));
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.56 * span, mid + 0.56 * span)
 }
 
-/// Phase bands: (start, end, name).
-pub fn phase_bands(t: &TraceTable) -> Vec<(f64, f64, String)> {
-    let time = t.col("t_s").unwrap_or(&[]);
-    let mut out: Vec<(f64, f64, String)> = Vec::new();
-    for (i, p) in t.phase.iter().enumerate() {
-        let ti = time.get(i).copied().unwrap_or(0.0);
-        match out.last_mut() {
-            Some(last) if &last.2 == p => last.1 = ti,
-            _ => {
-                if let Some(last) = out.last_mut() {
-                    last.1 = ti;
-                }
-                out.push((ti, ti, p.clone()));
-            }
+/// Shades of the phase bands, given to the phases in the order they first come, so that no
+/// two phases of one figure share one; `drive` is grey.
+const SHADES: [RGBColor; 12] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(227, 119, 194),
+    RGBColor(214, 39, 40),
+    RGBColor(90, 130, 60),
+    RGBColor(70, 70, 200),
+    RGBColor(200, 150, 40),
+];
+/// Opacity of a phase band.
+const BAND_ALPHA: f64 = 0.14;
+
+/// Opacity of a band of phase `name`: driving in gear, most of a run, is shaded lightly.
+fn alpha(name: &str) -> f64 {
+    if name == "drive" {
+        BAND_ALPHA / 2.0
+    } else {
+        BAND_ALPHA
+    }
+}
+/// Colour of an injected fault's strip and label.
+pub const FAULT_COLOR: RGBColor = RGBColor(200, 0, 0);
+
+/// Each phase of `bands` with its shade, in the order they first come.
+pub fn phase_shades(bands: &[Band]) -> Vec<(String, RGBColor)> {
+    let mut out: Vec<(String, RGBColor)> = Vec::new();
+    for b in bands {
+        if out.iter().all(|(n, _)| n != &b.name) {
+            let c = if b.name == "drive" {
+                RGBColor(128, 128, 128)
+            } else {
+                let k = out.iter().filter(|(n, _)| n != "drive").count();
+                SHADES[k % SHADES.len()]
+            };
+            out.push((b.name.clone(), c));
         }
     }
     out
 }
 
-/// Shade of a phase band: a fixed colour per phase name, so that the same phase looks the same
-/// wherever it comes.
-fn band_color(name: &str) -> RGBAColor {
-    const C: [(u8, u8, u8); 7] = [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (148, 103, 189),
-        (140, 86, 75),
-        (188, 189, 34),
-        (23, 190, 207),
-    ];
-    let h = name
-        .bytes()
-        .fold(7u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32));
-    let (r, g, b) = if name == "drive" {
-        (128, 128, 128)
-    } else {
-        C[h as usize % C.len()]
-    };
-    RGBColor(r, g, b).mix(0.10)
+/// A band's colour at opacity `a` over white, for a legend's swatch.
+pub fn over_white(c: RGBColor, a: f64) -> RGBColor {
+    let mix = |x: u8| (f64::from(x) * a + 255.0 * (1.0 - a)).round() as u8;
+    RGBColor(mix(c.0), mix(c.1), mix(c.2))
 }
 
 /// Colour of the vertical line of an event (none is used by a series).
@@ -292,20 +353,85 @@ fn event_color(label: &str) -> RGBColor {
     }
 }
 
-/// The right axis: the wheel torques with a quarter of the span of headroom above them (for
-/// the phase labels), and at least 10 % of the torque itself as span, so that a steady torque
+/// The drive-torque axis: at least 10 % of the torque itself as span, so that a steady torque
 /// is not magnified into noise.
 fn wheel_range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
-    let (lo, hi) = range(values.clone());
     let scale = values
+        .clone()
         .filter(|v| v.is_finite())
         .fold(0.0f64, |m, v| m.max(v.abs()));
-    let span = (hi - lo).max(0.1 * scale).max(1e-6);
-    let mid = 0.5 * (lo + hi);
-    (mid - 0.6 * span, mid + 0.5 * span + 0.35 * span)
+    range(values, 0.1 * scale)
 }
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// A panel's chart: round ticks on both axes.
+pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<TickAxis, TickAxis>>;
+
+/// Font size of tick labels \[px\].
+pub const TICK_FONT: u32 = 14;
+
+/// A panel on `area` over `x` and `y`, its mesh drawn: the y axis described by `y_desc` with
+/// round ticks (or `y_ticks`), the x axis labelled only when it has a description `x_desc`
+/// (panels stacked over one time axis share the bottom one's).
+pub fn panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: (f64, f64),
+    y: (f64, f64),
+    y_desc: &str,
+    x_desc: Option<&str>,
+    y_ticks: Option<Vec<(f64, String)>>,
+) -> DrawResult<Chart<'a, DB>>
+where
+    DB::ErrorType: 'static,
+{
+    let time_axis = x_desc.is_some();
+    let (w, h) = area.dim_in_pixel();
+    let xt = ticks(x.0, x.1, (w as usize / 100).max(3));
+    let yt = y_ticks.unwrap_or_else(|| ticks(y.0, y.1, (h as usize / 40).clamp(2, 8)));
+    let mut c = ChartBuilder::on(area)
+        .margin_left(10)
+        .margin_right(14)
+        .margin_top(6)
+        .margin_bottom(if time_axis { 2 } else { 6 })
+        .x_label_area_size(if time_axis { 42 } else { 0 })
+        .y_label_area_size(80)
+        .build_cartesian_2d(TickAxis::new(x.0, x.1, &xt), TickAxis::new(y.0, y.1, &yt))?;
+    let text_of = |ts: &[(f64, String)], v: f64| {
+        ts.iter()
+            .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
+            .map(|t| t.1.clone())
+            .unwrap_or_default()
+    };
+    let x_text = |v: &f64| {
+        if time_axis {
+            text_of(&xt, *v)
+        } else {
+            String::new()
+        }
+    };
+    let y_text = |v: &f64| text_of(&yt, *v);
+    c.configure_mesh()
+        .x_desc(x_desc.unwrap_or(""))
+        .y_desc(y_desc)
+        .label_style(("sans-serif", TICK_FONT))
+        .axis_desc_style(("sans-serif", 15))
+        .bold_line_style(RGBColor(222, 222, 222))
+        .x_label_formatter(&x_text)
+        .y_label_formatter(&y_text)
+        .draw()?;
+    Ok(c)
+}
+
+/// The vertical layout: the title, the label rows, then the three panels \[px\].
+const TITLE_H: i32 = 40;
+/// Height of one row of labels \[px\].
+pub const LABEL_ROW_H: i32 = 17;
+/// Rows of labels above the panels.
+pub const LABEL_ROWS: usize = 4;
+const PANELS_TOP: i32 = TITLE_H + LABEL_ROW_H * LABEL_ROWS as i32 + 6;
+const WHEEL_H: i32 = 210;
+const TORQUE_H: i32 = 320;
 
 /// Draws the figure onto `root`.
 pub fn draw<DB: DrawingBackend>(
@@ -318,19 +444,14 @@ where
 {
     crate::font::register();
     root.fill(&WHITE)?;
-    let (title_area, body) = root.split_vertically(50);
-    title_area.draw(&Text::new(
+    root.draw(&Text::new(
         info.title.clone(),
-        (20, 15),
-        ("sans-serif", 20).into_font().color(&BLACK),
+        (16, 10),
+        ("sans-serif", 19).into_font().color(&BLACK),
     ))?;
-    let (charts, legend) = body.split_horizontally(WIDTH - 330);
-    let (top, bottom) = charts.split_vertically((HEIGHT - 50) / 2);
     let time = t.col("t_s").unwrap_or(&[]);
-    let (t0, t1) = (
-        time.first().copied().unwrap_or(0.0),
-        time.last().copied().unwrap_or(1.0).max(1e-9),
-    );
+    let (t0, t1) = t.span();
+    let t1 = t1.max(t0 + 1e-9);
     let values: Vec<Vec<f64>> = SERIES.iter().map(|s| series_values(t, s, info)).collect();
     let panel_values = |p: u8| {
         SERIES
@@ -339,167 +460,251 @@ where
             .filter(move |(s, _)| s.panel == p)
             .flat_map(|(_, v)| v.iter().copied())
     };
-    let bands = phase_bands(t);
-
-    // Top: torques, with the wheel torques on the right axis, in the upper part of the panel
-    // so that they stay clear of the clutch capacities at their clamp.
-    let (lo0, hi0) = {
-        let (lo, hi) = range(panel_values(0));
-        (lo, hi + 0.35 * (hi - lo))
-    };
-    let (lo1, hi1) = wheel_range(panel_values(1));
-    let mut c = ChartBuilder::on(&top)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(70)
-        .right_y_label_area_size(85)
-        .caption("torques", ("sans-serif", 18))
-        .build_cartesian_2d(t0..t1, lo0..hi0)?
-        .set_secondary_coord(t0..t1, lo1..hi1);
-    c.configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("motor and clutch torque [N m]")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    c.configure_secondary_axes()
-        .y_desc("drive torque at the wheels [kN m]")
-        .y_label_formatter(&|v| format!("{v:.2}"))
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for (i, (a, b, name)) in bands.iter().enumerate() {
-        c.draw_series(std::iter::once(Rectangle::new(
-            [(*a, lo0), (*b, hi0)],
-            band_color(name).filled(),
-        )))?;
-        // Labels in three staggered rows in the headroom above the data.
-        let y = hi0 - (hi0 - lo0) * (0.035 + 0.06 * (i % 3) as f64);
-        c.draw_series(std::iter::once(Text::new(
-            name.clone(),
-            (*a, y),
-            ("sans-serif", 13).into_font().color(&BLACK.mix(0.8)),
-        )))?;
-    }
-    // The demand is drawn after the drive torque, thinner, so that both stay visible.
-    for (s, v) in SERIES
-        .iter()
-        .zip(&values)
-        .filter(|(s, _)| s.panel < 2)
-        .rev()
-    {
-        let pts = time
+    let shades = phase_shades(&t.phases);
+    let shade = |name: &str| {
+        shades
             .iter()
-            .copied()
-            .zip(v.iter().copied())
-            .filter(|p| p.1.is_finite());
-        let width = if s.column == "drive_torque_demand_nm" {
-            1
+            .find(|(n, _)| n == name)
+            .map_or(RGBColor(128, 128, 128), |s| s.1)
+    };
+
+    let area = |top: i32, h: i32| root.clone().shrink((0, top), (LEGEND_X as u32, h as u32));
+    let wheel_area = area(PANELS_TOP, WHEEL_H);
+    let torque_area = area(PANELS_TOP + WHEEL_H, TORQUE_H);
+    let speed_area = area(
+        PANELS_TOP + WHEEL_H + TORQUE_H,
+        HEIGHT as i32 - PANELS_TOP - WHEEL_H - TORQUE_H,
+    );
+    // Each panel: its area, its series' panel number, its range, its axis.
+    let panels = [
+        (
+            &wheel_area,
+            1,
+            wheel_range(panel_values(1)),
+            "drive torque [kN m]",
+        ),
+        (&torque_area, 0, range(panel_values(0), 1.0), "torque [N m]"),
+        (
+            &speed_area,
+            2,
+            range(panel_values(2), 1.0),
+            "speed, slip [rad/s]",
+        ),
+    ];
+    let mut plot_x = (0, LEGEND_X);
+    let mut legend_tops = Vec::new();
+    for (k, (a, p, (lo, hi), desc)) in panels.into_iter().enumerate() {
+        let mut c = panel(
+            a,
+            (t0, t1),
+            (lo, hi),
+            desc,
+            (k == 2).then_some("time [s]"),
+            None,
+        )?;
+        let (xr, yr) = c.plotting_area().get_pixel_range();
+        plot_x = (xr.start, xr.end);
+        legend_tops.push(yr.start);
+        for b in &t.phases {
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(b.start_s, lo), (b.end_s, hi)],
+                shade(&b.name).mix(alpha(&b.name)).filled(),
+            )))?;
+        }
+        // An injected fault: a strip along the foot of the panel, 8 px high.
+        let strip = (hi - lo) * 8.0 / (yr.end - yr.start).max(1) as f64;
+        for f in &t.faults {
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(f.start_s, lo), (f.end_s, lo + strip)],
+                FAULT_COLOR.mix(0.55).filled(),
+            )))?;
+        }
+        for (te, label) in &info.events {
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(*te, lo), (*te, hi)],
+                event_color(label).stroke_width(1),
+            )))?;
+        }
+        // The demand is drawn after the drive torque, thinner, so that both stay visible.
+        let order: Vec<usize> = if p == 1 {
+            vec![6, 5]
         } else {
-            2
+            (0..SERIES.len()).collect()
         };
-        if s.panel == 0 {
+        for i in order.into_iter().filter(|&i| SERIES[i].panel == p) {
+            let s = &SERIES[i];
+            let pts = time
+                .iter()
+                .copied()
+                .zip(values[i].iter().copied())
+                .filter(|q| q.1.is_finite());
+            let width = if s.column.is_empty() || s.column == "drive_torque_demand_nm" {
+                1
+            } else {
+                2
+            };
             c.draw_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
-        } else {
-            c.draw_secondary_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
         }
     }
-    for (k, (te, label)) in info.events.iter().enumerate() {
-        let color = event_color(label);
-        c.draw_series(std::iter::once(PathElement::new(
-            vec![(*te, lo0), (*te, hi0)],
-            color.stroke_width(1),
-        )))?;
-        let y = lo0 + (0.03 + 0.06 * (k % 3) as f64) * (hi0 - lo0);
-        c.draw_series(std::iter::once(Text::new(
-            format!(" {label}"),
-            (*te, y),
-            ("sans-serif", 13).into_font().color(&color),
-        )))?;
-    }
-
-    // Bottom: speeds.
-    let (lo2, hi2) = range(panel_values(2));
-    let mut c2 = ChartBuilder::on(&bottom)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(70)
-        .right_y_label_area_size(85)
-        .caption("speeds", ("sans-serif", 18))
-        .build_cartesian_2d(t0..t1, lo2..hi2)?;
-    c2.configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("speed and slip [rad/s]")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for (a, b, name) in &bands {
-        c2.draw_series(std::iter::once(Rectangle::new(
-            [(*a, lo2), (*b, hi2)],
-            band_color(name).filled(),
-        )))?;
-    }
-    for (s, v) in SERIES.iter().zip(&values).filter(|(s, _)| s.panel == 2) {
-        let pts = time
-            .iter()
-            .copied()
-            .zip(v.iter().copied())
-            .filter(|p| p.1.is_finite());
-        let width = if s.column.is_empty() { 1 } else { 2 };
-        c2.draw_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
-    }
-    for (te, label) in &info.events {
-        c2.draw_series(std::iter::once(PathElement::new(
-            vec![(*te, lo2), (*te, hi2)],
-            event_color(label).stroke_width(1),
-        )))?;
-    }
-
-    // Legends, in their own column beside each panel.
-    let (leg_top, leg_bottom) = legend.split_vertically((HEIGHT - 50) / 2);
-    let entry =
-        |area: &DrawingArea<DB, Shift>, row: i32, color: RGBColor, name: &str| -> DrawResult<()> {
-            let y = 40 + 24 * row;
-            area.draw(&PathElement::new(
-                vec![(10, y), (40, y)],
-                color.stroke_width(3),
-            ))?;
-            area.draw(&Text::new(
-                name.to_string(),
-                (48, y - 9),
-                ("sans-serif", 17).into_font().color(&BLACK),
-            ))?;
-            Ok(())
-        };
-    let mut row = 0;
-    for s in SERIES.iter().filter(|s| s.panel < 2) {
-        let name = if s.panel == 1 {
-            format!("{} (right axis)", s.name)
-        } else {
-            s.name.to_string()
-        };
-        entry(&leg_top, row, s.color, &name)?;
-        row += 1;
-    }
-    for (label, color) in [
-        ("shift request", event_color("")),
-        ("lock-up", event_color("lock-up")),
-        ("break-away", event_color("break-away")),
-    ] {
-        entry(&leg_top, row, color, label)?;
-        row += 1;
-    }
-    leg_top.draw(&Text::new(
-        "bands: controller phases",
-        (10, 40 + 24 * row - 8),
-        ("sans-serif", 14).into_font().color(&BLACK.mix(0.7)),
-    ))?;
-    for (row, s) in SERIES.iter().filter(|s| s.panel == 2).enumerate() {
-        entry(&leg_bottom, row as i32, s.color, s.name)?;
-    }
+    labels(root, t, info, plot_x, (t0, t1), &shade)?;
+    legends(root, t, info, &legend_tops, &shades)?;
     root.present()?;
     Ok(())
 }
 
+/// The labels above the panels: the injected faults, the events, then the phases (longest
+/// first), each in the first row where it meets no other.
+fn labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &TraceTable,
+    info: &FigureInfo,
+    plot_x: (i32, i32),
+    (t0, t1): (f64, f64),
+    shade: &dyn Fn(&str) -> RGBColor,
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let px = |ts: f64| {
+        plot_x.0 + ((ts - t0) / (t1 - t0) * f64::from(plot_x.1 - plot_x.0)).round() as i32
+    };
+    let mut rows = Rows::new(plot_x.0, plot_x.1, TITLE_H, LABEL_ROW_H, LABEL_ROWS);
+    let font = ("sans-serif", 13).into_font();
+    let style: TextStyle = font.clone().into();
+    // A label starts where its band or event does; at the right edge it may move left, as
+    // long as it still spans its band's end.
+    let mut put = |x: i32,
+                   end: i32,
+                   text: &str,
+                   color: RGBColor,
+                   swatch: Option<RGBColor>|
+     -> DrawResult<()> {
+        let (w, _) = text_size(text, &style);
+        let lead = if swatch.is_some() { 12 } else { 0 };
+        if let Some((x, y)) = rows.place(x, x.min(end - w - lead), w + lead, 3) {
+            if let Some(c) = swatch {
+                root.draw(&Rectangle::new(
+                    [(x, y + 3), (x + 9, y + 12)],
+                    c.mix(0.6).filled(),
+                ))?;
+            }
+            root.draw(&Text::new(
+                text.to_string(),
+                (x + lead, y + 1),
+                font.clone().color(&color),
+            ))?;
+        }
+        Ok(())
+    };
+    for f in &t.faults {
+        let text = format!("injected fault: {}", f.name);
+        put(px(f.start_s), px(f.end_s), &text, FAULT_COLOR, None)?;
+    }
+    for (te, label) in &info.events {
+        put(px(*te), px(*te), label, event_color(label), None)?;
+    }
+    // Driving in gear is the shade between the shifts: the legend names it, the labels name
+    // the phases of the shifts, longest first.
+    let mut phases: Vec<&Band> = t.phases.iter().filter(|b| b.name != "drive").collect();
+    phases.sort_by(|a, b| (b.end_s - b.start_s).total_cmp(&(a.end_s - a.start_s)));
+    for b in phases {
+        let color = RGBColor(40, 40, 40);
+        put(
+            px(b.start_s),
+            px(b.end_s),
+            &b.name,
+            color,
+            Some(shade(&b.name)),
+        )?;
+    }
+    Ok(())
+}
+
+/// The legend column: beside each panel its lines; under the drive torques the events and an
+/// injected fault; under the speeds the phases' shades, in two columns.
+fn legends<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &TraceTable,
+    info: &FigureInfo,
+    tops: &[i32],
+    shades: &[(String, RGBColor)],
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    const ROW: i32 = 22;
+    let font = ("sans-serif", 15).into_font();
+    let line = |x: i32, y: i32, color: RGBColor, width: u32, name: &str| -> DrawResult<()> {
+        root.draw(&PathElement::new(
+            vec![(x, y + 8), (x + 28, y + 8)],
+            color.stroke_width(width),
+        ))?;
+        root.draw(&Text::new(
+            name.to_string(),
+            (x + 36, y),
+            font.clone().color(&BLACK),
+        ))?;
+        Ok(())
+    };
+    let x = LEGEND_X + 10;
+    let panels = [1u8, 0, 2];
+    let mut bottom = 0;
+    for (p, top) in panels.iter().zip(tops) {
+        let mut y = *top;
+        for s in SERIES.iter().filter(|s| s.panel == *p) {
+            line(x, y, s.color, 3, s.name)?;
+            y += ROW;
+        }
+        if *p == 1 {
+            y += 6;
+            let mut kinds: Vec<&str> = vec!["shift request", "lock-up", "break-away"];
+            kinds.retain(|k| info.events.iter().any(|(_, l)| l.starts_with(k)));
+            for k in kinds {
+                line(x, y, event_color(k), 2, k)?;
+                y += ROW;
+            }
+            if !t.faults.is_empty() {
+                root.draw(&Rectangle::new(
+                    [(x, y + 4), (x + 28, y + 12)],
+                    over_white(FAULT_COLOR, 0.55).filled(),
+                ))?;
+                root.draw(&Text::new(
+                    "injected fault",
+                    (x + 36, y),
+                    font.clone().color(&BLACK),
+                ))?;
+            }
+        }
+        bottom = y;
+    }
+    // The phases, in two columns of at most half the names each.
+    let y0 = bottom + 8;
+    root.draw(&Text::new(
+        "bands: controller phases",
+        (x, y0),
+        ("sans-serif", 14).into_font().color(&BLACK.mix(0.75)),
+    ))?;
+    let per_column = shades.len().div_ceil(2).max(1);
+    let small = ("sans-serif", 13).into_font();
+    for (i, (name, c)) in shades.iter().enumerate() {
+        let cx = x + 160 * (i / per_column) as i32;
+        let cy = y0 + 20 + 19 * (i % per_column) as i32;
+        root.draw(&Rectangle::new(
+            [(cx, cy + 2), (cx + 14, cy + 14)],
+            over_white(*c, 3.0 * alpha(name)).filled(),
+        ))?;
+        root.draw(&Text::new(
+            name.clone(),
+            (cx + 20, cy),
+            small.clone().color(&BLACK),
+        ))?;
+    }
+    Ok(())
+}
+
 /// The data the figure plots, as CSV: `t_s`, then one column per series, named after its
-/// legend with its unit. It is written beside the figure as `plot.csv`.
+/// legend with its unit, at the table's kept samples. It is written beside the figure as
+/// `plot.csv`.
 pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
     let time = t.col("t_s").unwrap_or(&[]);
     let values: Vec<Vec<f64>> = SERIES.iter().map(|s| series_values(t, s, info)).collect();
@@ -515,16 +720,16 @@ pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
     out.push('\n');
     for (i, ti) in time.iter().enumerate() {
         out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
-        for (s, v) in SERIES
+        for (_, v) in SERIES
             .iter()
             .zip(&values)
             .filter(|(s, _)| !s.column.is_empty())
         {
-            let _ = s;
             out.push(',');
-            out.push_str(&powershift_sim::recorder::fmt_f64(
-                v.get(i).copied().unwrap_or(f64::NAN),
-            ));
+            let y = v.get(i).copied().unwrap_or(f64::NAN);
+            if y.is_finite() {
+                out.push_str(&powershift_sim::recorder::fmt_f64(y));
+            }
         }
         out.push('\n');
     }
@@ -545,4 +750,9 @@ pub fn to_svg(t: &TraceTable, info: &FigureInfo) -> DrawResult<String> {
 pub fn to_png(t: &TraceTable, info: &FigureInfo, path: &std::path::Path) -> DrawResult<()> {
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     draw(&root, t, info)
+}
+
+/// The boxes of every text the figure draws (for the tests: no two may overlap).
+pub fn text_boxes(t: &TraceTable, info: &FigureInfo) -> DrawResult<Vec<crate::layout::TextBox>> {
+    crate::layout::boxes_of((WIDTH, HEIGHT), |root| draw(root, t, info))
 }

@@ -3,21 +3,18 @@
 //! It holds, in order: a table of each run's shift and energy metrics with the best value of
 //! each column marked; an overlay figure of the drive torque against its demand for all runs;
 //! each run's figure (its `plot.svg`, inline), and for a run with shift management its cycle
-//! figure and shift log (where and why each shift happened); and the resolved parameters of every run, with
-//! the rows where runs differ highlighted. Every figure names the trace it was drawn from, so
-//! that a reader can re-plot it.
+//! figure and shift log (where and why each shift happened); and the resolved parameters of
+//! every run, with the rows where runs differ highlighted. Every figure names the data it was
+//! drawn from by a path relative to the report, so that a reader can re-plot it. The figures
+//! scale to the page's width. Only results are ranked: the energy balance error (a check of
+//! the integration) and eq. TorqueDrop's prediction are shown but never marked best.
 
 use crate::figure::{FigureInfo, to_svg};
 use crate::table::TraceTable;
-use crate::{ReportError, read_summary};
+use crate::{ReportError, read_summary, read_table};
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// Longest trace drawn inline: longer ones are thinned to every k-th sample (the figures
-/// beside each run keep every sample; a work cycle of 50,000 samples would otherwise make the
-/// report tens of megabytes).
-pub const MAX_INLINE_ROWS: usize = 6000;
+use std::path::{Component, Path, PathBuf};
 
 /// One run folder as the report sees it.
 #[derive(Debug, Clone)]
@@ -28,7 +25,7 @@ pub struct RunData {
     pub label: String,
     /// Its `summary.json`.
     pub summary: serde_json::Value,
-    /// Its trace.
+    /// Its trace, as the figures draw it.
     pub trace: TraceTable,
 }
 
@@ -36,7 +33,7 @@ impl RunData {
     /// Reads a run folder written by `powershift run`.
     pub fn read(dir: &Path) -> Result<Self, ReportError> {
         let summary = read_summary(dir)?;
-        let trace = TraceTable::from_csv(&dir.join(powershift_sim::output::TRACE_FILE))?;
+        let trace = read_table(dir, &summary)?;
         let sc = &summary["scenario"];
         // The folder name tells apart runs of one scenario with different settings.
         let folder = dir
@@ -64,6 +61,8 @@ struct Metric {
     digits: usize,
     /// A shift metric (only completed shifts compete for best), or a whole-run one.
     shift: bool,
+    /// Whether it is a result to rank (lower is better); a check or a prediction is not.
+    rank: bool,
 }
 
 fn f(v: &serde_json::Value) -> Option<f64> {
@@ -76,48 +75,56 @@ const METRICS: [Metric; 12] = [
         read: |s| f(&s["shift"]["shift_duration_s"]),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "tracking RMS [%]",
         read: |s| f(&s["shift"]["tracking_rms_rel"]).map(|v| 100.0 * v),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "tracking max [%]",
         read: |s| f(&s["shift"]["tracking_max_rel"]).map(|v| 100.0 * v),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "ISE [N² m² s]",
         read: |s| f(&s["shift"]["tracking_ise_n2m2s"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "|lock-up step| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_nm"]).map(f64::abs),
         digits: 1,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "|eq. TorqueDrop| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_predicted_nm"]).map(f64::abs),
         digits: 1,
         shift: true,
+        rank: false,
     },
     Metric {
         heading: "clutch heat, shift [J]",
         read: |s| f(&s["shift"]["friction_energy_j"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "peak jerk [m/s³]",
         read: |s| f(&s["shift"]["peak_jerk_m_s3"]),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "lock transitions",
@@ -127,24 +134,28 @@ const METRICS: [Metric; 12] = [
         },
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "slip reversals",
         read: |s| f(&s["shift"]["slip_reversals"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "clutch heat, run [J]",
         read: |s| f(&s["friction_energy_j"]),
         digits: 0,
         shift: false,
+        rank: true,
     },
     Metric {
         heading: "energy balance error",
         read: |s| f(&s["energy_balance_rel_error"]),
         digits: 2,
         shift: false,
+        rank: false,
     },
 ];
 
@@ -261,8 +272,61 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
     Ok(svg)
 }
 
-/// The report of `runs` as HTML text.
-pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
+/// A number as the parameter table shows it: at most 6 significant digits (the exact value in
+/// the cell's tooltip).
+fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return powershift_sim::recorder::fmt_f64(v);
+    }
+    let digits = 6 - 1 - v.abs().log10().floor() as i32;
+    if (0..=12).contains(&digits) {
+        let s = format!("{v:.*}", digits as usize);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else if digits < 0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
+/// `path` relative to the folder `base`, with `/` between its parts: how a link in a file in
+/// `base` reaches it. Both are made absolute first; a path on another root stays absolute.
+pub fn relative_to(base: &Path, path: &Path) -> String {
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p).unwrap_or_else(|_| {
+            std::env::current_dir()
+                .map(|d| d.join(p))
+                .unwrap_or_else(|_| p.to_path_buf())
+        })
+    };
+    // The file need not exist yet (the report): its folder does.
+    let (b, p) = (abs(base), abs(path));
+    let bc: Vec<Component> = b.components().collect();
+    let pc: Vec<Component> = p.components().collect();
+    let common = bc.iter().zip(&pc).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return p.display().to_string();
+    }
+    let mut parts: Vec<String> = vec!["..".to_string(); bc.len() - common];
+    parts.extend(
+        pc[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
+    if parts.is_empty() {
+        ".".to_string()
+    } else {
+        parts.join("/")
+    }
+}
+
+/// The report of `runs` as HTML text, for a report file in the folder `base` (its links to
+/// the runs' data are relative to it).
+pub fn render(runs: &[RunData], base: &Path) -> Result<String, ReportError> {
     let draw_err = |e: Box<dyn std::error::Error>| ReportError::Draw {
         path: PathBuf::from("report"),
         message: e.to_string(),
@@ -273,10 +337,11 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>powershift report</title>\n<style>\n\
          body{{font-family:'DejaVu Sans',sans-serif;margin:24px;color:#222}} table{{border-collapse:collapse;margin:12px 0}}\n\
          td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}} th{{background:#f0f0f0}} td.name{{text-align:left}}\n\
-         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig{{overflow-x:auto}} .fig svg{{width:1600px;max-width:none;height:auto}}\n\
+         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig svg{{width:100%;max-width:1600px;height:auto;display:block}}\n\
          code{{background:#f4f4f4;padding:0 3px}}\n</style></head><body>\n<h1>powershift report</h1>\n\
-         <p>{} runs, made by powershift {}. Best value of each column in bold on green (lowest; for the lock-up step, \
-         the smallest magnitude).</p>\n",
+         <p>{} runs, made by powershift {}. Best value of each result column in bold on green (lowest; for the lock-up step, \
+         the smallest magnitude; only completed shifts compete at the shift's figures). The energy balance error checks the \
+         integration and eq. TorqueDrop predicts the step: they are shown, not ranked. Paths are relative to this report.</p>\n",
         runs.len(),
         env!("CARGO_PKG_VERSION")
     );
@@ -301,6 +366,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
             values
                 .iter()
                 .zip(&completed)
+                .filter(|_| METRICS[j].rank)
                 .filter(|(_, done)| **done || !METRICS[j].shift)
                 .filter_map(|(row, _)| row[j])
                 .filter(|v| v.is_finite())
@@ -352,7 +418,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         .map(|r| {
             format!(
                 "<code>{}</code>",
-                esc(&r.dir.join("trace.csv").display().to_string())
+                esc(&relative_to(base, &r.dir.join("trace.csv")))
             )
         })
         .collect();
@@ -362,22 +428,22 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
     for r in runs {
         let _ = write!(h, "<h2>{}</h2>\n<div class=\"fig\">", esc(&r.label));
         let info = FigureInfo::from_summary(&r.summary);
-        h.push_str(&to_svg(&r.trace.decimated(MAX_INLINE_ROWS), &info).map_err(draw_err)?);
+        h.push_str(&to_svg(&r.trace, &info).map_err(draw_err)?);
         let csv = r.dir.join(crate::PLOT_CSV_FILE);
         let data = if csv.exists() {
             format!(
                 "<code>{}</code> (exactly the plotted series, one column each, named as in the legend)",
-                esc(&abs(&csv))
+                esc(&relative_to(base, &csv))
             )
         } else {
             format!(
                 "the trace <code>{}</code> (the figure's series are computed from its columns as `crates/report/src/figure.rs` lists them)",
-                esc(&abs(&r.dir.join("trace.csv")))
+                esc(&relative_to(base, &r.dir.join("trace.csv")))
             )
         };
         let _ = writeln!(h, "</div>\n<p>Data: {data}.</p>");
         if crate::cycle::has_cycle(&r.summary) {
-            cycle_section(&mut h, r).map_err(draw_err)?;
+            cycle_section(&mut h, r, base).map_err(draw_err)?;
         }
     }
     // Parameters.
@@ -420,7 +486,15 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
             esc(k)
         );
         for v in vals {
-            let _ = write!(h, "<td>{}</td>", esc(v.trim_matches('"')));
+            let v = v.trim_matches('"');
+            match v.parse::<f64>() {
+                Ok(x) if short_number(x) != v => {
+                    let _ = write!(h, "<td title=\"{}\">{}</td>", esc(v), short_number(x));
+                }
+                _ => {
+                    let _ = write!(h, "<td>{}</td>", esc(v));
+                }
+            }
         }
         h.push_str("</tr>\n");
     }
@@ -429,12 +503,13 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
 }
 
 /// A run's shifts: the cycle figure and the shift log, where and why each shift happened.
-fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::Error>> {
+fn cycle_section(
+    h: &mut String,
+    r: &RunData,
+    base: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     let _ = write!(h, "<h3>{}: shifts</h3>\n<div class=\"fig\">", esc(&r.label));
-    h.push_str(&crate::cycle::to_svg(
-        &r.trace.decimated(MAX_INLINE_ROWS),
-        &r.summary,
-    )?);
+    h.push_str(&crate::cycle::to_svg(&r.trace, &r.summary)?);
     h.push_str("</div>\n<table class=\"shifts\"><thead><tr>");
     for c in [
         "start [s]",
@@ -503,7 +578,7 @@ fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::
             .filter_map(|r| r["count"].as_u64())
             .sum::<u64>()),
         c["tie_up_moving_samples"],
-        esc(&abs(&r.dir.join(crate::cycle::CSV_FILE)))
+        esc(&relative_to(base, &r.dir.join(crate::cycle::CSV_FILE)))
     );
     Ok(())
 }
@@ -518,20 +593,14 @@ pub fn write(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), ReportErro
         .iter()
         .map(|d| RunData::read(d))
         .collect::<Result<Vec<_>, _>>()?;
-    let html = render(&runs)?;
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| crate::io_err(parent, e))?;
-    }
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| crate::io_words(parent, &e))?;
+    let html = render(&runs, parent)?;
     let tmp = out.with_extension("html.tmp");
-    std::fs::write(&tmp, html).map_err(|e| crate::io_err(&tmp, e))?;
-    std::fs::rename(&tmp, out).map_err(|e| crate::io_err(out, e))?;
+    std::fs::write(&tmp, html).map_err(|e| crate::io_words(&tmp, &e))?;
+    std::fs::rename(&tmp, out).map_err(|e| crate::io_words(out, &e))?;
     Ok(())
-}
-
-/// A path as a reader can open it: absolute, when it can be made so.
-fn abs(p: &Path) -> String {
-    std::fs::canonicalize(p)
-        .unwrap_or_else(|_| p.to_path_buf())
-        .display()
-        .to_string()
 }

@@ -59,7 +59,7 @@ fn the_report_renders_in_chromium_without_errors_one_row_per_run_and_not_blank()
         runs.push(RunData::read(&d).unwrap());
     }
     let html = dir.path().join("report.html");
-    std::fs::write(&html, render(&runs).unwrap()).unwrap();
+    std::fs::write(&html, render(&runs, dir.path()).unwrap()).unwrap();
     let url = format!("file://{}", html.display());
 
     let out = browser(&bin, &dir.path().join("profile-dom"), &["--dump-dom", &url]);

@@ -5,18 +5,14 @@ use powershift_report::figure::{HEIGHT, SERIES, WIDTH};
 use powershift_report::report::{RunData, render};
 use powershift_report::{FigureInfo, TraceTable, to_png, to_svg};
 use powershift_sim::Scenario;
-use powershift_sim::recorder::MemoryRecorder;
 use std::path::Path;
 
 fn upshift() -> (TraceTable, serde_json::Value) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/upshift.toml");
     let sc = Scenario::load(&p, &[]).unwrap();
-    let mut rec = MemoryRecorder::default();
+    let mut rec = powershift_report::table_recorder(&sc);
     let r = powershift_sim::simulate(&sc, &mut rec).unwrap();
-    (
-        TraceTable::from_rows(&rec.rows),
-        powershift_sim::output::summary_json(&sc, &r),
-    )
+    (rec.finish(), powershift_sim::output::summary_json(&sc, &r))
 }
 
 #[test]
@@ -156,7 +152,7 @@ fn a_figure_from_the_trace_file_equals_the_one_made_in_memory() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/upshift.toml");
     let sc = Scenario::load(&p, &[]).unwrap();
     powershift_sim::output::run_to_dir(&sc, dir.path(), false).unwrap();
-    let from_file = TraceTable::from_csv(&dir.path().join("trace.csv")).unwrap();
+    let from_file = powershift_report::read_table(dir.path(), &s).unwrap();
     let info = FigureInfo::from_summary(&s);
     assert_eq!(
         to_svg(&t, &info).unwrap(),
@@ -177,7 +173,7 @@ fn the_report_has_one_metrics_row_per_run_and_no_external_resource() {
         powershift_sim::output::run_to_dir(&sc, &d, false).unwrap();
         runs.push(RunData::read(&d).unwrap());
     }
-    let html = render(&runs).unwrap();
+    let html = render(&runs, dir.path()).unwrap();
     assert_eq!(html.matches("<tr class=\"run\">").count(), 2);
     assert!(
         html.contains("(r0)") && html.contains("(r1)"),
@@ -218,7 +214,7 @@ fn a_shift_that_did_not_complete_is_never_marked_best_at_a_shift_metric() {
         RunData::read(&dir.path().join("good")).unwrap(),
         RunData::read(&dir.path().join("refused")).unwrap(),
     ];
-    let html = render(&runs).unwrap();
+    let html = render(&runs, dir.path()).unwrap();
     let row = |name: &str| {
         html.lines()
             .find(|l| l.contains(name) && l.contains("<tr class=\"run\">"))
@@ -259,4 +255,144 @@ fn each_legend_name_plots_the_trace_column_it_names() {
     ];
     let actual: Vec<_> = SERIES.iter().map(|s| (s.name, s.column, s.gear)).collect();
     assert_eq!(actual, expected);
+}
+
+/// Every text box of a figure lies on it, and no two overlap; the message names them.
+fn assert_readable(what: &str, size: (u32, u32), boxes: &[powershift_report::layout::TextBox]) {
+    assert!(boxes.len() > 10, "{what}: only {} texts", boxes.len());
+    for b in boxes {
+        assert!(
+            b.x0 >= 0 && b.y0 >= 0 && b.x1 <= size.0 as i32 && b.y1 <= size.1 as i32,
+            "{what}: {:?} runs off the {}x{} figure",
+            b,
+            size.0,
+            size.1
+        );
+    }
+    let clashes = powershift_report::layout::overlaps(boxes);
+    assert!(
+        clashes.is_empty(),
+        "{what}: {} pairs of texts overlap, first {:?}",
+        clashes.len(),
+        clashes.first()
+    );
+}
+
+/// The figures' table and summary of a scenario file with overrides.
+fn run(file: &Path, sets: &[String]) -> (TraceTable, serde_json::Value) {
+    let sc = Scenario::load(file, sets).unwrap();
+    let mut rec = powershift_report::table_recorder(&sc);
+    let r = powershift_sim::simulate(&sc, &mut rec).unwrap();
+    (rec.finish(), powershift_sim::output::summary_json(&sc, &r))
+}
+
+#[test]
+fn no_two_texts_overlap_on_the_figures_of_any_shipped_scenario() {
+    // The boxes are those the figure code draws (a backend that keeps every text's box), on
+    // every shipped scenario's run figure and, for a cycle, its cycle figure; and on a run ten
+    // times longer than the shipped upshift.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6, "{files:?}");
+    let mut cases: Vec<(String, Vec<String>)> = files
+        .iter()
+        .map(|f| (f.display().to_string(), Vec::new()))
+        .collect();
+    cases.push((
+        dir.join("upshift.toml").display().to_string(),
+        vec!["sim.duration_s=30".to_string()],
+    ));
+    for (file, sets) in cases {
+        let (t, s) = run(Path::new(&file), &sets);
+        let what = format!("{file} {sets:?}");
+        let boxes =
+            powershift_report::figure::text_boxes(&t, &FigureInfo::from_summary(&s)).unwrap();
+        assert_readable(&format!("{what}: plot"), (WIDTH, HEIGHT), &boxes);
+        if powershift_report::cycle::has_cycle(&s) {
+            let boxes = powershift_report::cycle::text_boxes(&t, &s).unwrap();
+            assert_readable(
+                &format!("{what}: cycle"),
+                powershift_report::cycle::SIZE,
+                &boxes,
+            );
+        }
+    }
+}
+
+#[test]
+fn no_two_texts_overlap_on_a_sweep_s_pareto_figure_or_a_study_s_histograms() {
+    use powershift_sim::sweep::{Axis, Objectives, points, run_all};
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/downshift.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let axes = [
+        Axis::parse("controller.gamma_22=-5:-60:8").unwrap(),
+        Axis::parse("controller.gamma_21=5:60:8").unwrap(),
+    ];
+    let pts = points(&axes);
+    let rows = run_all(&text, "downshift", &[], &pts, 2, &|| {});
+    let objectives: Vec<Objectives> = rows.iter().map(Objectives::of).collect();
+    let fronts = powershift_sim::sweep::fronts(&objectives);
+    let clouds = powershift_report::pareto::clouds(&fronts, objectives.iter());
+    let fs = fronts.fronts();
+    assert!(
+        fs.iter().all(|f| f.points.len() >= 5),
+        "fronts too small to test"
+    );
+    let boxes = powershift_report::pareto::text_boxes(&fs, &clouds).unwrap();
+    assert_readable("pareto", powershift_report::pareto::SIZE, &boxes);
+    // Some front points are numbered, and the table lists the same numbers.
+    let numbered = boxes
+        .iter()
+        .filter(|b| b.text.trim().parse::<usize>().is_ok())
+        .count();
+    assert!(numbered >= 6, "{numbered} numbered points");
+
+    let sc = Scenario::load(&file, &[]).unwrap();
+    let spread = powershift_sim::robust::Spread::default();
+    let sensors = powershift_sim::robust::SensorSpec::default();
+    let samples: Vec<_> = (0..24)
+        .map(|i| powershift_sim::robust::run_sample(&sc, &spread, &sensors, i, 100 + i))
+        .collect();
+    let study: Vec<_> = samples
+        .iter()
+        .map(powershift_sim::robust::StudyRow::of)
+        .collect();
+    let summary = powershift_sim::robust::summarize(&study);
+    let boxes = powershift_report::histogram::text_boxes(&summary).unwrap();
+    assert_readable("histograms", powershift_report::histogram::SIZE, &boxes);
+    for (name, _) in powershift_sim::robust::STUDY_METRICS {
+        let label = powershift_report::histogram::axis_label(name).unwrap();
+        assert!(boxes.iter().any(|b| b.text == label), "x axis of {name}");
+    }
+    assert!(
+        boxes.iter().any(|b| b.text.starts_with("p95 = ")),
+        "p95 legend"
+    );
+}
+
+#[test]
+fn the_report_s_figures_scale_to_the_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/upshift.toml");
+    let sc = Scenario::load(&p, &[]).unwrap();
+    powershift_sim::output::run_to_dir(&sc, &dir.path().join("r"), false).unwrap();
+    let runs = vec![RunData::read(&dir.path().join("r")).unwrap()];
+    let html = render(&runs, dir.path()).unwrap();
+    // Every inline SVG has a viewBox (plotters writes one) and the page's style sizes it to
+    // the width of the page, never wider than it.
+    assert!(html.contains(".fig svg{width:100%;max-width:1600px;height:auto"));
+    assert!(!html.contains("overflow-x"));
+    let svgs = html.matches("<svg ").count();
+    assert_eq!(svgs, html.matches("viewBox=").count());
+    // Paths to the data are relative to the report.
+    assert!(html.contains("<code>r/trace.csv</code>"), "relative path");
+    assert!(
+        !html.contains(&dir.path().display().to_string()),
+        "no absolute path"
+    );
 }

@@ -165,3 +165,52 @@ pub enum SimError {
     #[error("writing the trace: {0}")]
     Io(#[from] std::io::Error),
 }
+
+/// An operating-system error in words, without its number: `no such file or folder` for
+/// `No such file or directory (os error 2)`. Errors that are not the system's keep their text.
+pub fn os_words(e: &std::io::Error) -> String {
+    use std::io::ErrorKind as K;
+    if e.raw_os_error().is_none() {
+        return e.to_string();
+    }
+    let words = match e.kind() {
+        K::NotFound => "no such file or folder",
+        K::PermissionDenied => "permission denied",
+        K::AlreadyExists => "it already exists",
+        K::NotADirectory => "a part of the path is a file, not a folder",
+        K::IsADirectory => "it is a folder, not a file",
+        K::DirectoryNotEmpty => "the folder is not empty",
+        K::ReadOnlyFilesystem => "the file system is read-only",
+        K::StorageFull => "no space left on the disk",
+        K::QuotaExceeded => "the disk quota is exceeded",
+        K::FileTooLarge => "the file is too large",
+        K::InvalidFilename => "the file name is not valid here",
+        K::CrossesDevices => "it would move the file to another file system",
+        K::BrokenPipe => "the reader went away (broken pipe)",
+        _ => {
+            let s = e.to_string();
+            return match s.rfind(" (os error ") {
+                Some(i) => s[..i].to_string(),
+                None => s,
+            };
+        }
+    };
+    words.to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn os_errors_are_words_without_their_number() {
+        let e = std::fs::read("/nonexistent/powershift/x").unwrap_err();
+        assert_eq!(super::os_words(&e), "no such file or folder");
+        let e = std::io::Error::other("a message of ours");
+        assert_eq!(super::os_words(&e), "a message of ours");
+        let e = std::io::Error::from_raw_os_error(5);
+        assert!(
+            !super::os_words(&e).contains("os error"),
+            "{}",
+            super::os_words(&e)
+        );
+    }
+}

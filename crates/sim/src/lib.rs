@@ -16,7 +16,8 @@
 //! * [`preroll`]: the steady motion the controller settles on before `t = 0`;
 //! * [`inputs`]: what varies along a run: the demand or the driver, the grade;
 //! * [`events`]: the log of lock-ups, break-aways and stops, with lock-up torque steps;
-//! * [`recorder`]: the trace rows and their CSV form;
+//! * [`recorder`]: the trace rows, the table of the trace's columns, and the CSV form;
+//! * [`mdf`]: the trace as ASAM MDF 4;
 //! * [`session`]: one run, one controller period at a time (for the FMU);
 //! * [`energy`]: the energy books;
 //! * [`invariants`]: the invariants every run is checked against;
@@ -25,7 +26,7 @@
 //! * [`summary`]: the whole-run figures of `summary.json`;
 //! * [`metrics`]: the whole-run figures gathered sample by sample;
 //! * [`run`]: the fixed-period loop;
-//! * [`output`]: writing `trace.csv` and `summary.json` all or nothing;
+//! * [`output`]: writing `trace.csv`, `summary.json` (and `trace.mf4`) all or nothing;
 //! * [`baseline`]: tuning the open-loop baseline;
 //! * [`front`]: Pareto fronts, kept as a sweep streams past;
 //! * [`sweep`]: parameter sweeps in parallel;
@@ -43,6 +44,7 @@ pub mod front;
 pub mod inputs;
 pub mod integrator;
 pub mod invariants;
+pub mod mdf;
 pub mod metrics;
 pub mod output;
 pub mod preroll;

@@ -1,32 +1,52 @@
-//! Writing a run's files: `trace.csv` and `summary.json`, all or nothing.
+//! Writing a run's files: `trace.csv`, `summary.json` and, if asked, `trace.mf4`, all or
+//! nothing.
 //!
-//! Each file is written under a temporary name in the output folder and renamed into place
-//! only when the run has finished and the file is complete, so an interrupted or failed run
-//! leaves no half-written `trace.csv` or `summary.json` behind (at most a `.tmp` file, which
-//! the next run replaces). Existing outputs are kept unless `force` is given.
+//! The trace streams to disk as the run goes: the rows go in batches to a writer thread that
+//! formats them and writes them (so the simulation and the formatting share the work of two
+//! cores), and memory stays flat however long the run. Each file is written under a temporary
+//! name in the output folder and renamed into place only when the run has finished and the
+//! file is complete, so an interrupted or failed run leaves no half-written file behind (at
+//! most a `.tmp` file, which the next run replaces). Existing outputs are kept unless `force`
+//! is given.
 
-use crate::error::SimError;
-use crate::recorder::CsvRecorder;
+use crate::error::{SimError, os_words};
+use crate::mdf::MdfRecorder;
+use crate::recorder::{CsvRecorder, EveryNth, NullRecorder, Recorder, Tee, TraceRow};
 use crate::run::simulate;
 use crate::scenario::Scenario;
 use crate::summary::RunSummary;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 
-/// Names of the files a run writes.
+/// Name of the trace file.
 pub const TRACE_FILE: &str = "trace.csv";
 /// Name of the summary file.
 pub const SUMMARY_FILE: &str = "summary.json";
+/// Name of the MDF4 trace ([`crate::mdf`]).
+pub const MDF_FILE: &str = "trace.mf4";
 
 /// Why the outputs could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    /// An output exists and `force` was not given.
-    #[error("{0} exists; pass --force to overwrite it, or choose another --out folder")]
-    Exists(PathBuf),
+    /// Outputs exist and `force` was not given.
+    #[error(
+        "{} already holds {}; pass --force to overwrite, or choose another --out folder",
+        .dir.display(),
+        .files.join(", ")
+    )]
+    Exists {
+        /// The folder.
+        dir: PathBuf,
+        /// The files found there.
+        files: Vec<String>,
+    },
+    /// The output folder is a file.
+    #[error("{} is a file, not a folder; choose another --out folder", .0.display())]
+    NotAFolder(PathBuf),
     /// A file-system error.
-    #[error("{path}: {source}")]
+    #[error("{}: {}", .path.display(), os_words(.source))]
     Io {
         /// The path involved.
         path: PathBuf,
@@ -43,10 +63,28 @@ pub enum OutputError {
 pub struct RunFiles {
     /// The trace.
     pub trace: PathBuf,
+    /// Rows in the trace.
+    pub trace_rows: u64,
+    /// The MDF4 trace, if asked for.
+    pub mdf: Option<PathBuf>,
     /// The summary.
     pub summary: PathBuf,
     /// The figures.
     pub result: RunSummary,
+}
+
+/// How to write a run's files.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Overwrite existing outputs.
+    pub force: bool,
+    /// Write every `trace_every`-th sample to the traces (0 or 1: every sample).
+    pub trace_every: u64,
+    /// Also write `trace.mf4`.
+    pub mdf: bool,
+    /// Files the caller will write into the folder after the run (its figures): they are
+    /// refused when they exist, as the run's own are.
+    pub also_files: Vec<&'static str>,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -58,37 +96,99 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
 
 /// Runs `sc` and writes its trace and summary into `dir`.
 pub fn run_to_dir(sc: &Scenario, dir: &Path, force: bool) -> Result<RunFiles, OutputError> {
-    let trace = dir.join(TRACE_FILE);
-    let summary = dir.join(SUMMARY_FILE);
+    let opts = RunOptions {
+        force,
+        ..RunOptions::default()
+    };
+    run_to_dir_with(sc, dir, &opts, &mut NullRecorder)
+}
+
+/// Refuses a folder that is a file, or that holds any of `files` unless `force`.
+pub fn check_folder(dir: &Path, files: &[&str], force: bool) -> Result<(), OutputError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::NotAFolder(dir.to_path_buf()));
+    }
     if !force {
-        for p in [&trace, &summary] {
-            if p.exists() {
-                return Err(OutputError::Exists(p.clone()));
-            }
+        let found: Vec<String> = files
+            .iter()
+            .filter(|f| dir.join(f).exists())
+            .map(|f| f.to_string())
+            .collect();
+        if !found.is_empty() {
+            return Err(OutputError::Exists {
+                dir: dir.to_path_buf(),
+                files: found,
+            });
         }
     }
+    Ok(())
+}
+
+/// Runs `sc`, passes every sample's row to `also` (figures, a progress bar) and writes the
+/// trace and summary into `dir` as `opts` says.
+pub fn run_to_dir_with(
+    sc: &Scenario,
+    dir: &Path,
+    opts: &RunOptions,
+    also: &mut dyn Recorder,
+) -> Result<RunFiles, OutputError> {
+    let trace = dir.join(TRACE_FILE);
+    let summary = dir.join(SUMMARY_FILE);
+    let mdf = opts.mdf.then(|| dir.join(MDF_FILE));
+    let mut ours = vec![TRACE_FILE, SUMMARY_FILE];
+    if opts.mdf {
+        ours.push(MDF_FILE);
+    }
+    ours.extend(&opts.also_files);
+    check_folder(dir, &ours, opts.force)?;
     let created = !dir.exists();
     fs::create_dir_all(dir).map_err(io(dir))?;
     let trace_tmp = dir.join(".trace.csv.tmp");
+    let mdf_tmp = dir.join(".trace.mf4.tmp");
     let summary_tmp = dir.join(".summary.json.tmp");
     let result = (|| {
         let f = File::create(&trace_tmp).map_err(io(&trace_tmp))?;
-        let mut rec = CsvRecorder::new(BufWriter::new(f)).map_err(io(&trace_tmp))?;
-        let result = simulate(sc, &mut rec)?;
-        let mut w = rec.finish().map_err(io(&trace_tmp))?;
+        let csv = CsvRecorder::new(BufWriter::with_capacity(1 << 20, f)).map_err(io(&trace_tmp))?;
+        let mdf_rec = match opts.mdf {
+            true => Some(MdfRecorder::create(&mdf_tmp, &sc.faults).map_err(io(&mdf_tmp))?),
+            false => None,
+        };
+        let writer = Writer::start(csv, mdf_rec);
+        let mut traces = EveryNth::new(writer, opts.trace_every);
+        let simulated = {
+            let mut tee = Tee(vec![&mut traces, also]);
+            simulate(sc, &mut tee)
+        };
+        let writer = traces.into_inner();
+        // A failure to write is the cause of a failed run, if there is one.
+        let (csv, mdf_rec) = writer.finish().map_err(|(e, mdf)| OutputError::Io {
+            path: if mdf {
+                mdf_tmp.clone()
+            } else {
+                trace_tmp.clone()
+            },
+            source: e,
+        })?;
+        let result = simulated?;
+        let trace_rows = csv.rows();
+        let mut w = csv.finish().map_err(io(&trace_tmp))?;
         w.flush().map_err(io(&trace_tmp))?;
+        if let Some(m) = mdf_rec {
+            m.finish().map_err(io(&mdf_tmp))?;
+        }
         let json = summary_json(sc, &result);
         let mut text =
             serde_json::to_string_pretty(&json).map_err(|e| io(&summary_tmp)(e.into()))?;
         text.push('\n');
         fs::write(&summary_tmp, text).map_err(io(&summary_tmp))?;
-        Ok(result)
+        Ok((result, trace_rows))
     })();
-    let result = match result {
+    let (result, trace_rows) = match result {
         Ok(r) => r,
         Err(e) => {
-            let _ = fs::remove_file(&trace_tmp);
-            let _ = fs::remove_file(&summary_tmp);
+            for f in [&trace_tmp, &mdf_tmp, &summary_tmp] {
+                let _ = fs::remove_file(f);
+            }
             if created {
                 // Leave no empty folder behind a failed run.
                 let _ = fs::remove_dir(dir);
@@ -97,12 +197,106 @@ pub fn run_to_dir(sc: &Scenario, dir: &Path, force: bool) -> Result<RunFiles, Ou
         }
     };
     fs::rename(&trace_tmp, &trace).map_err(io(&trace))?;
+    if let Some(m) = &mdf {
+        fs::rename(&mdf_tmp, m).map_err(io(m))?;
+    } else {
+        // An MDF4 trace of an earlier run would no longer match this one.
+        let _ = fs::remove_file(dir.join(MDF_FILE));
+    }
     fs::rename(&summary_tmp, &summary).map_err(io(&summary))?;
     Ok(RunFiles {
         trace,
+        trace_rows,
+        mdf,
         summary,
         result,
     })
+}
+
+/// Rows a batch carries to the writer thread.
+const BATCH: usize = 4096;
+
+type Csv = CsvRecorder<BufWriter<File>>;
+
+/// The trace writers on a thread of their own: the rows go to it in batches.
+struct Writer {
+    tx: Option<mpsc::SyncSender<Vec<TraceRow>>>,
+    back: mpsc::Receiver<Vec<TraceRow>>,
+    batch: Vec<TraceRow>,
+    thread: Option<std::thread::JoinHandle<WriterResult>>,
+}
+
+/// The writers back, or the first error and whether the MDF4 writer gave it.
+type WriterResult = Result<(Csv, Option<MdfRecorder>), (std::io::Error, bool)>;
+
+impl Writer {
+    fn start(mut csv: Csv, mut mdf: Option<MdfRecorder>) -> Self {
+        let (tx, rx) = mpsc::sync_channel::<Vec<TraceRow>>(2);
+        let (give_back, back) = mpsc::channel::<Vec<TraceRow>>();
+        let thread = std::thread::spawn(move || -> WriterResult {
+            for mut rows in rx {
+                for r in &rows {
+                    csv.record(r).map_err(|e| (e, false))?;
+                    if let Some(m) = mdf.as_mut() {
+                        m.record(r).map_err(|e| (e, true))?;
+                    }
+                }
+                rows.clear();
+                // The buffer goes back to be filled again (if the run is still going).
+                let _ = give_back.send(rows);
+            }
+            Ok((csv, mdf))
+        });
+        Self {
+            tx: Some(tx),
+            back,
+            batch: Vec::with_capacity(BATCH),
+            thread: Some(thread),
+        }
+    }
+
+    fn send(&mut self) -> std::io::Result<()> {
+        let next = self
+            .back
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let full = std::mem::replace(&mut self.batch, next);
+        match &self.tx {
+            Some(tx) => tx
+                .send(full)
+                .map_err(|_| std::io::Error::other("the trace writer stopped")),
+            None => Ok(()),
+        }
+    }
+
+    /// Sends what is left, waits for the thread and returns the writers.
+    fn finish(mut self) -> WriterResult {
+        let sent = if self.batch.is_empty() {
+            Ok(())
+        } else {
+            self.send()
+        };
+        drop(self.tx.take());
+        let joined = match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            _ => Err((std::io::Error::other("the trace writer failed"), false)),
+        };
+        match (joined, sent) {
+            (Ok(w), Ok(())) => Ok(w),
+            (Err(e), _) => Err(e),
+            (Ok(_), Err(e)) => Err((e, false)),
+        }
+    }
+}
+
+impl Recorder for Writer {
+    fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.batch.push(*row);
+        if self.batch.len() >= BATCH {
+            self.send()?;
+        }
+        Ok(())
+    }
 }
 
 /// The content of `summary.json`: the resolved scenario under `"scenario"`, then the figures.

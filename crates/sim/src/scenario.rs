@@ -100,6 +100,13 @@ pub const DEFAULT_MAX_STEP_S: f64 = 1e-3;
 impl Scenario {
     /// Loads a scenario file and applies `--set key=value` overrides.
     pub fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
+        Self::load_noted(path, sets).map(|(sc, _)| sc)
+    }
+
+    /// Loads a scenario file and applies `--set key=value` overrides, with notes of what the
+    /// overrides did beside setting their key (a switch of the controller's kind drops the
+    /// file's settings of the other kinds).
+    pub fn load_noted(path: &Path, sets: &[String]) -> Result<(Scenario, Vec<String>)> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
             path: path.display().to_string(),
             source,
@@ -108,15 +115,35 @@ impl Scenario {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        Self::from_toml_str(&text, &stem, sets)
+        Self::from_toml_str_noted(&text, &stem, sets)
     }
 
     /// Parses scenario text; `default_name` names it when the file has no `name`.
     pub fn from_toml_str(text: &str, default_name: &str, sets: &[String]) -> Result<Scenario> {
-        let table = text::table(text, sets)?;
+        Self::from_toml_str_noted(text, default_name, sets).map(|(sc, _)| sc)
+    }
+
+    /// Parses scenario text as [`Scenario::from_toml_str`] does, with the notes of
+    /// [`Scenario::load_noted`].
+    pub fn from_toml_str_noted(
+        text: &str,
+        default_name: &str,
+        sets: &[String],
+    ) -> Result<(Scenario, Vec<String>)> {
+        let (table, notes) = Self::table(text, sets)?;
         let file: File = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(text::classify_serde_error)?;
-        file.resolve(default_name)
+        Ok((file.resolve(default_name)?, notes))
+    }
+
+    /// The table of `text` with `sets` applied, a switch of the controller's kind included.
+    fn table(text: &str, sets: &[String]) -> Result<(toml::Table, Vec<String>)> {
+        let (mut table, keys) = text::table(text, sets)?;
+        let file = text::table(text, &[])?.0;
+        let notes = controller::switch_kind(&mut table, &file, &keys)
+            .into_iter()
+            .collect();
+        Ok((table, notes))
     }
 
     /// Scenario text with `sets` applied and `name` filled in from `default_name` when it
@@ -124,7 +151,7 @@ impl Scenario {
     /// does).
     pub fn resolved_text(text: &str, default_name: &str, sets: &[String]) -> Result<String> {
         Self::from_toml_str(text, default_name, sets)?;
-        let mut table = text::table(text, sets)?;
+        let mut table = Self::table(text, sets)?.0;
         table
             .entry("name")
             .or_insert_with(|| toml::Value::String(default_name.to_string()));

@@ -128,6 +128,40 @@ impl ControllerSpec {
     }
 }
 
+/// When `--set controller.kind=KIND` switched the kind, drops the settings the file gives
+/// under `[controller]` that are not KIND's (unless the command line set them too, which is then
+/// refused as in a file); returns a note of what was dropped.
+pub(super) fn switch_kind(
+    table: &mut toml::Table,
+    file: &toml::Table,
+    set_keys: &[String],
+) -> Option<String> {
+    if !set_keys.iter().any(|k| k == "controller.kind") {
+        return None;
+    }
+    let controller = table.get_mut("controller")?.as_table_mut()?;
+    let name = controller.get("kind")?.as_str()?.to_string();
+    let kind = ControllerKind::ALL.into_iter().find(|k| k.name() == name)?;
+    let from_file = file.get("controller").and_then(toml::Value::as_table)?;
+    let mut dropped = Vec::new();
+    for (key, value) in from_file {
+        let a_setting = ControllerKind::ALL
+            .iter()
+            .any(|k| k.settings().contains(&key.as_str()));
+        let set_here = set_keys.iter().any(|k| *k == format!("controller.{key}"));
+        if a_setting && !kind.settings().contains(&key.as_str()) && !set_here {
+            controller.remove(key);
+            dropped.push(format!("controller.{key} = {value}"));
+        }
+    }
+    (!dropped.is_empty()).then(|| {
+        format!(
+            "--set controller.kind={name}: the file's {} dropped (not a setting of kind {name:?})",
+            dropped.join(", ")
+        )
+    })
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ControllerSection {
@@ -198,8 +232,11 @@ impl ControllerSection {
                 return Err(ScenarioError::Form {
                     path: format!("controller.{key}"),
                     message: format!(
-                        "a setting of controller kind {:?}, not of {:?}",
+                        "a setting of controller kind {:?}, not of {:?}; remove it from the file, \
+                         or unset it with --set controller.{key}= (switching kinds with \
+                         --set controller.kind={} drops the file's settings of other kinds)",
                         owner.map(|k| k.name()).unwrap_or(""),
+                        kind.name(),
                         kind.name()
                     ),
                 });

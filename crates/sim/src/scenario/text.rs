@@ -3,13 +3,17 @@
 
 use crate::error::ScenarioError;
 
-/// The TOML table of `text` with the overrides `sets` applied.
-pub(super) fn table(text: &str, sets: &[String]) -> Result<toml::Table, ScenarioError> {
+/// The TOML table of `text` with the overrides `sets` applied, and the keys they set.
+pub(super) fn table(
+    text: &str,
+    sets: &[String],
+) -> Result<(toml::Table, Vec<String>), ScenarioError> {
     let mut table: toml::Table = toml::from_str(text).map_err(ScenarioError::Syntax)?;
-    for s in sets {
-        apply_set(&mut table, s)?;
-    }
-    Ok(table)
+    let keys = sets
+        .iter()
+        .map(|s| apply_set(&mut table, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((table, keys))
 }
 
 /// A typed section's error as the file's keys say it: unknown and missing keys with their full
@@ -57,9 +61,10 @@ pub(super) fn classify_serde_error(
     ScenarioError::Form { path, message }
 }
 
-/// Applies one `--set key.path=value` to the table. The value is read as a TOML value
-/// (`3.5`, `true`, `"text"`, `[[0, 1], [2, 3]]`); a bare word is taken as a string.
-fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+/// Applies one `--set key.path=value` to the table and returns the key. The value is read as
+/// a TOML value (`3.5`, `true`, `"text"`, `[[0, 1], [2, 3]]`); a bare word is taken as a
+/// string; nothing (`--set key.path=`) unsets the key, so that its default applies.
+fn apply_set(table: &mut toml::Table, arg: &str) -> Result<String, ScenarioError> {
     let err = |message: String| ScenarioError::Set {
         arg: arg.to_string(),
         message,
@@ -70,6 +75,27 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
         return Err(err("the key is empty or has an empty part".into()));
+    }
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    if raw.trim().is_empty() {
+        let (last, path) = parts.split_last().unwrap_or((&"", &[]));
+        let mut cur = &mut *table;
+        for p in path {
+            cur = match cur.get_mut(*p) {
+                Some(toml::Value::Table(t)) => t,
+                _ => {
+                    return Err(err(format!(
+                        "the scenario has no key `{key}` to unset (an empty value unsets a key)"
+                    )));
+                }
+            };
+        }
+        if cur.remove(*last).is_none() {
+            return Err(err(format!(
+                "the scenario has no key `{key}` to unset (an empty value unsets a key)"
+            )));
+        }
+        return Ok(parts.join("."));
     }
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
         Ok(mut t) => t.remove("v").ok_or_else(|| err("no value".into()))?,
@@ -90,12 +116,11 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
             )));
         }
     };
-    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
     let mut cur = table;
     for (i, part) in parts.iter().enumerate() {
         if i + 1 == parts.len() {
             cur.insert(part.to_string(), value);
-            return Ok(());
+            return Ok(parts.join("."));
         }
         let entry = cur
             .entry(part.to_string())
@@ -105,5 +130,5 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
             _ => return Err(err(format!("`{}` is not a table", parts[..=i].join(".")))),
         };
     }
-    Ok(())
+    Ok(parts.join("."))
 }
