@@ -1,9 +1,11 @@
 //! Writing a run's files: `trace.csv`, `summary.json` and, if asked, `trace.mf4`, all or
 //! nothing.
 //!
-//! The trace streams to disk as the run goes: the rows go in batches to a writer thread that
-//! formats them and writes them (so the simulation and the formatting share the work of two
-//! cores), and memory stays flat however long the run. Each file is written under a temporary
+//! The trace streams to disk as the run goes, and memory stays flat however long the run: the
+//! rows of a long run go in batches to a writer thread that formats and writes them (so the
+//! simulation and the formatting share the work of two cores); a short run (at most
+//! [`INLINE_ROWS`] rows, where a thread would cost more than it saves) writes them as they
+//! come. Each file is written under a temporary
 //! name in the output folder and renamed into place only when the run has finished and the
 //! file is complete, so an interrupted or failed run leaves no half-written file behind (at
 //! most a `.tmp` file, which the next run replaces). Existing outputs are kept unless `force`
@@ -56,6 +58,9 @@ pub enum OutputError {
     /// The run failed; nothing was written.
     #[error("the run failed, nothing was written: {0}")]
     Sim(#[from] SimError),
+    /// The run could not be made (a drawn machine that is not valid); nothing was written.
+    #[error("the run failed, nothing was written: {0}")]
+    Failed(String),
 }
 
 /// What a finished run wrote.
@@ -132,6 +137,23 @@ pub fn run_to_dir_with(
     opts: &RunOptions,
     also: &mut dyn Recorder,
 ) -> Result<RunFiles, OutputError> {
+    write_run(sc, dir, opts, also, &mut |rec| Ok(simulate(sc, rec)?))
+}
+
+/// What makes a run's rows: a simulation writing each sample's row to the recorder it is
+/// given.
+pub type Runner<'a> = dyn FnMut(&mut dyn Recorder) -> Result<RunSummary, OutputError> + 'a;
+
+/// Writes the files of the run that `run` makes of `sc` (its rows to the traces and to `also`,
+/// its summary with `sc` as the resolved scenario) into `dir` as `opts` says; a Monte Carlo
+/// sample reruns this way with its drawn machine and its sensors.
+pub fn write_run(
+    sc: &Scenario,
+    dir: &Path,
+    opts: &RunOptions,
+    also: &mut dyn Recorder,
+    run: &mut Runner,
+) -> Result<RunFiles, OutputError> {
     let trace = dir.join(TRACE_FILE);
     let summary = dir.join(SUMMARY_FILE);
     let mdf = opts.mdf.then(|| dir.join(MDF_FILE));
@@ -148,16 +170,18 @@ pub fn run_to_dir_with(
     let summary_tmp = dir.join(".summary.json.tmp");
     let result = (|| {
         let f = File::create(&trace_tmp).map_err(io(&trace_tmp))?;
-        let csv = CsvRecorder::new(BufWriter::with_capacity(1 << 20, f)).map_err(io(&trace_tmp))?;
+        let csv = CsvRecorder::new(BufWriter::with_capacity(1 << 18, f)).map_err(io(&trace_tmp))?;
         let mdf_rec = match opts.mdf {
             true => Some(MdfRecorder::create(&mdf_tmp, &sc.faults).map_err(io(&mdf_tmp))?),
             false => None,
         };
-        let writer = Writer::start(csv, mdf_rec);
+        let threaded =
+            (crate::run::sample_count(sc) as u64 + 1) / opts.trace_every.max(1) > INLINE_ROWS;
+        let writer = Writer::start(csv, mdf_rec, threaded);
         let mut traces = EveryNth::new(writer, opts.trace_every);
         let simulated = {
             let mut tee = Tee(vec![&mut traces, also]);
-            simulate(sc, &mut tee)
+            run(&mut tee)
         };
         let writer = traces.into_inner();
         // A failure to write is the cause of a failed run, if there is one.
@@ -214,12 +238,23 @@ pub fn run_to_dir_with(
 }
 
 /// Rows a batch carries to the writer thread.
-const BATCH: usize = 4096;
+const BATCH: usize = 1024;
+/// Longest trace written without a writer thread \[rows\].
+pub const INLINE_ROWS: u64 = 20_000;
 
 type Csv = CsvRecorder<BufWriter<File>>;
 
-/// The trace writers on a thread of their own: the rows go to it in batches.
-struct Writer {
+/// The trace writers, on a thread of their own (the rows go to it in batches) or inline.
+enum Writer {
+    Thread(Threaded),
+    /// The writers, and the first error (whether the MDF4 writer gave it).
+    Inline(Box<Inline>),
+}
+
+/// The writers, and the first error they gave (and whether the MDF4 writer gave it).
+type Inline = (Csv, Option<MdfRecorder>, Option<(std::io::Error, bool)>);
+
+struct Threaded {
     tx: Option<mpsc::SyncSender<Vec<TraceRow>>>,
     back: mpsc::Receiver<Vec<TraceRow>>,
     batch: Vec<TraceRow>,
@@ -230,6 +265,49 @@ struct Writer {
 type WriterResult = Result<(Csv, Option<MdfRecorder>), (std::io::Error, bool)>;
 
 impl Writer {
+    fn start(csv: Csv, mdf: Option<MdfRecorder>, threaded: bool) -> Self {
+        if threaded {
+            Writer::Thread(Threaded::start(csv, mdf))
+        } else {
+            Writer::Inline(Box::new((csv, mdf, None)))
+        }
+    }
+
+    fn finish(self) -> WriterResult {
+        match self {
+            Writer::Thread(t) => t.finish(),
+            Writer::Inline(b) => match *b {
+                (_, _, Some(e)) => Err(e),
+                (csv, mdf, None) => Ok((csv, mdf)),
+            },
+        }
+    }
+}
+
+impl Recorder for Writer {
+    fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        match self {
+            Writer::Thread(t) => t.record(row),
+            Writer::Inline(b) => {
+                let (csv, mdf, failed) = &mut **b;
+                // The error goes back with its file from `finish`; the run just stops.
+                let r = csv
+                    .record(row)
+                    .map_err(|e| (e, false))
+                    .and_then(|()| match mdf {
+                        Some(m) => m.record(row).map_err(|e| (e, true)),
+                        None => Ok(()),
+                    });
+                r.map_err(|e| {
+                    *failed = Some(e);
+                    std::io::Error::other("the trace writer stopped")
+                })
+            }
+        }
+    }
+}
+
+impl Threaded {
     fn start(mut csv: Csv, mut mdf: Option<MdfRecorder>) -> Self {
         let (tx, rx) = mpsc::sync_channel::<Vec<TraceRow>>(2);
         let (give_back, back) = mpsc::channel::<Vec<TraceRow>>();
@@ -289,7 +367,7 @@ impl Writer {
     }
 }
 
-impl Recorder for Writer {
+impl Recorder for Threaded {
     fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
         self.batch.push(*row);
         if self.batch.len() >= BATCH {

@@ -2,7 +2,7 @@
 //! that keep or write the rows.
 //!
 //! [`COLUMNS`] is the one table of the trace: each column's name, unit, meaning and how it is
-//! read from a [`TraceRow`]. The CSV writer, the MDF4 writer ([`crate::mdf`]), the figures and
+//! read from a [`TraceRow`]. The CSV writer, the MDF4 writer (`mdf.rs`), the figures and
 //! the documentation's column list all read it; a new signal is one field of [`TraceRow`] and
 //! one line of the table.
 //!
@@ -14,7 +14,9 @@
 
 use crate::faults::{FaultKind, FaultSpec};
 use powershift_control::{Command, Decision, KindReason, Phase, Reason, ShiftKind, Telemetry};
+use powershift_plant::dynamics::Solution;
 use powershift_plant::model::{IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V};
+use powershift_plant::modes::VehicleMode;
 use powershift_plant::{Plant, State};
 use std::io::Write;
 
@@ -405,6 +407,8 @@ impl TraceRow {
         let s = plant.solution(t_s, x);
         let r = plant.params().wheel_radius_m;
         let m = plant.modes();
+        let (drive_torque_nm, resistance_torque_nm, brake_torque_nm) =
+            held_torques(plant, &inp, &s);
         Self {
             t_s,
             gear: tel.gear.number(),
@@ -419,9 +423,9 @@ impl TraceRow {
             capacity_nm: inp.capacity_nm,
             clutch_torque_nm: s.clutch_torque_nm,
             locked: [m.clutch[0].is_stuck(), m.clutch[1].is_stuck()],
-            drive_torque_nm: s.drive_torque_nm,
+            drive_torque_nm,
             drive_torque_demand_nm: demand_nm,
-            resistance_torque_nm: s.resistance_nm,
+            resistance_torque_nm,
             vehicle_speed_m_s: x[IDX_OMEGA_V] * r,
             vehicle_accel_m_s2: s.accel_v * r,
             friction_energy_j: x[IDX_E_FRICTION1] + x[IDX_E_FRICTION2],
@@ -435,7 +439,7 @@ impl TraceRow {
             target_speed_m_s: None,
             fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
-            brake_torque_nm: s.brake_torque_nm,
+            brake_torque_nm,
         }
     }
 
@@ -467,6 +471,36 @@ impl TraceRow {
             })
             .collect()
     }
+}
+
+/// The drive torque, the road's reaction and the brake's torque at the wheels that the plant
+/// really has: those of its solution, except while the machine is held at standstill.
+///
+/// Held, nothing moves and no power flows: the final drive's torque ratio is not `eta` (or
+/// `1/eta`) but whatever its gear mesh's static friction makes it, anywhere between the two,
+/// and the plant holds the machine if some ratio in that range leaves a reaction the rolling
+/// resistance and the brake can take (`powershift_plant::model`'s `held_margin`). The solution
+/// still computes the drive torque at the mode's one efficiency; where that would ask the road
+/// for more than it can supply, the mesh takes the rest: the reaction is the road's limit, and
+/// the drive torque the grade's torque plus it. The dynamics are untouched (nothing moves).
+fn held_torques(plant: &Plant, inp: &powershift_plant::Inputs, s: &Solution) -> (f64, f64, f64) {
+    let m = plant.modes();
+    if m.vehicle != VehicleMode::Held || m.tie_up() {
+        return (s.drive_torque_nm, s.resistance_nm, s.brake_torque_nm);
+    }
+    let rolling = plant.resistance().rolling_nm;
+    let limit = rolling + inp.brake_nm;
+    if s.hold_nm.abs() <= limit {
+        return (s.drive_torque_nm, s.resistance_nm, s.brake_torque_nm);
+    }
+    let grade = s.drive_torque_nm - s.hold_nm;
+    let hold = s.hold_nm.clamp(-limit, limit);
+    let drive = grade + hold;
+    // The rolling resistance takes the reaction first, the brake the rest (as the plant).
+    let brake = ((hold.abs() - rolling).max(0.0))
+        .min(inp.brake_nm)
+        .copysign(hold);
+    (drive, drive - brake, brake)
 }
 
 /// Appends `v` as Rust writes it: `format!("{v}")` for zero and magnitudes in `[1e-5, 1e15)`,
@@ -656,10 +690,17 @@ impl Recorder for MemoryRecorder {
 
 /// Writes rows as CSV with a header line, each row straight into the writer (give it a
 /// `BufWriter` for a file).
+///
+/// Many columns keep their value from one sample to the next (a clamped capacity, a constant
+/// demand, the grade): a number whose bits are the last row's is copied from the last row's
+/// text instead of being formatted again.
 pub struct CsvRecorder<W: Write> {
     out: W,
     line: Vec<u8>,
     rows: u64,
+    /// For each column, the bits of its last number and the text they gave (none before the
+    /// first row).
+    last: Vec<Option<(u64, [u8; 32], u8)>>,
 }
 
 impl<W: Write> CsvRecorder<W> {
@@ -668,7 +709,12 @@ impl<W: Write> CsvRecorder<W> {
         let mut line = Vec::with_capacity(1024);
         push_header(&mut line);
         out.write_all(&line)?;
-        Ok(Self { out, line, rows: 0 })
+        Ok(Self {
+            out,
+            line,
+            rows: 0,
+            last: vec![None; COLUMNS.len()],
+        })
     }
 
     /// Rows written so far.
@@ -686,7 +732,32 @@ impl<W: Write> CsvRecorder<W> {
 impl<W: Write> Recorder for CsvRecorder<W> {
     fn record(&mut self, row: &TraceRow) -> std::io::Result<()> {
         self.line.clear();
-        push_row(&mut self.line, row);
+        for (i, (c, last)) in COLUMNS.iter().zip(&mut self.last).enumerate() {
+            if i > 0 {
+                self.line.push(b',');
+            }
+            let v = match (c.value)(row) {
+                Real(x) | Maybe(Some(x)) => x,
+                other => {
+                    push_value(&mut self.line, other);
+                    continue;
+                }
+            };
+            match last {
+                Some((bits, text, len)) if *bits == v.to_bits() => {
+                    self.line.extend_from_slice(&text[..usize::from(*len)]);
+                }
+                _ => {
+                    let start = self.line.len();
+                    push_f64(&mut self.line, v);
+                    let text = &self.line[start..];
+                    let mut copy = [0; 32];
+                    copy[..text.len()].copy_from_slice(text);
+                    *last = Some((v.to_bits(), copy, text.len() as u8));
+                }
+            }
+        }
+        self.line.push(b'\n');
         self.rows += 1;
         self.out.write_all(&self.line)
     }

@@ -248,6 +248,24 @@ pub fn run_sample(
     index: u64,
     seed: u64,
 ) -> Sample {
+    let (truth, run) = sample_run(nominal, spread, sensors, seed, &mut NullRecorder);
+    Sample {
+        index,
+        seed,
+        truth,
+        outcome: run.map(|r| r.shift),
+    }
+}
+
+/// The machine and road drawn for the sample seeded `seed`, and its run with every sample's
+/// row written to `recorder` (for a rerun that writes its trace).
+pub fn sample_run(
+    nominal: &Scenario,
+    spread: &Spread,
+    sensors: &SensorSpec,
+    seed: u64,
+    recorder: &mut dyn crate::recorder::Recorder,
+) -> (Scenario, Result<crate::RunSummary, String>) {
     let mut rng = SplitMix64::new(seed);
     let truth = draw(nominal, spread, &mut rng);
     let outcome = truth
@@ -281,16 +299,9 @@ pub fn run_sample(
                     omega_v_rad_s: wheel.read(t, x[IDX_OMEGA_V], &mut rng),
                 }
             };
-            simulate_sensed(&truth, &mut ctrl, &mut sense, &mut NullRecorder)
-                .map_err(|e| e.to_string())
-        })
-        .map(|r| r.shift);
-    Sample {
-        index,
-        seed,
-        truth,
-        outcome,
-    }
+            simulate_sensed(&truth, &mut ctrl, &mut sense, recorder).map_err(|e| e.to_string())
+        });
+    (truth, outcome)
 }
 
 mod study;
