@@ -95,7 +95,11 @@ fn build(b: &Build) -> Result<()> {
     // that loads on its own.
     let sc = powershift_sim::Scenario::from_toml_str(&text, &name, b.sets)?;
     let resolved = powershift_sim::Scenario::resolved_text(&text, &name, b.sets)?;
-    let inst = Instance::new(variant, &resolved).map_err(|e| anyhow::anyhow!(e.0))?;
+    let source = b.scenario.map_or("the shipped upshift".to_string(), |p| {
+        p.display().to_string()
+    });
+    let inst =
+        Instance::from_source(variant, &resolved, &source).map_err(|e| anyhow::anyhow!(e.0))?;
     let xml = powershift_fmi::xml::model_description(&inst, sc.duration_s)
         .map_err(|e| anyhow::anyhow!(e))?;
     let lib = match b.lib {

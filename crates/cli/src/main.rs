@@ -24,6 +24,7 @@ macro_rules! say_raw {
 }
 
 mod check;
+mod columns;
 mod compare;
 mod files;
 mod fmu;
@@ -72,6 +73,12 @@ enum Command {
     Presets,
     /// List the machine parameters with units, ranges and descriptions.
     Params,
+    /// List the trace's columns (trace.csv, trace.mf4) with units and descriptions.
+    Columns {
+        /// Tab-separated, with a header line (for scripts).
+        #[arg(long)]
+        tsv: bool,
+    },
     /// Build an FMI 2.0 co-simulation FMU (Linux x86-64): the closed loop, or the controller
     /// alone with --controller-only.
     Fmu(fmu::Args),
@@ -112,6 +119,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check(a) => check::run(&a),
         Command::Presets => presets::run(),
         Command::Params => params::run(),
+        Command::Columns { tsv } => columns::run(tsv),
         Command::Fmu(a) => fmu::run(&a),
     }
 }

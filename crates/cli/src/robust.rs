@@ -21,9 +21,13 @@ pub struct Args {
     /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
     #[arg(long, value_name = "SAMPLE_SEED")]
     pub rerun: Option<u64>,
-    /// Output folder (not needed with --rerun).
+    /// Output folder (not needed with --rerun; with it, the rerun's trace.csv and summary.json
+    /// go there).
     #[arg(long, required_unless_present = "rerun")]
     pub out: Option<PathBuf>,
+    /// With --rerun and --out: also write the rerun's trace.mf4 (ASAM MDF 4).
+    #[arg(long, requires = "rerun")]
+    pub mdf: bool,
     /// Threads [default: all cores].
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -78,6 +82,7 @@ pub struct Study<'a> {
     pub spread: Spread,
     pub sensors: SensorSpec,
     pub force: bool,
+    pub mdf: bool,
 }
 
 /// Runs the study, or reruns one sample, as asked.
@@ -106,6 +111,7 @@ pub fn run(a: &Args) -> Result<()> {
             wheel_noise_rad_s: a.wheel_noise,
         },
         force: a.force,
+        mdf: a.mdf,
     })
 }
 
@@ -149,7 +155,37 @@ fn study(st: &Study) -> Result<()> {
             );
         }
         let s = mc::run_sample(&nominal, &st.spread, &st.sensors, index.unwrap_or(0), seed);
-        say_raw!("{}", mc::samples_csv(&[s], &limits));
+        say_raw!("{}", mc::samples_csv(std::slice::from_ref(&s), &limits));
+        if let Some(dir) = st.out {
+            // The same sample again, its rows to the traces: the drawn machine is the
+            // summary's scenario.
+            let opts = powershift_sim::output::RunOptions {
+                force: st.force,
+                mdf: st.mdf,
+                ..Default::default()
+            };
+            let files = powershift_sim::output::write_run(
+                &s.truth,
+                dir,
+                &opts,
+                &mut powershift_sim::recorder::NullRecorder,
+                &mut |rec| {
+                    mc::sample_run(&nominal, &st.spread, &st.sensors, seed, rec)
+                        .1
+                        .map_err(powershift_sim::output::OutputError::Failed)
+                },
+            )?;
+            say!(
+                "  wrote {} ({} rows){}",
+                files.trace.display(),
+                files.trace_rows,
+                files
+                    .mdf
+                    .as_ref()
+                    .map_or(String::new(), |m| format!(", {}", m.display()))
+            );
+            say!("        {}", files.summary.display());
+        }
         return Ok(());
     }
     let Some(out) = st.out else {

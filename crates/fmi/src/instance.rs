@@ -176,12 +176,20 @@ impl Instance {
     /// An instance of `variant` whose defaults are the scenario `text` (the FMU's
     /// `resources/scenario.toml`).
     pub fn new(variant: Variant, text: &str) -> Result<Instance, Refused> {
+        Self::from_source(variant, text, "resources/scenario.toml")
+    }
+
+    /// An instance of `variant` whose defaults are the scenario `text`, which refusals name as
+    /// `source` (the user's file when `powershift fmu` packs one).
+    pub fn from_source(variant: Variant, text: &str, source: &str) -> Result<Instance, Refused> {
         let sc = Scenario::from_toml_str(text, "fmu", &[])
-            .map_err(|e| Refused(format!("resources/scenario.toml: {e}")))?;
+            .map_err(|e| Refused(format!("{source}: {e}")))?;
         if sc.controller.kind != ControllerKind::Paper {
-            return Err(Refused(
-                "resources/scenario.toml: the FMU carries the paper's controller (controller.kind = \"paper\")".into(),
-            ));
+            return Err(Refused(format!(
+                "{source}: the FMU carries the paper's controller (controller.kind = \"paper\"), \
+                 this scenario's is {:?}; pass --set controller.kind=paper, or another --scenario",
+                sc.controller.kind.name()
+            )));
         }
         // What the FMU cannot carry is refused, not dropped: a scenario's faults, driver or
         // grade table would otherwise silently not happen.
@@ -197,9 +205,7 @@ impl Instance {
             ),
         ];
         if let Some((_, what)) = not_carried.iter().find(|(present, _)| *present) {
-            return Err(Refused(format!(
-                "resources/scenario.toml: the FMU does not carry {what}"
-            )));
+            return Err(Refused(format!("{source}: the FMU does not carry {what}")));
         }
         let vars = variables(variant);
         let values: Vec<f64> = vars.iter().map(|v| start_value(v, &sc)).collect();
