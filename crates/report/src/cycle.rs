@@ -151,11 +151,7 @@ where
 {
     crate::font::register();
     root.fill(&WHITE)?;
-    root.draw(&Text::new(
-        title.to_string(),
-        (16, 10),
-        ("sans-serif", 19).into_font().color(&BLACK),
-    ))?;
+    crate::figure::title(root, title, SIZE.0 as i32 - 32)?;
     let time = t.col("t_s").unwrap_or(&[]);
     let (t0, t1) = t.span();
     let t1 = t1.max(t0 + 1e-9);
@@ -223,12 +219,13 @@ where
             _ => &[5],
         };
         for &i in order {
-            let pts = time
+            let pts: Vec<(f64, f64)> = time
                 .iter()
                 .copied()
                 .zip(v[i].iter().copied())
-                .filter(|q| q.1.is_finite());
-            c.draw_series(LineSeries::new(pts, LINES[i].3.stroke_width(2)))?;
+                .filter(|q| q.1.is_finite())
+                .collect();
+            crate::figure::draw_line(&mut c, &pts, LINES[i].3.stroke_width(2))?;
         }
     }
     labels(root, t, shifts, plot_x, (t0, t1))?;

@@ -368,6 +368,48 @@ type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 /// A panel's chart: round ticks on both axes.
 pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<TickAxis, TickAxis>>;
 
+/// Draws the line through `pts` (data coordinates) on `c`, as polylines cut at every turn
+/// sharper than 120°: a thick polyline's corner is mitred, and at a spike (up and straight back
+/// down, as a lock-up's torque step) the mitre of the bitmap backend reaches far beyond the
+/// data, out of the panel. Each piece starts where the one before ended.
+pub fn draw_line<DB: DrawingBackend>(
+    c: &mut Chart<'_, DB>,
+    pts: &[(f64, f64)],
+    style: ShapeStyle,
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let px: Vec<(i32, i32)> = pts.iter().map(|p| c.backend_coord(p)).collect();
+    let mut start = 0;
+    // The last direction, between distinct pixels.
+    let mut last: Option<(f64, f64)> = None;
+    let mut from = 0;
+    for i in 1..px.len() {
+        if px[i] == px[from] {
+            continue;
+        }
+        let d = (
+            f64::from(px[i].0 - px[from].0),
+            f64::from(px[i].1 - px[from].1),
+        );
+        let len = d.0.hypot(d.1);
+        let d = (d.0 / len, d.1 / len);
+        if let Some(l) = last
+            && l.0 * d.0 + l.1 * d.1 < -0.5
+        {
+            c.draw_series(LineSeries::new(pts[start..=from].iter().copied(), style))?;
+            start = from;
+        }
+        last = Some(d);
+        from = i;
+    }
+    if pts.len() > start {
+        c.draw_series(LineSeries::new(pts[start..].iter().copied(), style))?;
+    }
+    Ok(())
+}
+
 /// Font size of tick labels \[px\].
 pub const TICK_FONT: u32 = 14;
 
@@ -444,11 +486,7 @@ where
 {
     crate::font::register();
     root.fill(&WHITE)?;
-    root.draw(&Text::new(
-        info.title.clone(),
-        (16, 10),
-        ("sans-serif", 19).into_font().color(&BLACK),
-    ))?;
+    title(root, &info.title, WIDTH as i32 - 32)?;
     let time = t.col("t_s").unwrap_or(&[]);
     let (t0, t1) = t.span();
     let t1 = t1.max(t0 + 1e-9);
@@ -533,22 +571,68 @@ where
         };
         for i in order.into_iter().filter(|&i| SERIES[i].panel == p) {
             let s = &SERIES[i];
-            let pts = time
+            let pts: Vec<(f64, f64)> = time
                 .iter()
                 .copied()
                 .zip(values[i].iter().copied())
-                .filter(|q| q.1.is_finite());
+                .filter(|q| q.1.is_finite())
+                .collect();
             let width = if s.column.is_empty() || s.column == "drive_torque_demand_nm" {
                 1
             } else {
                 2
             };
-            c.draw_series(LineSeries::new(pts, s.color.stroke_width(width)))?;
+            draw_line(&mut c, &pts, s.color.stroke_width(width))?;
         }
     }
     labels(root, t, info, plot_x, (t0, t1), &shade)?;
     legends(root, t, info, &legend_tops, &shades)?;
     root.present()?;
+    Ok(())
+}
+
+/// The title in the top 40 px: one line at 19 px if it fits in `width`, else broken at `; `
+/// or spaces into two lines at 15 px (the second cut short with `...` if it must be).
+pub fn title<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    text: &str,
+    width: i32,
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let big: TextStyle = ("sans-serif", 19).into_font().color(&BLACK);
+    if text_size(text, &big).0 <= width {
+        root.draw(&Text::new(text.to_string(), (16, 10), big))?;
+        return Ok(());
+    }
+    let small: TextStyle = ("sans-serif", 15).into_font().color(&BLACK);
+    let fits = |s: &str| text_size(s, &small).0 <= width;
+    // The longest first line that fits, cut after a `;` if there is one, else at a space.
+    let cuts: Vec<usize> = text
+        .char_indices()
+        .filter(|(_, c)| *c == ' ')
+        .map(|(i, _)| i)
+        .collect();
+    let first = cuts
+        .iter()
+        .rev()
+        .filter(|&&i| text[..i].ends_with(';') && fits(&text[..i]))
+        .chain(cuts.iter().rev().filter(|&&i| fits(&text[..i])))
+        .next()
+        .copied()
+        .unwrap_or(text.len());
+    let (a, b) = text.split_at(first);
+    let mut b = b.trim().to_string();
+    while !b.is_empty() && !fits(&b) {
+        let mut cut = b.len() - 4;
+        while !b.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        b = format!("{}...", b[..cut].trim_end_matches("..."));
+    }
+    root.draw(&Text::new(a.to_string(), (16, 3), small.clone()))?;
+    root.draw(&Text::new(b, (16, 21), small))?;
     Ok(())
 }
 

@@ -10,7 +10,7 @@
 //! every sample.
 //!
 //! The table is filled as the run goes ([`TraceTable::recorder`], a
-//! [`Recorder`](powershift_sim::recorder::Recorder)) or from a `trace.csv` read line by line
+//! [`powershift_sim::recorder::Recorder`]) or from a `trace.csv` read line by line
 //! ([`TraceTable::from_csv`]); both keep the same samples, since the CSV's numbers read back to
 //! the very values.
 

@@ -22,15 +22,20 @@ fn svg_is_xml_with_one_polyline_per_signal_and_every_legend_name() {
     let doc = roxmltree::Document::parse(&svg).expect("well-formed SVG");
     // Data series are the polylines with one point per sample; event markers and legend
     // swatches have two points.
-    let long = doc
+    let long: std::collections::BTreeSet<String> = doc
         .descendants()
         .filter(|n| n.has_tag_name("polyline"))
         .filter(|n| {
             n.attribute("points")
                 .is_some_and(|p| p.split_whitespace().count() > 100)
         })
-        .count();
-    assert_eq!(long, SERIES.len());
+        .filter_map(|n| n.attribute("stroke").map(str::to_ascii_uppercase))
+        .collect();
+    assert_eq!(
+        long.len(),
+        SERIES.len(),
+        "one colour of long lines per series"
+    );
     let texts: Vec<String> = doc
         .descendants()
         .filter(|n| n.has_tag_name("text"))
@@ -44,33 +49,49 @@ fn svg_is_xml_with_one_polyline_per_signal_and_every_legend_name() {
             s.name
         );
     }
-    // Each series is drawn from its own data: its polyline (found by its colour) has one
-    // point per sample, and its pixel heights are a linear image of the values (correlation
-    // -1, the y axis pointing down).
+    // Each series is drawn from its own data: its polylines in the panels (found by their
+    // colour; a line is cut at its sharp turns, each piece starting where the last ended) have
+    // one point per kept sample, and their pixel heights are a linear image of the values
+    // (correlation -1, the y axis pointing down).
     let info = FigureInfo::from_summary(&s);
     for series in SERIES.iter().filter(|x| !x.column.is_empty()) {
         let colour = format!(
             "#{:02X}{:02X}{:02X}",
             series.color.0, series.color.1, series.color.2
         );
-        let line = doc
-            .descendants()
-            .filter(|n| {
-                n.has_tag_name("polyline")
-                    && n.attribute("stroke")
-                        .is_some_and(|c| c.eq_ignore_ascii_case(&colour))
-            })
-            .find(|n| {
-                n.attribute("points")
-                    .is_some_and(|p| p.split_whitespace().count() > 100)
-            })
-            .unwrap_or_else(|| panic!("no polyline for {}", series.name));
-        let ys: Vec<f64> = line
-            .attribute("points")
-            .unwrap()
-            .split_whitespace()
-            .map(|p| p.split(',').nth(1).unwrap().parse().unwrap())
-            .collect();
+        // Series lines are 2 px wide (the demand 1 px); the axes are black lines of 1 px.
+        let width = if series.column == "drive_torque_demand_nm" {
+            "1"
+        } else {
+            "2"
+        };
+        let mut ys: Vec<f64> = Vec::new();
+        for line in doc.descendants().filter(|n| {
+            n.has_tag_name("polyline")
+                && n.attribute("stroke")
+                    .is_some_and(|c| c.eq_ignore_ascii_case(&colour))
+                && n.attribute("stroke-width") == Some(width)
+        }) {
+            let pts: Vec<(f64, f64)> = line
+                .attribute("points")
+                .unwrap()
+                .split_whitespace()
+                .map(|p| {
+                    let mut xy = p.split(',').map(|v| v.parse::<f64>().unwrap());
+                    (xy.next().unwrap(), xy.next().unwrap())
+                })
+                .collect();
+            // The legend's swatches are right of the panels.
+            if pts
+                .iter()
+                .any(|p| p.0 >= f64::from(powershift_report::figure::LEGEND_X))
+            {
+                continue;
+            }
+            let skip = usize::from(!ys.is_empty());
+            ys.extend(pts.iter().skip(skip).map(|p| p.1));
+        }
+        assert!(ys.len() > 100, "no polyline for {}", series.name);
         let vals = powershift_report::figure::series_values(&t, series, &info);
         assert_eq!(ys.len(), vals.len(), "{}", series.name);
         let n = ys.len() as f64;
@@ -395,4 +416,35 @@ fn the_report_s_figures_scale_to_the_page() {
         !html.contains(&dir.path().display().to_string()),
         "no absolute path"
     );
+}
+
+#[test]
+fn no_line_leaves_its_panel_even_at_a_spike() {
+    // The fault scenario's drive torque spikes when clutch 1 locks again: a thick line's mitre
+    // at such a turn once reached out of the panel, up through the labels to the title.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/sensor-dropout.toml");
+    let (t, s) = run(&file, &[]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plot.png");
+    to_png(&t, &FigureInfo::from_summary(&s), &path).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let bpp = info.color_type.samples();
+    let green = SERIES
+        .iter()
+        .find(|s| s.column == "drive_torque_nm")
+        .unwrap()
+        .color;
+    // Above the first panel: the title and the label rows.
+    let top = 40 + 17 * 4;
+    let stray = (0..top as u32)
+        .flat_map(|y| (0..1270u32).map(move |x| (x, y)))
+        .filter(|(x, y)| {
+            let i = (*y as usize * info.width as usize + *x as usize) * bpp;
+            (buf[i], buf[i + 1], buf[i + 2]) == (green.0, green.1, green.2)
+        })
+        .count();
+    assert_eq!(stray, 0, "the drive torque's line reaches above its panel");
 }
