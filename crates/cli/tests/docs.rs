@@ -1,0 +1,753 @@
+//! The figures in the docs are what the program computes today: every table or output block of
+//! figures in `README.md` and `docs/*.md` sits between markers
+//!
+//! ```text
+//! <!-- generated: ID; POWERSHIFT_BLESS=1 cargo test -p powershift --test docs rewrites it -->
+//! ...
+//! <!-- end: ID -->
+//! ```
+//!
+//! and this test makes it again (running the scenarios, the commands, the studies) and compares
+//! it line for line. After a change meant to change them, `POWERSHIFT_BLESS=1 cargo test -p
+//! powershift --test docs -- --include-ignored` (in release for the robustness block:
+//! `cargo test --release ...`) writes the blocks anew. The robustness figures (20 studies of
+//! 1000 samples) are an ignored test that `scripts/test` runs in release.
+//!
+//! Performance figures are measurements, not computations: they live in
+//! `docs/performance.md` alone, and a figure of time or memory quoted anywhere else must be
+//! one of its figures. Every relative link of the docs must reach a file of the repository.
+
+use assert_cmd::Command;
+use powershift_control::paper::PaperConfig;
+use powershift_sim::Scenario;
+use powershift_sim::recorder::{COLUMNS, Kind, NullRecorder};
+use powershift_sim::shift::ShiftMetrics;
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The documents the blocks may be in.
+fn docs() -> Vec<PathBuf> {
+    let mut out = vec![repo().join("README.md")];
+    let mut d: Vec<PathBuf> = std::fs::read_dir(repo().join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    d.sort();
+    out.extend(d);
+    out
+}
+
+const START: &str = "<!-- generated: ";
+const HOW: &str = "; POWERSHIFT_BLESS=1 cargo test -p powershift --test docs rewrites it -->";
+
+/// The blocks of `text`: id, and the byte range of the content between the markers.
+fn blocks(text: &str) -> Vec<(String, std::ops::Range<usize>)> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    while let Some(i) = text[at..].find(START) {
+        let head = at + i;
+        let line_end = head + text[head..].find('\n').expect("a marker ends its line");
+        let id = text[head + START.len()..line_end]
+            .split(';')
+            .next()
+            .unwrap()
+            .trim()
+            .to_string();
+        assert!(
+            text[head..line_end].ends_with(HOW),
+            "the marker of {id} says how to rewrite it"
+        );
+        let end_marker = format!("<!-- end: {id} -->");
+        let end = line_end
+            + 1
+            + text[line_end + 1..]
+                .find(&end_marker)
+                .unwrap_or_else(|| panic!("no end marker for {id}"));
+        out.push((id, line_end + 1..end));
+        at = end + end_marker.len();
+    }
+    out
+}
+
+/// Checks (or, with `POWERSHIFT_BLESS=1`, rewrites) every block whose id `make` knows.
+fn check(make: &dyn Fn(&str) -> Option<String>) -> usize {
+    let bless = std::env::var("POWERSHIFT_BLESS").as_deref() == Ok("1");
+    let mut n = 0;
+    for path in docs() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut new = text.clone();
+        // From the last block back, so that earlier ranges stay valid.
+        for (id, range) in blocks(&text).into_iter().rev() {
+            let Some(made) = make(&id) else { continue };
+            n += 1;
+            let old = &text[range.clone()];
+            if old != made {
+                if bless {
+                    new.replace_range(range, &made);
+                    continue;
+                }
+                let (k, (a, b)) = old
+                    .lines()
+                    .chain(std::iter::repeat(""))
+                    .zip(made.lines().chain(std::iter::repeat("")))
+                    .enumerate()
+                    .find(|(_, (a, b))| a != b)
+                    .unwrap_or((0, ("", "")));
+                panic!(
+                    "{}: block {id} is stale at its line {}:\n  doc: {a}\n  now: {b}\n\
+                     (POWERSHIFT_BLESS=1 cargo test -p powershift --test docs rewrites it)",
+                    path.display(),
+                    k + 1
+                );
+            }
+        }
+        if bless && new != text {
+            std::fs::write(&path, new).unwrap();
+        }
+    }
+    n
+}
+
+fn shipped(name: &str, sets: &[String]) -> Scenario {
+    Scenario::load(&repo().join("scenarios").join(name), sets).unwrap()
+}
+
+fn shift(sc: &Scenario) -> ShiftMetrics {
+    powershift_sim::simulate(sc, &mut NullRecorder)
+        .unwrap()
+        .shift
+        .unwrap()
+}
+
+fn cli(args: &[&str]) -> String {
+    let out = Command::cargo_bin("powershift")
+        .unwrap()
+        .current_dir(repo())
+        .args(args)
+        .assert()
+        .success();
+    String::from_utf8(out.get_output().stdout.clone()).unwrap()
+}
+
+/// `x` to `n` significant digits, no exponent.
+fn sig(x: f64, n: i32) -> String {
+    let d = n - 1 - x.abs().log10().floor() as i32;
+    if d >= 0 {
+        format!("{x:.*}", d as usize)
+    } else {
+        let p = 10f64.powi(-d);
+        format!("{:.0}", (x / p).round() * p)
+    }
+}
+
+/// The trace's columns, from the recorder's table.
+fn trace_columns() -> String {
+    let mut s = String::from("| column | unit | what it is |\n| --- | --- | --- |\n");
+    for c in COLUMNS {
+        let unit = match (c.kind, c.unit) {
+            (Kind::Text(_), _) => "name".to_string(),
+            (Kind::Count, _) => "count".to_string(),
+            (_, u) => u.to_string(),
+        };
+        s.push_str(&format!("| `{}` | {unit} | {} |\n", c.name, c.doc));
+    }
+    s
+}
+
+/// A command's output as a `text` block, the temporary folder named as the docs name it.
+fn output_block(args: &[&str], tmp: &Path, as_shown: &str) -> String {
+    let out = cli(args).replace(&tmp.display().to_string(), as_shown);
+    format!("```text\n{out}```\n")
+}
+
+/// The README's `powershift run` of the upshift and the cycle lines of the load-and-carry.
+fn readme_run(id: &str) -> Option<String> {
+    let tmp = tempfile::tempdir().unwrap();
+    match id {
+        "readme-run-upshift" => {
+            let dir = tmp.path().join("upshift");
+            let dir = dir.to_str().unwrap();
+            Some(output_block(
+                &["run", "scenarios/upshift.toml", "--out", dir],
+                tmp.path(),
+                "out",
+            ))
+        }
+        "readme-run-cycle" => {
+            let dir = tmp.path().join("load-and-carry");
+            let out = cli(&[
+                "run",
+                "scenarios/load-and-carry.toml",
+                "--no-plot",
+                "--out",
+                dir.to_str().unwrap(),
+            ]);
+            let lines: Vec<&str> = out
+                .lines()
+                .skip_while(|l| !l.starts_with("  cycle:"))
+                .take_while(|l| l.starts_with("  cycle:") || l.starts_with("    "))
+                .collect();
+            Some(format!("```text\n{}\n```\n", lines.join("\n")))
+        }
+        _ => None,
+    }
+}
+
+/// docs/presets.md: the shipped upshift and downshift on every preset, the demand scaled by
+/// `m r` over the 10 t machine's, the same calibration.
+fn presets_table() -> String {
+    let mut s = String::from(
+        "| preset | shift | demand N m | completed | duration s | RMS % | max % | lock-up step N m | reversals | controller reasons |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for p in powershift_plant::PRESETS {
+        let m = p.params();
+        let f = m.mass_kg * m.wheel_radius_m / (9450.0 * 0.615);
+        for (name, base) in [("upshift", 10_000.0), ("downshift", 15_000.0)] {
+            let demand = (base * f).round();
+            let sc = shipped(
+                &format!("{name}.toml"),
+                &[
+                    format!("machine.preset={}", p.name),
+                    format!("demand.drive_torque_nm={demand}"),
+                ],
+            );
+            let r = powershift_sim::simulate(&sc, &mut NullRecorder).unwrap();
+            let sh = r.shift.unwrap();
+            let reasons: Vec<String> = r.reasons.iter().map(|x| x.reason.to_string()).collect();
+            let reasons = if reasons.is_empty() {
+                "-".to_string()
+            } else {
+                reasons.join(", ")
+            };
+            if sh.completed {
+                let step = sh.lockup_torque_step_nm.unwrap_or(f64::NAN);
+                s.push_str(&format!(
+                    "| {} | {name} | {demand:.0} | yes | {:.3} | {:.2} | {:.2} | {step:.0} ({:.1} %) | {} | {reasons} |\n",
+                    p.name,
+                    sh.shift_duration_s.unwrap_or(f64::NAN),
+                    100.0 * sh.tracking_rms_rel,
+                    100.0 * sh.tracking_max_rel,
+                    100.0 * step.abs() / demand,
+                    sh.slip_reversals
+                ));
+            } else {
+                s.push_str(&format!(
+                    "| {} | {name} | {demand:.0} | NO: {} | | | | | | {reasons} |\n",
+                    p.name,
+                    sh.incomplete_reason.as_deref().unwrap_or("")
+                ));
+            }
+        }
+    }
+    s
+}
+
+/// docs/controller.md: the paper's controller against the issue's targets.
+fn controller_targets() -> String {
+    let up = ("upshift.toml", 10_000.0);
+    let down = ("downshift.toml", 15_000.0);
+    let row = |what: &str, f: &dyn Fn(&str, f64) -> String| {
+        format!("| {what} | {} | {} |\n", f(up.0, up.1), f(down.0, down.1))
+    };
+    let paper = |name: &str| shift(&shipped(name, &[]));
+    let baseline = |name: &str| {
+        let mut sc = shipped(name, &[]);
+        sc.controller.kind = powershift_sim::scenario::ControllerKind::OpenLoop;
+        shift(&sc)
+    };
+    let mut s = String::from("| target | upshift | downshift |\n| --- | --- | --- |\n");
+    s += &row("`tracking_rms_rel <= 1.5 %`", &|n, _| {
+        format!("{:.2} %", 100.0 * paper(n).tracking_rms_rel)
+    });
+    s += &row(
+        "`tracking_max_rel <= 5 %` (lock-up instant aside)",
+        &|n, _| format!("{:.2} %", 100.0 * paper(n).tracking_max_rel),
+    );
+    s += &row("`|lockup step| <= 3 %` of demand", &|n, d| {
+        let st = paper(n).lockup_torque_step_nm.unwrap().abs();
+        format!("{st:.0} N m = {:.1} %", 100.0 * st / d)
+    });
+    s += &row("step within 10 % of eq. TorqueDrop", &|n, _| {
+        let m = paper(n);
+        let (a, b) = (
+            m.lockup_torque_step_nm.unwrap(),
+            m.lockup_torque_step_predicted_nm.unwrap(),
+        );
+        format!("{:.0} %", 100.0 * ((a - b) / b).abs())
+    });
+    s += &row("`shift_duration_s <= 1.5`", &|n, _| {
+        format!("{:.3} s", paper(n).shift_duration_s.unwrap())
+    });
+    s += &row(
+        "no slip reversal of a loaded clutch, `lock_transitions <= 2` per clutch",
+        &|n, _| {
+            let m = paper(n);
+            format!(
+                "{}, {} + {}",
+                m.slip_reversals, m.lock_transitions.clutch1, m.lock_transitions.clutch2
+            )
+        },
+    );
+    s += &row("10 ms period: completes, RMS ≤ 3 %", &|n, _| {
+        let m = shift(&shipped(n, &["controller.period_s=0.01".to_string()]));
+        assert!(m.completed, "{n} at 10 ms");
+        format!(
+            "{:.3} s, {:.2} %",
+            m.shift_duration_s.unwrap(),
+            100.0 * m.tracking_rms_rel
+        )
+    });
+    s += &row("ISE against the baseline ≥ 20 × smaller", &|n, _| {
+        format!(
+            "{} ×",
+            sig(
+                baseline(n).tracking_ise_n2m2s / paper(n).tracking_ise_n2m2s,
+                3
+            )
+        )
+    });
+    s += &row(
+        "lock-up step against the baseline ≥ 5 × smaller",
+        &|n, _| {
+            let r = baseline(n).lockup_torque_step_nm.unwrap().abs()
+                / paper(n).lockup_torque_step_nm.unwrap().abs();
+            format!("{r:.0} ×")
+        },
+    );
+    s += &row(
+        "±20 % error in modelled `J_m` (and `J_v`, which the controller does not use)",
+        &|n, _| {
+            let sc = shipped(n, &[]);
+            let (mut worst, mut reversals, mut done) = (0.0f64, 0, true);
+            for (fm, fv) in [(0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2)] {
+                let mut model = sc.machine;
+                model.j_m_kg_m2 *= fm;
+                model.mass_kg *= fv;
+                let mut ctl = PaperConfig {
+                    model,
+                    ..PaperConfig::new(sc.machine, sc.start_gear, sc.controller.period_s)
+                }
+                .build()
+                .unwrap();
+                let r = powershift_sim::simulate_with(&sc, &mut ctl, &mut NullRecorder).unwrap();
+                let m = r.shift.unwrap();
+                done &= m.completed;
+                reversals += m.slip_reversals;
+                worst = worst.max(m.tracking_rms_rel);
+            }
+            format!(
+                "{}, {reversals} reversals, RMS up to {:.2} %",
+                if done { "completes" } else { "NOT completed" },
+                100.0 * worst
+            )
+        },
+    );
+    s
+}
+
+/// docs/controller.md: the step and the rapidity–smoothness trade-off across Γ2,2.
+fn controller_gamma() -> String {
+    let mut s = String::from(
+        "| scenario | Γ2,2 | duration s | RMS % | max % | step N m | eq. TorqueDrop N m | clutch heat J |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for g in [-5, -10, -20, -40, -60] {
+        for name in ["upshift", "downshift"] {
+            let m = shift(&shipped(
+                &format!("{name}.toml"),
+                &[format!("controller.gamma_22={g}")],
+            ));
+            s.push_str(&format!(
+                "| {name} | {g} | {:.3} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} |\n",
+                m.shift_duration_s.unwrap(),
+                100.0 * m.tracking_rms_rel,
+                100.0 * m.tracking_max_rel,
+                m.lockup_torque_step_nm.unwrap(),
+                m.lockup_torque_step_predicted_nm.unwrap(),
+                m.friction_energy_j
+            ));
+        }
+    }
+    s
+}
+
+/// docs/shift-management.md: the shipped cycles' figures.
+fn cycles_table() -> String {
+    let mut s = String::from(
+        "| file | length | shifts (power, interrupted) | refused | tie-up samples | traction interrupted | clutch heat | of it in power shifts | energy balance error |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for name in ["load-and-carry", "transport"] {
+        let sc = shipped(&format!("{name}.toml"), &[]);
+        let r = powershift_sim::simulate(&sc, &mut NullRecorder).unwrap();
+        let c = r.cycle.unwrap();
+        let power: f64 = c
+            .shift_log
+            .iter()
+            .filter(|x| x.kind == "power")
+            .map(|x| x.friction_energy_j)
+            .sum();
+        let sh = &c.shifts;
+        s.push_str(&format!(
+            "| `scenarios/{name}.toml` | {:.0} s, {:.0} m | {} ({}, {}) | {} | {} | {:.2} s | {:.1} kJ | {:.1} kJ | {:.0e} |\n",
+            r.final_time_s,
+            c.distance_m,
+            sh.total,
+            sh.power_upshifts + sh.power_downshifts,
+            sh.interrupted_upshifts + sh.interrupted_downshifts,
+            c.refusals.iter().map(|x| x.count).sum::<u32>(),
+            c.tie_up_moving_samples,
+            c.traction_interruption_s,
+            (c.clutch1_friction_j + c.clutch2_friction_j) / 1e3,
+            power / 1e3,
+            r.energy_balance_rel_error
+        ));
+    }
+    s
+}
+
+/// The cheap blocks.
+fn make(id: &str) -> Option<String> {
+    match id {
+        "trace-columns" => Some(trace_columns()),
+        "params" => Some(format!("```text\n{}```\n", cli(&["params"]))),
+        "presets" => Some(presets_table()),
+        "controller-compare" => Some(format!(
+            "```text\n{}```\n",
+            cli(&[
+                "compare",
+                "scenarios/upshift.toml",
+                "scenarios/downshift.toml",
+                "--kinds",
+                "paper,open-loop"
+            ])
+        )),
+        "controller-targets" => Some(controller_targets()),
+        "controller-gamma" => Some(controller_gamma()),
+        "cycles" => Some(cycles_table()),
+        _ => readme_run(id),
+    }
+}
+
+const ROBUST: [&str; 4] = [
+    "robustness-success",
+    "robustness-percentiles",
+    "robustness-why",
+    "robustness-readme",
+];
+
+#[test]
+fn every_block_of_figures_in_the_docs_is_what_the_program_gives_today() {
+    // Every marker names a block this test (or the robustness test) makes.
+    for path in docs() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (id, _) in blocks(&text) {
+            assert!(
+                make_known(&id),
+                "{}: no generator for block {id}",
+                path.display()
+            );
+        }
+    }
+    let n = check(&make);
+    assert!(n >= 9, "only {n} blocks checked");
+}
+
+fn make_known(id: &str) -> bool {
+    ROBUST.contains(&id)
+        || matches!(
+            id,
+            "trace-columns"
+                | "params"
+                | "presets"
+                | "controller-compare"
+                | "controller-targets"
+                | "controller-gamma"
+                | "cycles"
+                | "readme-run-upshift"
+                | "readme-run-cycle"
+        )
+}
+
+/// docs/robustness.md and the README: the Monte Carlo studies (1000 samples each, seed 1, the
+/// shipped upshift and downshift), one group of draws at a time.
+fn robustness(id: &str) -> Option<String> {
+    use powershift_sim::robust::{Limits, SensorSpec, Spread, StudyRow, run_study, summarize};
+    if !ROBUST.contains(&id) {
+        return None;
+    }
+    let none = Spread {
+        inertia_rel: 0.0,
+        theta_rel: 0.0,
+        eta_rel: 0.0,
+        clutch_gain_rel: 0.0,
+        grade_percent: 0.0,
+        rolling: 0.0,
+    };
+    let quiet = SensorSpec {
+        motor_pulses_per_rev: 0,
+        wheel_pulses_per_rev: 0,
+        motor_noise_rad_s: 0.0,
+        wheel_noise_rad_s: 0.0,
+    };
+    let (all, sensors) = (Spread::default(), SensorSpec::default());
+    let rows: Vec<(&str, Spread, SensorSpec)> = vec![
+        ("everything (the defaults)", all, sensors),
+        (
+            "the machine and road only (`--motor-ppr 0 --wheel-ppr 0 --motor-noise 0 --wheel-noise 0`)",
+            all,
+            quiet,
+        ),
+        (
+            "only `J_m`, `J_v` ± 20 %",
+            Spread {
+                inertia_rel: all.inertia_rel,
+                ..none
+            },
+            quiet,
+        ),
+        (
+            "only `theta` ± 30 %",
+            Spread {
+                theta_rel: all.theta_rel,
+                ..none
+            },
+            quiet,
+        ),
+        (
+            "only `eta` ± 5 %",
+            Spread {
+                eta_rel: all.eta_rel,
+                ..none
+            },
+            quiet,
+        ),
+        (
+            "only the clutch friction gains ± 15 %",
+            Spread {
+                clutch_gain_rel: all.clutch_gain_rel,
+                ..none
+            },
+            quiet,
+        ),
+        (
+            "only the grade ± 3 %",
+            Spread {
+                grade_percent: all.grade_percent,
+                ..none
+            },
+            quiet,
+        ),
+        (
+            "only the rolling resistance ± 0.01",
+            Spread {
+                rolling: all.rolling,
+                ..none
+            },
+            quiet,
+        ),
+        ("the sensors only (quantization and noise)", none, sensors),
+        (
+            "quantization only (no noise)",
+            none,
+            SensorSpec {
+                motor_noise_rad_s: 0.0,
+                wheel_noise_rad_s: 0.0,
+                ..sensors
+            },
+        ),
+    ];
+    let idx: Vec<u64> = (0..1000).collect();
+    let limits = Limits::default();
+    // Each study once: the blocks share them.
+    static STUDIES: std::sync::Mutex<Vec<(String, Vec<powershift_sim::robust::Sample>)>> =
+        std::sync::Mutex::new(Vec::new());
+    let study = |name: &str, spread: &Spread, sensors: &SensorSpec| {
+        let key = format!("{name} {spread:?} {sensors:?}");
+        let mut done = STUDIES.lock().unwrap();
+        if let Some((_, s)) = done.iter().find(|(k, _)| *k == key) {
+            return s.clone();
+        }
+        let s = run_study(&shipped(name, &[]), spread, sensors, 1, &idx, 2, &|| {});
+        done.push((key, s.clone()));
+        s
+    };
+    let rate = |samples: &[powershift_sim::robust::Sample]| {
+        let ok = samples
+            .iter()
+            .filter(|s| limits.verdict(s).is_none())
+            .count();
+        100.0 * ok as f64 / samples.len() as f64
+    };
+    match id {
+        "robustness-success" => {
+            let mut s =
+                String::from("| what varies | upshift | downshift |\n| --- | --- | --- |\n");
+            for (what, spread, sensors) in &rows {
+                s.push_str(&format!(
+                    "| {what} | {:.1} % | {:.1} % |\n",
+                    rate(&study("upshift.toml", spread, sensors)),
+                    rate(&study("downshift.toml", spread, sensors))
+                ));
+            }
+            Some(s)
+        }
+        "robustness-readme" => Some(format!(
+            "  with the defaults {:.1} % of 1000 upshift samples pass and {:.1} % of the downshift's;\n  \
+             with the machine and the road drawn but exact sensors, {:.1} % and {:.1} %.\n",
+            rate(&study("upshift.toml", &all, &sensors)),
+            rate(&study("downshift.toml", &all, &sensors)),
+            rate(&study("upshift.toml", &all, &quiet)),
+            rate(&study("downshift.toml", &all, &quiet))
+        )),
+        "robustness-percentiles" => {
+            let sum = |name: &str| {
+                let samples = study(name, &all, &quiet);
+                let rows: Vec<StudyRow> = samples.iter().map(StudyRow::of).collect();
+                summarize(&rows)
+            };
+            let (u, d) = (sum("upshift.toml"), sum("downshift.toml"));
+            let mut s = String::from(
+                "| metric | upshift p50 / p95 / worst | downshift p50 / p95 / worst |\n| --- | --- | --- |\n",
+            );
+            for (metric, label, digits) in [
+                ("shift_duration_s", "shift duration [s]", 3),
+                ("tracking_rms_rel", "tracking RMS [-]", 3),
+                ("abs_lockup_torque_step_nm", "\\|lock-up step\\| [N·m]", 0),
+            ] {
+                let cell = |v: &[powershift_sim::robust::MetricSummary]| {
+                    let m = v.iter().find(|m| m.name == metric).unwrap();
+                    format!(
+                        "{:.d$} / {:.d$} / {:.d$}",
+                        m.p50,
+                        m.p95,
+                        m.worst,
+                        d = digits
+                    )
+                };
+                s.push_str(&format!("| {label} | {} | {} |\n", cell(&u), cell(&d)));
+            }
+            Some(s)
+        }
+        _ => {
+            // Why the mismatch-only samples fail: the first limit each one breaks.
+            let mut s =
+                String::from("| first limit broken | upshift | downshift |\n| --- | --- | --- |\n");
+            let causes = |name: &str| {
+                let mut c = std::collections::BTreeMap::<String, usize>::new();
+                for smp in study(name, &all, &quiet) {
+                    if let Some(v) = limits.verdict(&smp) {
+                        let key = if v.starts_with("shift not completed") {
+                            "no lock-up of the oncoming clutch within the run".to_string()
+                        } else if v.contains("slip reversal") {
+                            "a slip reversal of a loaded clutch".to_string()
+                        } else {
+                            let metric = v.split_whitespace().next().unwrap_or("");
+                            let metric = metric.trim_matches('|').to_string();
+                            match metric.as_str() {
+                                "shift_duration_s" => "shift longer than 2 s".into(),
+                                "tracking_rms_rel" => "tracking RMS over 5 %".into(),
+                                "tracking_max_rel" => "largest tracking error over 25 %".into(),
+                                "lockup_torque_step_nm" | "abs_lockup_torque_step_nm" => {
+                                    "lock-up step over 1500 N·m".into()
+                                }
+                                _ => metric,
+                            }
+                        };
+                        *c.entry(key).or_default() += 1;
+                    }
+                }
+                c
+            };
+            let (u, d) = (causes("upshift.toml"), causes("downshift.toml"));
+            let mut keys: Vec<&String> = u.keys().chain(d.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                s.push_str(&format!(
+                    "| {k} | {} | {} |\n",
+                    u.get(k).copied().unwrap_or(0),
+                    d.get(k).copied().unwrap_or(0)
+                ));
+            }
+            Some(s)
+        }
+    }
+}
+
+#[test]
+#[ignore = "20 studies of 1000 samples: scripts/test runs it in release"]
+fn the_robustness_figures_are_what_the_studies_give_today() {
+    let n = check(&robustness);
+    assert_eq!(n, ROBUST.len(), "robustness blocks checked");
+}
+
+#[test]
+fn a_figure_of_time_or_memory_outside_performance_md_is_one_of_its_figures() {
+    // Measurements drift with the machine and the code: they are stated once, with their
+    // date and command, in docs/performance.md; elsewhere they may only be quoted from it.
+    let perf = std::fs::read_to_string(repo().join("docs/performance.md")).unwrap();
+    let re = |text: &str| -> Vec<String> {
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let mut out = Vec::new();
+        for w in words.windows(2) {
+            let unit = w[1].trim_end_matches([',', '.', ')', ';', ':']);
+            if matches!(unit, "ns" | "µs" | "MB" | "kB" | "bytes") {
+                let num = w[0].trim_start_matches(['(', '~']);
+                if num.chars().next().is_some_and(|c| c.is_ascii_digit()) {
+                    out.push(format!("{num} {unit}"));
+                }
+            }
+        }
+        out
+    };
+    let known = re(&perf);
+    for path in docs() {
+        // docs/faults.md is the fault work's to keep (its soak figures are quoted here too).
+        if path.ends_with("performance.md") || path.ends_with("faults.md") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        for f in re(&text) {
+            assert!(
+                known.contains(&f),
+                "{}: `{f}` is a measurement not in docs/performance.md (quote it from there)",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn every_relative_link_of_the_docs_reaches_a_file_of_the_repository() {
+    for path in docs() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let dir = path.parent().unwrap();
+        let mut rest = text.as_str();
+        while let Some(i) = rest.find("](") {
+            rest = &rest[i + 2..];
+            let Some(end) = rest.find(')') else { break };
+            let target = rest[..end].split('#').next().unwrap();
+            rest = &rest[end..];
+            if target.is_empty() || target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            assert!(
+                dir.join(target).exists(),
+                "{}: link to {target}, which is not in the repository",
+                path.display()
+            );
+        }
+        // A path written in backticks as a file beside the docs, outside the repository.
+        assert!(
+            !text.contains("../shared/"),
+            "{}: names a file outside the repository",
+            path.display()
+        );
+    }
+}
