@@ -9,8 +9,12 @@ use std::path::Path;
 /// its key (a switch of the controller's kind drops the file's settings of other kinds) is
 /// said on standard error.
 pub fn load(path: &Path, sets: &[String]) -> Result<Scenario> {
-    let (sc, notes) = Scenario::load_noted(path, sets)
-        .with_context(|| format!("in scenario {}", path.display()))?;
+    let (sc, notes) = match Scenario::load_noted(path, sets) {
+        Ok(x) => x,
+        // That error names the file already.
+        Err(e @ powershift_sim::ScenarioError::Io { .. }) => return Err(e.into()),
+        Err(e) => return Err(e).with_context(|| format!("in scenario {}", path.display())),
+    };
     for n in notes {
         eprintln!("note: {n}");
     }

@@ -53,32 +53,41 @@ pub fn sets_of(sets: &[String], controller: Option<&str>) -> Vec<String> {
 }
 
 /// A progress bar on standard error, shown when it is a terminal and the run has lasted a
-/// second.
+/// second (it counts from the start, hidden until then, so that its estimate of the time left
+/// is the whole run's rate).
 pub struct Progress {
     start: Instant,
-    total: u64,
     seen: u64,
     terminal: bool,
-    bar: Option<indicatif::ProgressBar>,
+    shown: bool,
+    bar: indicatif::ProgressBar,
 }
 
 impl Progress {
     /// A bar for a run of `total` samples.
     pub fn new(total: u64) -> Self {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(total),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3} % of the run, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         Self {
             start: Instant::now(),
-            total,
             seen: 0,
             terminal: std::io::stderr().is_terminal(),
-            bar: None,
+            shown: false,
+            bar,
         }
     }
 
     /// Clears the bar, if it showed.
     pub fn finish(self) {
-        if let Some(b) = self.bar {
-            b.finish_and_clear();
-        }
+        self.bar.finish_and_clear();
     }
 }
 
@@ -88,20 +97,11 @@ impl Recorder for Progress {
         if !self.seen.is_multiple_of(2048) || !self.terminal {
             return Ok(());
         }
-        match &self.bar {
-            Some(b) => b.set_position(self.seen),
-            None if self.start.elapsed() >= Duration::from_secs(1) => {
-                let b = indicatif::ProgressBar::new(self.total);
-                b.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{bar:40} {percent:>3} % of the run, {eta} left",
-                    )
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
-                b.set_position(self.seen);
-                self.bar = Some(b);
-            }
-            None => {}
+        self.bar.set_position(self.seen);
+        if !self.shown && self.start.elapsed() >= Duration::from_secs(1) {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.shown = true;
         }
         Ok(())
     }

@@ -773,3 +773,173 @@ fn sweep_robust_and_merge_mistakes_fail_up_front_and_write_nothing() {
     merge(&[&s1, &r2], &s1, "is one of the shard folders");
     assert!(!tmp.path().join("m").exists());
 }
+
+/// The command's standard error, after a failure.
+fn failing(args: &[&str]) -> String {
+    let out = powershift().args(args).assert().failure();
+    String::from_utf8_lossy(&out.get_output().stderr).to_string()
+}
+
+#[test]
+fn operating_system_errors_are_words_with_the_user_s_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let f = file.to_str().unwrap();
+    let e = failing(&["run", "scenarios/upshift.toml", "--out", f]);
+    assert!(e.contains(&format!("{f} is a file, not a folder")), "{e}");
+    let e = failing(&["run", "no/such/scenario.toml"]);
+    assert!(
+        e.contains("cannot read scenario no/such/scenario.toml: no such file or folder"),
+        "{e}"
+    );
+    let dir = tmp.path().to_str().unwrap();
+    let e = failing(&["report", dir, "--out", &format!("{dir}/r.html")]);
+    assert!(e.contains(&format!("{dir} is not a run folder")), "{e}");
+    let e = failing(&[
+        "fmu",
+        "--scenario",
+        "scenarios/load-and-carry.toml",
+        "--out",
+        &format!("{dir}/x.fmu"),
+    ]);
+    assert!(
+        e.contains("scenarios/load-and-carry.toml: the FMU carries the paper's controller"),
+        "{e}"
+    );
+    assert!(
+        !e.contains("os error") && !e.contains("resources/scenario.toml"),
+        "{e}"
+    );
+    // A second run into the folder names every file it would overwrite.
+    let out = tmp.path().join("run");
+    run_into("scenarios/hold-uphill.toml", &out);
+    let e = failing(&[
+        "run",
+        "scenarios/hold-uphill.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains(
+            "already holds trace.csv, summary.json, plot.svg, plot.png, plot.csv; pass --force"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_reader_that_goes_away_does_not_stop_the_run() {
+    // `powershift run ... | head -1`: the pipe closes after the first line.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("powershift"))
+        .current_dir(repo())
+        .args(["run", "scenarios/upshift.toml", "--out"])
+        .arg(tmp.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for f in ["trace.csv", "summary.json", "plot.png"] {
+        assert!(tmp.path().join(f).exists(), "{f} not written");
+    }
+}
+
+#[test]
+fn a_shipped_scenario_runs_with_another_controller_kind_and_a_key_can_be_unset() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (i, args) in [
+        vec!["--set", "controller.kind=open-loop"],
+        vec!["--controller", "hold"],
+        vec!["--set", "controller.gamma_21="],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let dir = tmp.path().join(format!("r{i}"));
+        let out = powershift()
+            .args(["run", "scenarios/upshift.toml", "--no-plot", "--out"])
+            .arg(&dir)
+            .args(args)
+            .assert()
+            .success();
+        let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        match i {
+            0 => {
+                assert_eq!(summary["scenario"]["controller"]["kind"], "open-loop");
+                assert!(stderr.contains("controller.gamma_21 = 20.0"), "{stderr}");
+            }
+            1 => assert_eq!(summary["scenario"]["controller"]["kind"], "hold"),
+            _ => assert_eq!(
+                summary["scenario"]["controller"]["gamma_21"],
+                powershift_control::paper::DEFAULT_GAMMA_21
+            ),
+        }
+    }
+    // A setting of another kind given on the command line too is refused, and says the way.
+    let e = failing(&[
+        "run",
+        "scenarios/upshift.toml",
+        "--set",
+        "controller.kind=open-loop",
+        "--set",
+        "controller.gamma_21=5",
+    ]);
+    assert!(e.contains("--set controller.gamma_21="), "{e}");
+    let e = failing(&[
+        "run",
+        "scenarios/upshift.toml",
+        "--set",
+        "controler.gamma_21=",
+    ]);
+    assert!(e.contains("no key `controler.gamma_21` to unset"), "{e}");
+}
+
+#[test]
+fn a_recording_period_thins_the_trace_and_mdf_writes_an_mdf4_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let stdout = String::from_utf8(
+        powershift()
+            .args([
+                "run",
+                "scenarios/hold-uphill.toml",
+                "--trace-every",
+                "10",
+                "--mdf",
+                "--out",
+            ])
+            .arg(tmp.path())
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone(),
+    )
+    .unwrap();
+    assert!(stdout.contains("301 rows, every 10th sample"), "{stdout}");
+    let trace = std::fs::read_to_string(tmp.path().join("trace.csv")).unwrap();
+    let times: Vec<&str> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(times.len(), 301);
+    assert_eq!(&times[..3], ["0", "0.01", "0.02"]);
+    let mdf = std::fs::read(tmp.path().join("trace.mf4")).unwrap();
+    assert!(mdf.starts_with(b"MDF     4.10"), "an MDF 4.10 file");
+    // A later run without --mdf removes it: it would no longer match the trace.
+    powershift()
+        .args(["run", "scenarios/hold-uphill.toml", "--force", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    assert!(!tmp.path().join("trace.mf4").exists());
+}

@@ -185,10 +185,34 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
 
 /// The overlay figure: drive torque and its demand of every run, as SVG.
 pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error>> {
-    crate::font::register();
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1600, 560)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, OVERLAY_SIZE).into_drawing_area();
+        overlay(&root, runs)?;
+    }
+    Ok(svg)
+}
+
+/// Size of the overlay figure \[px\].
+pub const OVERLAY_SIZE: (u32, u32) = (1600, 560);
+
+/// The boxes of every text the overlay draws (for the tests: no two may overlap).
+pub fn overlay_text_boxes(
+    runs: &[RunData],
+) -> Result<Vec<crate::layout::TextBox>, Box<dyn std::error::Error>> {
+    crate::layout::boxes_of(OVERLAY_SIZE, |root| overlay(root, runs))
+}
+
+/// Draws the overlay onto `root`.
+fn overlay<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    runs: &[RunData],
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    crate::font::register();
+    {
         root.fill(&WHITE)?;
         let (chart_area, legend) = root.split_horizontally(1060);
         let mut t1 = 1e-9f64;
@@ -213,20 +237,20 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
             (lo, hi) = (0.0, 1.0);
         }
         let pad = ((hi - lo) * 0.05).max(1e-3);
-        let mut c = ChartBuilder::on(&chart_area)
-            .margin(10)
-            .caption(
-                "drive torque at the wheels against its demand, all runs",
-                ("sans-serif", 18),
-            )
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
-        c.configure_mesh()
-            .x_desc("time [s]")
-            .y_desc("drive torque [kN m]")
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        root.draw(&Text::new(
+            "drive torque at the wheels against its demand, all runs",
+            (90, 8),
+            ("sans-serif", 17).into_font().color(&BLACK),
+        ))?;
+        let area = chart_area.margin(30, 0, 0, 0);
+        let mut c = crate::figure::panel(
+            &area,
+            (0.0, t1),
+            (lo - pad, hi + pad),
+            "drive torque [kN m]",
+            Some("time [s]"),
+            None,
+        )?;
         for (i, r) in runs.iter().enumerate() {
             const C: [RGBColor; 6] = [
                 RGBColor(31, 119, 180),
@@ -240,12 +264,13 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
             let t = r.trace.col("t_s").unwrap_or(&[]);
             for (col, w) in [("drive_torque_demand_nm", 1), ("drive_torque_nm", 2)] {
                 let v = r.trace.col(col).unwrap_or(&[]);
-                let pts = t
+                let pts: Vec<(f64, f64)> = t
                     .iter()
                     .copied()
                     .zip(v.iter().map(|x| x / 1e3))
-                    .filter(|p| p.1.is_finite());
-                c.draw_series(LineSeries::new(pts, color.stroke_width(w)))?;
+                    .filter(|p| p.1.is_finite())
+                    .collect();
+                crate::figure::draw_line(&mut c, &pts, color.stroke_width(w))?;
             }
             let y = 40 + 48 * i as i32;
             legend.draw(&PathElement::new(
@@ -269,7 +294,7 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
         }
         root.present()?;
     }
-    Ok(svg)
+    Ok(())
 }
 
 /// A number as the parameter table shows it: at most 6 significant digits (the exact value in

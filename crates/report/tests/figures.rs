@@ -410,6 +410,8 @@ fn the_report_s_figures_scale_to_the_page() {
     assert!(!html.contains("overflow-x"));
     let svgs = html.matches("<svg ").count();
     assert_eq!(svgs, html.matches("viewBox=").count());
+    let boxes = powershift_report::report::overlay_text_boxes(&runs).unwrap();
+    assert_readable("overlay", powershift_report::report::OVERLAY_SIZE, &boxes);
     // Paths to the data are relative to the report.
     assert!(html.contains("<code>r/trace.csv</code>"), "relative path");
     assert!(

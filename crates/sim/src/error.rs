@@ -15,7 +15,7 @@ use powershift_plant::{ParamError, PlantError, Range, RangeError, ShownValue};
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario {path}: {source}")]
+    #[error("cannot read scenario {path}: {}", os_words(.source))]
     Io {
         /// The path.
         path: String,

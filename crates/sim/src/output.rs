@@ -47,6 +47,14 @@ pub enum OutputError {
     /// The output folder is a file.
     #[error("{} is a file, not a folder; choose another --out folder", .0.display())]
     NotAFolder(PathBuf),
+    /// The output folder could not be made.
+    #[error("cannot create the folder {}: {}", .path.display(), os_words(.source))]
+    CreateFolder {
+        /// The folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
     /// A file-system error.
     #[error("{}: {}", .path.display(), os_words(.source))]
     Io {
@@ -164,7 +172,10 @@ pub fn write_run(
     ours.extend(&opts.also_files);
     check_folder(dir, &ours, opts.force)?;
     let created = !dir.exists();
-    fs::create_dir_all(dir).map_err(io(dir))?;
+    fs::create_dir_all(dir).map_err(|source| OutputError::CreateFolder {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let trace_tmp = dir.join(".trace.csv.tmp");
     let mdf_tmp = dir.join(".trace.mf4.tmp");
     let summary_tmp = dir.join(".summary.json.tmp");
