@@ -429,7 +429,9 @@ where
 {
     let time_axis = x_desc.is_some();
     let (w, h) = area.dim_in_pixel();
-    let xt = ticks(x.0, x.1, (w as usize / 100).max(3));
+    // About one tick a 90 px of a wide axis, a 70 px of a narrow one.
+    let per = if w < 800 { 70 } else { 90 };
+    let xt = ticks(x.0, x.1, (w as usize / per).max(4));
     let yt = y_ticks.unwrap_or_else(|| ticks(y.0, y.1, (h as usize / 40).clamp(2, 8)));
     let mut c = ChartBuilder::on(area)
         .margin_left(10)
