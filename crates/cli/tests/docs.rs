@@ -62,13 +62,18 @@ fn blocks(text: &str) -> Vec<(String, std::ops::Range<usize>)> {
             "the marker of {id} says how to rewrite it"
         );
         let end_marker = format!("<!-- end: {id} -->");
-        let end = line_end
+        let marker = line_end
             + 1
             + text[line_end + 1..]
                 .find(&end_marker)
                 .unwrap_or_else(|| panic!("no end marker for {id}"));
+        // The content ends where the end marker's line begins (it may be indented in a list).
+        let end = text[..marker]
+            .rfind('\n')
+            .map_or(0, |i| i + 1)
+            .max(line_end + 1);
         out.push((id, line_end + 1..end));
-        at = end + end_marker.len();
+        at = marker + end_marker.len();
     }
     out
 }
