@@ -2,8 +2,29 @@
 //!
 //! One module per command, with its arguments and what it does; `files.rs` holds what they
 //! share: loading a scenario, output folders, writing a file all or nothing.
+//!
+//! What the commands print goes through [`say!`]: a reader that goes away (`powershift run
+//! ... | head -1`) does not stop the command, which finishes its files and exits quietly, as
+//! Unix tools do.
+
+/// Prints a line to standard output, ignoring a closed pipe (the command's work goes on).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// Prints to standard output without a newline, ignoring a closed pipe.
+macro_rules! say_raw {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
 
 mod check;
+mod columns;
 mod compare;
 mod files;
 mod fmu;
@@ -37,7 +58,8 @@ enum Command {
     Run(run::Args),
     /// Run scenarios side by side and print their shift metrics (no files are written).
     Compare(compare::Args),
-    /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg.
+    /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg
+    /// and DIR/pareto.png.
     Sweep(sweep::Args),
     /// Monte Carlo: the nominal controller against machines drawn around its model, with noisy,
     /// quantized sensors: DIR/samples.csv, DIR/summary.csv, DIR/histograms.svg.
@@ -56,6 +78,12 @@ enum Command {
     Presets,
     /// List the machine parameters with units, ranges and descriptions.
     Params,
+    /// List the trace's columns (trace.csv, trace.mf4) with units and descriptions.
+    Columns {
+        /// Tab-separated, with a header line (for scripts).
+        #[arg(long)]
+        tsv: bool,
+    },
     /// Build an FMI 2.0 co-simulation FMU (Linux x86-64): the closed loop, or the controller
     /// alone with --controller-only.
     Fmu(fmu::Args),
@@ -70,7 +98,11 @@ fn main() -> ExitCode {
             // something.
             let mut msg = e.to_string();
             for cause in e.chain().skip(1) {
-                let c = cause.to_string();
+                // An operating system's error in words, as the messages above it say it.
+                let c = match cause.downcast_ref::<std::io::Error>() {
+                    Some(io) => powershift_sim::error::os_words(io),
+                    None => cause.to_string(),
+                };
                 if !msg.contains(&c) {
                     msg = format!("{msg}: {c}");
                 }
@@ -93,6 +125,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check(a) => check::run(&a),
         Command::Presets => presets::run(),
         Command::Params => params::run(),
+        Command::Columns { tsv } => columns::run(tsv),
         Command::Fmu(a) => fmu::run(&a),
     }
 }

@@ -26,9 +26,13 @@ pub struct Args {
     /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
     #[arg(long, value_name = "SAMPLE_SEED")]
     pub rerun: Option<u64>,
-    /// Output folder (not needed with --rerun).
+    /// Output folder (not needed with --rerun; with it, the rerun's trace.csv and summary.json
+    /// go there).
     #[arg(long, required_unless_present = "rerun")]
     pub out: Option<PathBuf>,
+    /// With --rerun and --out: also write the rerun's trace.mf4 (ASAM MDF 4).
+    #[arg(long, requires = "rerun")]
+    pub mdf: bool,
     /// Threads [default: all cores].
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -86,6 +90,7 @@ pub struct Study<'a> {
     pub spread: Spread,
     pub sensors: &'a str,
     pub force: bool,
+    pub mdf: bool,
 }
 
 /// Runs the study, or reruns one sample, as asked.
@@ -113,6 +118,7 @@ pub fn run(a: &Args) -> Result<()> {
         },
         sensors: &a.sensors,
         force: a.force,
+        mdf: a.mdf,
     })
 }
 
@@ -166,7 +172,37 @@ fn study(st: &Study) -> Result<()> {
             );
         }
         let s = mc::run_sample(&nominal, &st.spread, &sensors, index.unwrap_or(0), seed);
-        print!("{}", mc::samples_csv(&[s], &limits));
+        say_raw!("{}", mc::samples_csv(std::slice::from_ref(&s), &limits));
+        if let Some(dir) = st.out {
+            // The same sample again, its rows to the traces: the drawn machine is the
+            // summary's scenario.
+            let opts = powershift_sim::output::RunOptions {
+                force: st.force,
+                mdf: st.mdf,
+                ..Default::default()
+            };
+            let files = powershift_sim::output::write_run(
+                &s.truth,
+                dir,
+                &opts,
+                &mut powershift_sim::recorder::NullRecorder,
+                &mut |rec| {
+                    mc::sample_run(&nominal, &st.spread, &sensors, seed, rec)
+                        .1
+                        .map_err(powershift_sim::output::OutputError::Failed)
+                },
+            )?;
+            say!(
+                "  wrote {} ({} rows){}",
+                files.trace.display(),
+                files.trace_rows,
+                files
+                    .mdf
+                    .as_ref()
+                    .map_or(String::new(), |m| format!(", {}", m.display()))
+            );
+            say!("        {}", files.summary.display());
+        }
         return Ok(());
     }
     let Some(out) = st.out else {
@@ -183,7 +219,7 @@ fn study(st: &Study) -> Result<()> {
         &["samples.csv", "summary.csv", "histograms.svg"]
     };
     crate::files::refuse_overwrite(out, files, st.force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     let threads = st.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -216,7 +252,7 @@ fn study(st: &Study) -> Result<()> {
             fingerprint: fingerprint(&text, &settings, st.sets),
         };
         crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
-        println!(
+        say!(
             "powershift robust: {} (shard {}/{}: {} of {} samples); join with powershift merge",
             nominal.name,
             s.k,
@@ -225,7 +261,7 @@ fn study(st: &Study) -> Result<()> {
             st.samples
         );
         for f in files {
-            println!("  wrote {}", out.join(f).display());
+            say!("  wrote {}", out.join(f).display());
         }
         return Ok(());
     }
@@ -235,11 +271,13 @@ fn study(st: &Study) -> Result<()> {
     let ok = verdicts.iter().filter(|v| v.is_none()).count();
     crate::files::write_atomic(out, "samples.csv", mc::samples_csv(&samples, &limits))?;
     write_summary(out, &summary)?;
-    println!(
+    say!(
         "powershift robust: {} ({} samples, seed {}, {threads} threads)",
-        nominal.name, st.samples, st.seed
+        nominal.name,
+        st.samples,
+        st.seed
     );
-    println!(
+    say!(
         "  success rate {:.1} % ({ok} of {}; limits: shift <= {} s, RMS <= {}, max <= {}, |step| <= {} N m, no slip reversal)",
         100.0 * ok as f64 / samples.len() as f64,
         samples.len(),
@@ -265,15 +303,24 @@ fn study(st: &Study) -> Result<()> {
         }
     }
     let completed = rows.iter().filter(|r| r.values.is_some()).count();
-    println!("  percentiles over the {completed} completed shifts:");
-    println!(
+    say!("  percentiles over the {completed} completed shifts:");
+    say!(
         "  {:<28} {:>12} {:>12} {:>12} {:>12}  worst seed",
-        "metric", "p50", "p95", "p99", "worst"
+        "metric",
+        "p50",
+        "p95",
+        "p99",
+        "worst"
     );
     for m in &summary {
-        println!(
+        say!(
             "  {:<28} {:>12.5} {:>12.5} {:>12.5} {:>12.5}  {}",
-            m.name, m.p50, m.p95, m.p99, m.worst, m.worst_seed
+            m.name,
+            m.p50,
+            m.p95,
+            m.p99,
+            m.worst,
+            m.worst_seed
         );
     }
     if let Some((s, why)) = samples
@@ -281,11 +328,12 @@ fn study(st: &Study) -> Result<()> {
         .zip(&verdicts)
         .find_map(|(s, v)| v.as_ref().map(|w| (s, w)))
     {
-        println!(
+        say!(
             "  first failure: sample {} (seed {}): {why}",
-            s.index, s.seed
+            s.index,
+            s.seed
         );
-        println!(
+        say!(
             "  rerun it alone: powershift robust {} --seed {} --samples {} --rerun {} (with the same spread, sensors and --set flags)",
             st.scenario.display(),
             st.seed,
@@ -294,7 +342,7 @@ fn study(st: &Study) -> Result<()> {
         );
     }
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }
@@ -314,16 +362,16 @@ pub fn merge(shards: &[(String, String, String)], out: &Path, force: bool) -> Re
     let (csv, rows) = powershift_sim::shard::merge_study(shards).map_err(|e| anyhow::anyhow!(e))?;
     let files = ["samples.csv", "summary.csv", "histograms.svg"];
     crate::files::refuse_overwrite(out, &files, force)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::files::create_folder(out)?;
     crate::files::write_atomic(out, "samples.csv", csv)?;
     write_summary(out, &mc::summarize(&rows))?;
     let ok = rows.len();
-    println!(
+    say!(
         "powershift merge: {} robust shards, {ok} samples",
         shards.len()
     );
     for f in files {
-        println!("  wrote {}", out.join(f).display());
+        say!("  wrote {}", out.join(f).display());
     }
     Ok(())
 }

@@ -3,21 +3,18 @@
 //! It holds, in order: a table of each run's shift and energy metrics with the best value of
 //! each column marked; an overlay figure of the drive torque against its demand for all runs;
 //! each run's figure (its `plot.svg`, inline), and for a run with shift management its cycle
-//! figure and shift log (where and why each shift happened); and the resolved parameters of every run, with
-//! the rows where runs differ highlighted. Every figure names the trace it was drawn from, so
-//! that a reader can re-plot it.
+//! figure and shift log (where and why each shift happened); and the resolved parameters of
+//! every run, with the rows where runs differ highlighted. Every figure names the data it was
+//! drawn from by a path relative to the report, so that a reader can re-plot it. The figures
+//! scale to the page's width. Only results are ranked: the energy balance error (a check of
+//! the integration) and eq. TorqueDrop's prediction are shown but never marked best.
 
 use crate::figure::{FigureInfo, to_svg};
 use crate::table::TraceTable;
-use crate::{ReportError, read_summary};
+use crate::{ReportError, read_summary, read_table};
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// Longest trace drawn inline: longer ones are thinned to every k-th sample (the figures
-/// beside each run keep every sample; a work cycle of 50,000 samples would otherwise make the
-/// report tens of megabytes).
-pub const MAX_INLINE_ROWS: usize = 6000;
+use std::path::{Component, Path, PathBuf};
 
 /// One run folder as the report sees it.
 #[derive(Debug, Clone)]
@@ -28,7 +25,7 @@ pub struct RunData {
     pub label: String,
     /// Its `summary.json`.
     pub summary: serde_json::Value,
-    /// Its trace.
+    /// Its trace, as the figures draw it.
     pub trace: TraceTable,
 }
 
@@ -36,7 +33,7 @@ impl RunData {
     /// Reads a run folder written by `powershift run`.
     pub fn read(dir: &Path) -> Result<Self, ReportError> {
         let summary = read_summary(dir)?;
-        let trace = TraceTable::from_csv(&dir.join(powershift_sim::output::TRACE_FILE))?;
+        let trace = read_table(dir, &summary)?;
         let sc = &summary["scenario"];
         // The folder name tells apart runs of one scenario with different settings.
         let folder = dir
@@ -64,6 +61,8 @@ struct Metric {
     digits: usize,
     /// A shift metric (only completed shifts compete for best), or a whole-run one.
     shift: bool,
+    /// Whether it is a result to rank (lower is better); a check or a prediction is not.
+    rank: bool,
 }
 
 fn f(v: &serde_json::Value) -> Option<f64> {
@@ -76,72 +75,84 @@ const METRICS: [Metric; 16] = [
         read: |s| f(&s["shift"]["shift_duration_s"]),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "tracking RMS [%]",
         read: |s| f(&s["shift"]["tracking_rms_rel"]).map(|v| 100.0 * v),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "tracking max [%]",
         read: |s| f(&s["shift"]["tracking_max_rel"]).map(|v| 100.0 * v),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "ISE [N² m² s]",
         read: |s| f(&s["shift"]["tracking_ise_n2m2s"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "|lock-up step| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_nm"]).map(f64::abs),
         digits: 1,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "|eq. TorqueDrop| [N m]",
         read: |s| f(&s["shift"]["lockup_torque_step_predicted_nm"]).map(f64::abs),
         digits: 1,
         shift: true,
+        rank: false,
     },
     Metric {
         heading: "clutch heat, shift [J]",
         read: |s| f(&s["shift"]["friction_energy_j"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "peak jerk [m/s³]",
         read: |s| f(&s["shift"]["peak_jerk_m_s3"]),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "shaft oscillation p-p after lock-up [% of T_d*]",
         read: |s| f(&s["shift"]["driveline"]["oscillation_pp_rel"]).map(|v| 100.0 * v),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "shaft settling [s]",
         read: |s| f(&s["shift"]["driveline"]["settling_s"]),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "peak |a| [m/s²]",
         read: |s| f(&s["shift"]["driveline"]["peak_accel_m_s2"]),
         digits: 2,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "VDV, ISO 2631-1 Wd [m/s^1.75]",
         read: |s| f(&s["shift"]["driveline"]["vdv_m_s175"]),
         digits: 3,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "lock transitions",
@@ -151,24 +162,28 @@ const METRICS: [Metric; 16] = [
         },
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "slip reversals",
         read: |s| f(&s["shift"]["slip_reversals"]),
         digits: 0,
         shift: true,
+        rank: true,
     },
     Metric {
         heading: "clutch heat, run [J]",
         read: |s| f(&s["friction_energy_j"]),
         digits: 0,
         shift: false,
+        rank: true,
     },
     Metric {
         heading: "energy balance error",
         read: |s| f(&s["energy_balance_rel_error"]),
         digits: 2,
         shift: false,
+        rank: false,
     },
 ];
 
@@ -198,10 +213,34 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
 
 /// The overlay figure: drive torque and its demand of every run, as SVG.
 pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error>> {
-    crate::font::register();
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1600, 560)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, OVERLAY_SIZE).into_drawing_area();
+        overlay(&root, runs)?;
+    }
+    Ok(svg)
+}
+
+/// Size of the overlay figure \[px\].
+pub const OVERLAY_SIZE: (u32, u32) = (1600, 560);
+
+/// The boxes of every text the overlay draws (for the tests: no two may overlap).
+pub fn overlay_text_boxes(
+    runs: &[RunData],
+) -> Result<Vec<crate::layout::TextBox>, Box<dyn std::error::Error>> {
+    crate::layout::boxes_of(OVERLAY_SIZE, |root| overlay(root, runs))
+}
+
+/// Draws the overlay onto `root`.
+fn overlay<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    runs: &[RunData],
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    crate::font::register();
+    {
         root.fill(&WHITE)?;
         let (chart_area, legend) = root.split_horizontally(1060);
         let mut t1 = 1e-9f64;
@@ -226,20 +265,20 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
             (lo, hi) = (0.0, 1.0);
         }
         let pad = ((hi - lo) * 0.05).max(1e-3);
-        let mut c = ChartBuilder::on(&chart_area)
-            .margin(10)
-            .caption(
-                "drive torque at the wheels against its demand, all runs",
-                ("sans-serif", 18),
-            )
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
-        c.configure_mesh()
-            .x_desc("time [s]")
-            .y_desc("drive torque [kN m]")
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        root.draw(&Text::new(
+            "drive torque at the wheels against its demand, all runs",
+            (90, 8),
+            ("sans-serif", 17).into_font().color(&BLACK),
+        ))?;
+        let area = chart_area.margin(30, 0, 0, 0);
+        let mut c = crate::figure::panel(
+            &area,
+            (0.0, t1),
+            (lo - pad, hi + pad),
+            "drive torque [kN m]",
+            Some("time [s]"),
+            None,
+        )?;
         for (i, r) in runs.iter().enumerate() {
             const C: [RGBColor; 6] = [
                 RGBColor(31, 119, 180),
@@ -253,12 +292,13 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
             let t = r.trace.col("t_s").unwrap_or(&[]);
             for (col, w) in [("drive_torque_demand_nm", 1), ("drive_torque_nm", 2)] {
                 let v = r.trace.col(col).unwrap_or(&[]);
-                let pts = t
+                let pts: Vec<(f64, f64)> = t
                     .iter()
                     .copied()
                     .zip(v.iter().map(|x| x / 1e3))
-                    .filter(|p| p.1.is_finite());
-                c.draw_series(LineSeries::new(pts, color.stroke_width(w)))?;
+                    .filter(|p| p.1.is_finite())
+                    .collect();
+                crate::figure::draw_line(&mut c, &pts, color.stroke_width(w))?;
             }
             let y = 40 + 48 * i as i32;
             legend.draw(&PathElement::new(
@@ -282,11 +322,64 @@ pub fn overlay_svg(runs: &[RunData]) -> Result<String, Box<dyn std::error::Error
         }
         root.present()?;
     }
-    Ok(svg)
+    Ok(())
 }
 
-/// The report of `runs` as HTML text.
-pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
+/// A number as the parameter table shows it: at most 6 significant digits (the exact value in
+/// the cell's tooltip).
+fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return powershift_sim::recorder::fmt_f64(v);
+    }
+    let digits = 6 - 1 - v.abs().log10().floor() as i32;
+    if (0..=12).contains(&digits) {
+        let s = format!("{v:.*}", digits as usize);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else if digits < 0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
+/// `path` relative to the folder `base`, with `/` between its parts: how a link in a file in
+/// `base` reaches it. Both are made absolute first; a path on another root stays absolute.
+pub fn relative_to(base: &Path, path: &Path) -> String {
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p).unwrap_or_else(|_| {
+            std::env::current_dir()
+                .map(|d| d.join(p))
+                .unwrap_or_else(|_| p.to_path_buf())
+        })
+    };
+    // The file need not exist yet (the report): its folder does.
+    let (b, p) = (abs(base), abs(path));
+    let bc: Vec<Component> = b.components().collect();
+    let pc: Vec<Component> = p.components().collect();
+    let common = bc.iter().zip(&pc).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return p.display().to_string();
+    }
+    let mut parts: Vec<String> = vec!["..".to_string(); bc.len() - common];
+    parts.extend(
+        pc[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
+    if parts.is_empty() {
+        ".".to_string()
+    } else {
+        parts.join("/")
+    }
+}
+
+/// The report of `runs` as HTML text, for a report file in the folder `base` (its links to
+/// the runs' data are relative to it).
+pub fn render(runs: &[RunData], base: &Path) -> Result<String, ReportError> {
     let draw_err = |e: Box<dyn std::error::Error>| ReportError::Draw {
         path: PathBuf::from("report"),
         message: e.to_string(),
@@ -297,10 +390,11 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>powershift report</title>\n<style>\n\
          body{{font-family:'DejaVu Sans',sans-serif;margin:24px;color:#222}} table{{border-collapse:collapse;margin:12px 0}}\n\
          td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}} th{{background:#f0f0f0}} td.name{{text-align:left}}\n\
-         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig{{overflow-x:auto}} .fig svg{{width:1600px;max-width:none;height:auto}}\n\
+         td.best{{background:#d8f5d0;font-weight:bold}} tr.diff td{{background:#fff3c4}} .fig svg{{width:100%;max-width:1600px;height:auto;display:block}}\n\
          code{{background:#f4f4f4;padding:0 3px}}\n</style></head><body>\n<h1>powershift report</h1>\n\
-         <p>{} runs, made by powershift {}. Best value of each column in bold on green (lowest; for the lock-up step, \
-         the smallest magnitude).</p>\n",
+         <p>{} runs, made by powershift {}. Best value of each result column in bold on green (lowest; for the lock-up step, \
+         the smallest magnitude; only completed shifts compete at the shift's figures). The energy balance error checks the \
+         integration and eq. TorqueDrop predicts the step: they are shown, not ranked. Paths are relative to this report.</p>\n",
         runs.len(),
         env!("CARGO_PKG_VERSION")
     );
@@ -325,6 +419,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
             values
                 .iter()
                 .zip(&completed)
+                .filter(|_| METRICS[j].rank)
                 .filter(|(_, done)| **done || !METRICS[j].shift)
                 .filter_map(|(row, _)| row[j])
                 .filter(|v| v.is_finite())
@@ -376,7 +471,7 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
         .map(|r| {
             format!(
                 "<code>{}</code>",
-                esc(&r.dir.join("trace.csv").display().to_string())
+                esc(&relative_to(base, &r.dir.join("trace.csv")))
             )
         })
         .collect();
@@ -386,22 +481,22 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
     for r in runs {
         let _ = write!(h, "<h2>{}</h2>\n<div class=\"fig\">", esc(&r.label));
         let info = FigureInfo::from_summary(&r.summary);
-        h.push_str(&to_svg(&r.trace.decimated(MAX_INLINE_ROWS), &info).map_err(draw_err)?);
+        h.push_str(&to_svg(&r.trace, &info).map_err(draw_err)?);
         let csv = r.dir.join(crate::PLOT_CSV_FILE);
         let data = if csv.exists() {
             format!(
                 "<code>{}</code> (exactly the plotted series, one column each, named as in the legend)",
-                esc(&abs(&csv))
+                esc(&relative_to(base, &csv))
             )
         } else {
             format!(
                 "the trace <code>{}</code> (the figure's series are computed from its columns as `crates/report/src/figure.rs` lists them)",
-                esc(&abs(&r.dir.join("trace.csv")))
+                esc(&relative_to(base, &r.dir.join("trace.csv")))
             )
         };
         let _ = writeln!(h, "</div>\n<p>Data: {data}.</p>");
         if crate::cycle::has_cycle(&r.summary) {
-            cycle_section(&mut h, r).map_err(draw_err)?;
+            cycle_section(&mut h, r, base).map_err(draw_err)?;
         }
     }
     // Parameters.
@@ -444,7 +539,15 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
             esc(k)
         );
         for v in vals {
-            let _ = write!(h, "<td>{}</td>", esc(v.trim_matches('"')));
+            let v = v.trim_matches('"');
+            match v.parse::<f64>() {
+                Ok(x) if short_number(x) != v => {
+                    let _ = write!(h, "<td title=\"{}\">{}</td>", esc(v), short_number(x));
+                }
+                _ => {
+                    let _ = write!(h, "<td>{}</td>", esc(v));
+                }
+            }
         }
         h.push_str("</tr>\n");
     }
@@ -453,12 +556,13 @@ pub fn render(runs: &[RunData]) -> Result<String, ReportError> {
 }
 
 /// A run's shifts: the cycle figure and the shift log, where and why each shift happened.
-fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::Error>> {
+fn cycle_section(
+    h: &mut String,
+    r: &RunData,
+    base: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     let _ = write!(h, "<h3>{}: shifts</h3>\n<div class=\"fig\">", esc(&r.label));
-    h.push_str(&crate::cycle::to_svg(
-        &r.trace.decimated(MAX_INLINE_ROWS),
-        &r.summary,
-    )?);
+    h.push_str(&crate::cycle::to_svg(&r.trace, &r.summary)?);
     h.push_str("</div>\n<table class=\"shifts\"><thead><tr>");
     for c in [
         "start [s]",
@@ -527,7 +631,7 @@ fn cycle_section(h: &mut String, r: &RunData) -> Result<(), Box<dyn std::error::
             .filter_map(|r| r["count"].as_u64())
             .sum::<u64>()),
         c["tie_up_moving_samples"],
-        esc(&abs(&r.dir.join(crate::cycle::CSV_FILE)))
+        esc(&relative_to(base, &r.dir.join(crate::cycle::CSV_FILE)))
     );
     Ok(())
 }
@@ -542,20 +646,14 @@ pub fn write(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), ReportErro
         .iter()
         .map(|d| RunData::read(d))
         .collect::<Result<Vec<_>, _>>()?;
-    let html = render(&runs)?;
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| crate::io_err(parent, e))?;
-    }
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| crate::io_words(parent, &e))?;
+    let html = render(&runs, parent)?;
     let tmp = out.with_extension("html.tmp");
-    std::fs::write(&tmp, html).map_err(|e| crate::io_err(&tmp, e))?;
-    std::fs::rename(&tmp, out).map_err(|e| crate::io_err(out, e))?;
+    std::fs::write(&tmp, html).map_err(|e| crate::io_words(&tmp, &e))?;
+    std::fs::rename(&tmp, out).map_err(|e| crate::io_words(out, &e))?;
     Ok(())
-}
-
-/// A path as a reader can open it: absolute, when it can be made so.
-fn abs(p: &Path) -> String {
-    std::fs::canonicalize(p)
-        .unwrap_or_else(|_| p.to_path_buf())
-        .display()
-        .to_string()
 }

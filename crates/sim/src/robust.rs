@@ -204,6 +204,21 @@ pub fn run_machine(
     out
 }
 
+/// The machine, road and pickups drawn for the sample seeded `seed`, and its first shift's run
+/// with every sample's row written to `recorder` (for a rerun that writes its trace).
+pub fn sample_run(
+    nominal: &Scenario,
+    spread: &Spread,
+    sensors: &SensorsSpec,
+    seed: u64,
+    recorder: &mut dyn crate::recorder::Recorder,
+) -> (Scenario, Result<crate::RunSummary, String>) {
+    let known = known(nominal, sensors);
+    let truth = draw_sample(&known, spread, seed);
+    let run = run_truth(&known, &truth, recorder);
+    (truth, run)
+}
+
 /// The true scenario of the sample seeded `seed` of a study whose controller knows `known`.
 pub fn draw_sample(known: &Scenario, spread: &Spread, seed: u64) -> Scenario {
     let mut rng = SplitMix64::new(seed);
