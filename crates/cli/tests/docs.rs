@@ -492,6 +492,8 @@ fn robustness(id: &str) -> Option<String> {
     let none = Spread::NONE;
     let all = Spread::default();
     let (ideal, real) = (SensorsSpec::IDEAL, SensorsSpec::REALISTIC);
+    // The single groups are read through the realistic pickups, on time (no latency, no
+    // jitter): the estimator is tuned for real readings.
     // The machine and the road drawn, read exactly and on time.
     let machine = Spread {
         latency_s: 0.0,
@@ -514,7 +516,7 @@ fn robustness(id: &str) -> Option<String> {
                 inertia_rel: all.inertia_rel,
                 ..none
             },
-            ideal,
+            real,
         ),
         (
             "only `theta` ± 30 %",
@@ -522,7 +524,7 @@ fn robustness(id: &str) -> Option<String> {
                 theta_rel: all.theta_rel,
                 ..none
             },
-            ideal,
+            real,
         ),
         (
             "only `eta` ± 5 %",
@@ -530,7 +532,7 @@ fn robustness(id: &str) -> Option<String> {
                 eta_rel: all.eta_rel,
                 ..none
             },
-            ideal,
+            real,
         ),
         (
             "only the clutch friction gains ± 15 %",
@@ -538,7 +540,7 @@ fn robustness(id: &str) -> Option<String> {
                 clutch_gain_rel: all.clutch_gain_rel,
                 ..none
             },
-            ideal,
+            real,
         ),
         (
             "only the grade ± 3 % and the rolling resistance ± 0.01",
@@ -547,7 +549,7 @@ fn robustness(id: &str) -> Option<String> {
                 rolling: all.rolling,
                 ..none
             },
-            ideal,
+            real,
         ),
     ];
     const N: u64 = 1000;
@@ -679,7 +681,7 @@ fn robustness(id: &str) -> Option<String> {
             }
             s.push('\n');
             for n in shifts {
-                let samples = study(n, periods[0], &gains, &ideal, 300, SHIFTS);
+                let samples = study(n, periods[0], &gains, &real, 300, SHIFTS);
                 s.push_str(&format!("| {} |", n.trim_end_matches(".toml")));
                 for k in 1..=SHIFTS {
                     let these: Vec<Sample> =
