@@ -155,6 +155,7 @@ impl PaperConfig {
                 holding: false,
                 model: BrakeModel::new(p.theta_b_s, theta_m / (1.0 + constants::DRIVE_LEAD_GAIN)),
             },
+            held_disturbance_rad_s2: None,
         })
     }
 }

@@ -40,11 +40,14 @@ pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
         // braking the wheels. That clutch is not commanded closed: if it is stuck, the command
         // changes nothing; if it is not (a motor far slower than modelled looks the same at
         // first), it must not grab while the motor still lags.
-        Fault::ClutchHolds(g) => (Reaction::Limp(Limp::start(true)), g),
+        Fault::ClutchHolds(g) => (Reaction::Limp(Limp::start(true, false)), g),
         _ if ctl.state.after_handover() || ctl.state.is(Normal::Clamp) => {
             (Reaction::Neutral { from: ctl.last }, ctl.gear)
         }
-        _ => (Reaction::Limp(Limp::start(false)), ctl.gear),
+        _ => (
+            Reaction::Limp(Limp::start(false, ctl.state.clamped())),
+            ctl.gear,
+        ),
     };
     ctl.apply(Transition::React { to, gear }, t_s);
 }

@@ -193,7 +193,7 @@ pub(super) fn command_for(
 /// on the measured slip rate; with `1/theta_m + K_p = 2 w_f` and `K_i = w_f²` the rate error
 /// decays critically damped at `w_f`, and a constant error in the controller's model (a
 /// clutch that grips less than modelled, say) is integrated away instead of stalling the slip.
-fn forced_rate_loop(k: &Constants, s: &Sample, on: Gear, f: &mut Forced) -> f64 {
+pub(super) fn forced_rate_loop(k: &Constants, s: &Sample, on: Gear, f: &mut Forced) -> f64 {
     let wf = c::FORCED_BANDWIDTH_FACTOR / (2.0 * k.theta_m);
     // Once the estimator has the clutch stuck its slip rate is zero by the model: the loop
     // holds what it has integrated instead of winding up against a locked clutch.
@@ -343,7 +343,7 @@ fn handover(
 /// may lag its command; its estimated gain), in the direction of its slip. With `off_cmd = 0` the
 /// oncoming clutch carries the drive alone and completes what the off-going one's decaying
 /// residual still transmits.
-fn complement(
+pub(super) fn complement(
     k: &Constants,
     act: &ActuatorModel,
     s: &Sample,
@@ -366,7 +366,7 @@ fn complement(
 /// [`c::CLAMP_SOFT_RATE_NM_S`] (its command leads the modelled capacity by its lag) for
 /// [`c::CLAMP_SOFT_S`], never below the demand's need with [`c::CLAMP_SOFT_MARGIN`]; then, or
 /// once the clutch slips by more than [`c::CLAMP_SOFT_SLIP_MAX_RAD_S`], the clamp.
-fn clamp(k: &Constants, s: &Sample, g: Gear, tracked: f64, in_phase_s: f64) -> f64 {
+pub(super) fn clamp(k: &Constants, s: &Sample, g: Gear, tracked: f64, in_phase_s: f64) -> f64 {
     let i = g.index();
     if in_phase_s >= c::CLAMP_SOFT_S || libm::fabs(s.slip[i]) > c::CLAMP_SOFT_SLIP_MAX_RAD_S {
         return k.clamp_nm;

@@ -1,33 +1,61 @@
 //! The limp reaction: driving on in one gear after a fault (`paper/fault.rs`), with the lost
 //! speed substituted from the other through that gear's ratio.
 //!
-//! While the other clutch lets go, the motor carries what that clutch takes, so that the limp
-//! gear's clutch never brakes the wheels: with the limp gear `L` locked,
+//! *Found in gear* (the limp gear's clutch clamped): it stays clamped and the machine drives on
+//! with the drive law of drive (the generator's `drive_motor_led`). With the motor's reading
+//! lost, the clamped clutch is the only measure of the motor's speed (through the output's): it
+//! is never opened.
+//!
+//! *Found in a shift* (the limp gear is the off-going one): the limp gear is engaged with the
+//! laws of a shift's inertia phase, so that it never clamps a slipping clutch. While the motor
+//! is ahead of the limp gear's speed, the limp gear's clutch slips forward and carries the
+//! demand, `T_d = eta (R_L T_cL + R_o T_co) = T_d*`, completing what the other clutch, commanded
+//! open, still transmits (the generator's `complement`); the motor brings the slip to zero with
+//! the critically damped law toward `Ω0 = Ω_f + 2 theta_m Γ2,2`, held at the shift's minimum
+//! torque while that law asks for less (the paper's fast phase), then, below `Ω_f`, with the
+//! forced phase's slip-rate loop, which closes the slip at `Γ2,2`: the lock-up step is eq.
+//! TorqueDrop at that rate. The clutch is bounded so that, with the motor torque the estimator
+//! sees act (`T̂_m + J_m d̂_m`), the slip never closes faster than twice that law's rate (a motor
+//! that does not follow, derated or slow, cannot make the clutch grab). Once the estimator has
+//! the clutch stuck, it is raised to its clamp as after a shift's lock-up (the generator's
+//! `clamp`), the motor carrying what the other clutch still takes. While the motor is behind
+//! the limp gear's speed, that clutch, slipping backward, would brake the wheels: it is left
+//! open, the other keeps what it has if it drives the wheels, and the motor approaches the
+//! limp gear's speed from below with the downshift's first smooth law (toward `Ω2,1` at
+//! `Γ2,1`). A braking demand is held at zero until the limp gear is engaged, as in a shift.
+//!
+//! *A clutch that holds* ([`Fault::ClutchHolds`]): the machine is in its gear whatever is
+//! commanded. The motor carries what the other clutch takes while that one lets go, so that the
+//! held clutch never brakes the wheels: with the limp gear `L` locked,
 //! `J_m w_m' = T_m - T_cL - T_co` and `T_d = eta (R_L T_cL + R_o T_co)` give the motor torque
 //! for the demand `T_d*`: `T_m = T_d*/(eta R_L) + J_m R_L a_v + T_co (1 - R_o/R_L)`, with `T_co`
 //! the other clutch's modelled capacity in the direction of its slip. While the motor is
 //! behind the limp gear's speed (the clutch would brake), that clutch is left open, the other
-//! keeps what it has if it drives the wheels, and the motor catches up with all it has; the
-//! motor torque never opposes the demand (the governor aside). If the motor cannot catch up
-//! and the other clutch drags it to its own gear's speed, the limp continues in that gear.
-//! Once engaged it drives with the drive law of drive (the generator's `drive_motor_led`).
+//! keeps what it has if it drives the wheels, and the motor catches up; the motor torque never
+//! opposes the demand (the governor aside). If the motor cannot catch up and the other clutch
+//! drags it to its own gear's speed, the limp continues in that gear.
 
 use super::PaperController;
 use super::constants as c;
-use super::generator::drive_motor_led;
-use super::sample::Sample;
-use super::state::{Limp, Reaction, State};
+use super::generator::{
+    bound_shift_motor, clamp, command_for, complement, drive_motor_led, forced_rate_loop,
+    slip_motor,
+};
+use super::sample::{Sample, sgn};
+use super::state::{Engage, Forced, Limp, Reaction, State};
+use crate::laws::critically_damped;
 use crate::monitor::Fault;
 use crate::{Command, Demand, Measurement, Telemetry};
 
 impl Limp {
     /// At the start of the reaction; `hold_open`: the limp gear's clutch holds although the
-    /// model has it open.
-    pub const fn start(hold_open: bool) -> Limp {
+    /// model has it open; `clamped`: it is clamped already (the fault was found in gear).
+    pub const fn start(hold_open: bool, clamped: bool) -> Limp {
         Limp {
-            engaging: true,
+            engaging: !clamped,
             hold_open,
             last: None,
+            engage: Engage::Fast,
         }
     }
 }
@@ -116,20 +144,22 @@ fn drive(
     // With the brake's lead ([`crate::brake::BrakeModel`]), as in drive.
     let a_v = ctl.law_accel(m.t_s);
     let other = ctl.gear.other().index();
-    // Engaging until the other clutch has let go and the motor has reached the limp gear's
-    // speed: clamping a slipping clutch would jolt, and its slip is no sign of a lost clutch
-    // before the motor has come to it. The slip is the estimator's, which carries a lost
-    // reading on the model.
-    let slip_l = ctl.now.slip_rad_s[ctl.gear.index()];
-    l.engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM
-        || (l.engaging && libm::fabs(slip_l) > crate::monitor::CROSS_TOL_RAD_S);
-    // On a clutch that holds the limp stays with this law: it never commands that clutch
+    tel.demand_tracked_nm = d.drive_torque_nm;
+    // On a clutch that holds the limp stays with its own law: it never commands that clutch
     // closed, only what it must carry (a motor far slower than modelled looks the same at
     // first, and must not brake the wheels through it).
-    let holds = matches!(f, Fault::ClutchHolds(_));
-    tel.demand_tracked_nm = d.drive_torque_nm;
-    if l.engaging || holds {
-        return Outcome::Command(engaging(ctl, l, f, &sub, d.drive_torque_nm, a_v));
+    if matches!(f, Fault::ClutchHolds(_)) {
+        // Engaging until the other clutch has let go and the motor has reached the limp gear's
+        // speed. The slip is the estimator's, which carries a lost reading on the model.
+        let slip_l = ctl.now.slip_rad_s[ctl.gear.index()];
+        l.engaging = ctl.act.capacity_nm(other, m.t_s) > crate::interrupted::OPEN_NM
+            || (l.engaging && libm::fabs(slip_l) > crate::monitor::CROSS_TOL_RAD_S);
+        return Outcome::Command(holding(ctl, l, &sub, d.drive_torque_nm, a_v));
+    }
+    if l.engaging {
+        let cmd = engage(ctl, l, &sub, d.drive_torque_nm, a_v);
+        tel.demand_tracked_nm = d.drive_torque_nm.max(0.0);
+        return Outcome::Command(cmd);
     }
     // The drive law of drive on the estimate, the limp gear's clutch clamped.
     let k = &ctl.k;
@@ -152,13 +182,12 @@ fn drive(
     })
 }
 
-/// The limp reaction while the other clutch still lets go (module doc): that clutch open, the
-/// motor carrying what it still takes, the limp gear's clutch given what it must carry once
-/// the motor is at its speed, and nothing while the motor is behind it.
-fn engaging(
+/// The limp reaction on a clutch that holds, while the other clutch still lets go (module
+/// doc): that clutch open, the motor carrying what it still takes, the limp gear's clutch given
+/// what it must carry once the motor is at its speed, and nothing while the motor is behind it.
+fn holding(
     ctl: &mut PaperController,
     limp: &mut Limp,
-    f: Fault,
     m: &Measurement,
     drive_nm: f64,
     a_v: f64,
@@ -189,16 +218,6 @@ fn engaging(
     if libm::fabs(s.slip[l]) > crate::monitor::CROSS_TOL_RAD_S {
         // The limp gear's clutch does not hold (any more): it is engaged like any other.
         limp.hold_open = false;
-    }
-    // (Its slip out of the band and the other's in it: the gear changes once, not back.)
-    if ahead < -crate::monitor::CROSS_TOL_RAD_S
-        && libm::fabs(s.slip[o]) <= crate::monitor::CROSS_TOL_RAD_S
-        && !matches!(f, Fault::ClutchHolds(_))
-    {
-        // The motor could not catch up, and the other clutch has dragged it to its own gear:
-        // the machine is in that gear, and the limp continues in it.
-        ctl.gear = ctl.gear.other();
-        return engaging(ctl, limp, f, m, drive_nm, a_v);
     }
     let hold_open = limp.hold_open;
     let mut caps = [0.0; 2];
@@ -250,6 +269,125 @@ fn engaging(
         brake_nm: 0.0,
     }
 }
+
+/// One sample of the limp gear's engagement after a fault in a shift (module doc): the inertia
+/// phase's laws toward the limp gear, then the clamp.
+fn engage(
+    ctl: &mut PaperController,
+    limp: &mut Limp,
+    m: &Measurement,
+    drive_nm: f64,
+    a_v: f64,
+) -> Command {
+    let k = ctl.k;
+    let k = &k;
+    let act = ctl.act;
+    let (lg, og) = (ctl.gear, ctl.gear.other());
+    let (l, o) = (lg.index(), og.index());
+    let (r, r_o) = (k.ratio[l], k.ratio[o]);
+    let s = Sample::new(
+        k,
+        &act,
+        m.t_s,
+        &ctl.now,
+        ctl.est.stuck(),
+        ctl.trusted_motor(m),
+        a_v,
+        r,
+    );
+    // Forward torque only until the limp gear is engaged, as in a shift.
+    let tracked = drive_nm.max(0.0);
+    let c_o = s.capacity[o];
+    // The other clutch's torque on the motor, in the direction of its slip.
+    let t_co = sgn(s.slip[o]) * s.gain[o] * c_o;
+    let s_l = s.slip[l];
+    if s.stuck[l] && !matches!(limp.engage, Engage::Clamp(_)) {
+        limp.engage = Engage::Clamp(m.t_s);
+    }
+    let mut caps = [0.0; 2];
+    let motor = match limp.engage {
+        Engage::Clamp(t0) => {
+            caps[l] = clamp(k, &s, lg, tracked, m.t_s - t0);
+            let open = c_o <= crate::interrupted::OPEN_NM;
+            if open && s.capacity[l] >= c::CLAMP_DONE_FRACTION * k.clamp_nm {
+                limp.engaging = false;
+            }
+            // The motor carries the limp gear's share of the demand and what the other clutch
+            // still takes (module doc); its inertia is fed forward only where the wheels speed
+            // up while the other lets go (a deceleration may then be the two clutches' braking,
+            // which less motor torque would deepen).
+            let gain = crate::limits::wheel_gain(k.eta, r, tracked, m.omega_v_rad_s);
+            let t_cl = tracked / gain - r_o / r * t_co;
+            let a_fed = if open { s.accel_v } else { s.accel_v.max(0.0) };
+            let target = t_cl + t_co + k.j_m * (r * a_fed - s.motor_dist);
+            let law = if open {
+                target + c::DRIVE_LEAD_GAIN * (target - s.motor_nm)
+            } else {
+                target
+            };
+            law.clamp(0.0_f64.min(s.motor_max_nm), s.motor_max_nm)
+        }
+        _ if s_l < -crate::monitor::CROSS_TOL_RAD_S
+            && libm::fabs(s.slip[o]) <= crate::monitor::CROSS_TOL_RAD_S =>
+        {
+            // The motor could not catch up, and the other clutch has dragged it to its own
+            // gear: the machine is in that gear, and the limp continues in it (once: its slip
+            // is then out of the band, the other's in it).
+            ctl.gear = og;
+            limp.engage = Engage::Fast;
+            return engage(ctl, limp, m, drive_nm, a_v);
+        }
+        _ if s_l < -BEHIND_MARGIN_RAD_S => {
+            // Behind: the limp gear's clutch stays open; the other keeps what it has while it
+            // drives the wheels; the motor comes up to the limp gear's speed.
+            if t_co > 0.0 {
+                caps[o] = c_o;
+            }
+            limp.engage = Engage::Fast;
+            let u = critically_damped(k.theta_m, s_l, k.omega0_first);
+            bound_shift_motor(&s, slip_motor(k, &act, &s, lg, u, caps))
+        }
+        _ => {
+            let two_theta = 2.0 * k.theta_m;
+            if matches!(limp.engage, Engage::Fast)
+                && s_l + two_theta * s.slip_rate[l] <= k.omega0_second
+            {
+                limp.engage = Engage::Smooth;
+            }
+            if matches!(limp.engage, Engage::Fast | Engage::Smooth) && s_l <= c::FORCED_SLIP_RAD_S {
+                limp.engage = Engage::Forced(Forced::default());
+            }
+            caps = complement(k, &act, &s, og, 0.0, tracked);
+            let u = match &mut limp.engage {
+                Engage::Forced(f) => Some(forced_rate_loop(k, &s, lg, f)),
+                Engage::Smooth => Some(critically_damped(k.theta_m, s_l, k.omega0_second)),
+                _ => None,
+            };
+            // Never faster than twice the law's rate at this slip (`Γ2,2` at zero), with the
+            // motor torque the estimator sees act: a motor that does not follow its command
+            // cannot make the clutch grab.
+            let rate_min =
+                ENGAGE_RATE_FACTOR * ((k.omega0_second - s_l) / two_theta).min(k.gamma_22);
+            let acting = s.motor_nm + k.j_m * s.motor_dist;
+            let most = acting - t_co - k.j_m * (r * s.accel_v + rate_min);
+            caps[l] = caps[l].min(command_for(k, &act, &s, lg, most.max(0.0)));
+            match u {
+                Some(u) => bound_shift_motor(&s, slip_motor(k, &act, &s, lg, u, caps)),
+                None => bound_shift_motor(&s, c::SHIFT_MOTOR_TORQUE_MIN_NM),
+            }
+        }
+    };
+    Command {
+        motor_torque_nm: motor,
+        capacity_nm: caps,
+        brake_nm: 0.0,
+    }
+}
+
+/// The limp's engagement lets the slip close no faster than this multiple of its law's rate
+/// (the critically damped approach's, `Γ2,2` through zero) \[-\]: the lock-up step is at
+/// most eq. TorqueDrop at twice `Γ2,2`, whatever the motor does.
+const ENGAGE_RATE_FACTOR: f64 = 2.0;
 
 /// How far behind its limp gear the motor may be before that gear's clutch is taken to brake:
 /// it is left open, the other held, and the motor catches up \[rad/s\]. Once the limp clutch

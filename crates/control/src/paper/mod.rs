@@ -152,6 +152,9 @@ pub struct PaperController {
     monitor: Monitor,
     drag: DragCheck,
     pub(crate) brake: BrakeControl,
+    /// The estimator's motor disturbance when the motor's reading was lost \[rad/s²\]: it
+    /// holds it from then on, and it is taken out of its input ([`Self::estimate`]).
+    held_disturbance_rad_s2: Option<f64>,
 }
 
 impl PaperController {
@@ -291,18 +294,34 @@ impl PaperController {
         let fault = self.monitor.fault();
         let motor = (fault != Some(Fault::MotorSensor)).then_some(m.omega_m_rad_s);
         let output = (fault != Some(Fault::OutputSensor)).then_some(m.omega_v_rad_s);
+        // With the motor's reading lost, the disturbance the estimator had learnt on the motor
+        // (from readings now known faulty) can no longer be seen, nor corrected: while the
+        // motor turns free of the wheels it is dead-reckoned on the actuator model alone, that
+        // disturbance (held by the estimator as it was) taken out of the torque it is added
+        // to, and the laws are given none.
+        let blind = motor.is_none() && self.est.coupling() == Coupling::Slipping;
+        if blind && self.held_disturbance_rad_s2.is_none() {
+            self.held_disturbance_rad_s2 = Some(self.now.motor_disturbance_rad_s2);
+        }
+        let held_nm = match self.held_disturbance_rad_s2 {
+            Some(d) if blind => self.k.j_m * d,
+            _ => 0.0,
+        };
         let u = Inputs {
-            motor_nm,
+            motor_nm: motor_nm - held_nm,
             capacity_nm,
             brake_nm: self.brake.model.mean_nm(t0, t),
         };
         self.est.step(t, &u, motor, output);
         let now = Inputs {
-            motor_nm: act.motor_nm(t),
+            motor_nm: act.motor_nm(t) - held_nm,
             capacity_nm: [act.capacity_nm(0, t), act.capacity_nm(1, t)],
             brake_nm: self.brake.model.torque_nm(t),
         };
         self.now = self.est.estimate(&now);
+        if motor.is_none() {
+            self.now.motor_disturbance_rad_s2 = 0.0;
+        }
         if t.is_finite() {
             let t0 = *self.t_first_s.get_or_insert(t);
             self.settled |= t - t0 >= constants::ESTIMATOR_SETTLE_S;

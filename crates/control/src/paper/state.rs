@@ -116,13 +116,31 @@ pub(super) struct Forced {
 /// The limp reaction's own state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Limp {
-    /// The other clutch still lets go, or the motor has not reached the limp gear's speed.
+    /// The limp gear is being engaged: the other clutch lets go, or the limp gear's slip is
+    /// being brought to zero, or its clutch is being raised to the clamp after lock-up.
     pub engaging: bool,
     /// The limp gear's clutch holds although commanded open: it is still held open, until its
     /// slip shows that it lets go after all.
     pub hold_open: bool,
     /// The last reading driven on (time, wheel speed), for its own plausibility.
     pub last: Option<(f64, f64)>,
+    /// Where the engagement of the limp gear is.
+    pub engage: Engage,
+}
+
+/// The limp gear's engagement, with the laws of a shift's inertia phase (`paper/limp.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Engage {
+    /// The fast phase: the motor at the shift's minimum torque, the clutch alone brings the
+    /// slip down, until the paper's trigger `s + 2 theta_m ṡ <= Ω0`.
+    Fast,
+    /// The critically damped approach to `Ω_f`.
+    Smooth,
+    /// Below `Ω_f`: the forced phase's slip-rate loop holds `ṡ = Γ2,2` through zero.
+    Forced(Forced),
+    /// Locked up at this time \[s\]: the clutch is raised to its clamp as after a shift's
+    /// lock-up.
+    Clamp(f64),
 }
 
 /// A change of state, as the selector or a fault reaction decides it.
