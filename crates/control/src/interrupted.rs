@@ -419,8 +419,20 @@ impl Interrupted {
     /// motor to the wheels (a downhill grade would otherwise push the motor past its limit
     /// while the clutch opens): it may brake, through that clutch.
     fn governed(&self, m: &Measurement, motor_nm: f64) -> f64 {
-        let t = self.limits.torque_max_at(m.omega_m_rad_s);
-        let (lo, hi) = crate::limits::governed_range(t, self.governor_fade(m), m.omega_m_rad_s);
+        // The motor's speed, or the one the output implies through the off-going gear; with
+        // neither readable (the monitor names it at this very sample) no torque the governor
+        // could not bound: a NaN bound would make the clamp panic.
+        let w = if m.omega_m_rad_s.is_finite() {
+            m.omega_m_rad_s
+        } else {
+            self.ratio[self.from.index()] * m.omega_v_rad_s
+        };
+        let fade = self.governor_fade(m);
+        if !(w.is_finite() && fade.is_finite() && motor_nm.is_finite()) {
+            return 0.0;
+        }
+        let t = self.limits.torque_max_at(w);
+        let (lo, hi) = crate::limits::governed_range(t, fade, w);
         motor_nm.clamp(lo, hi)
     }
 
@@ -438,7 +450,12 @@ impl Interrupted {
 
     fn bounded(&self, m: &Measurement, motor_nm: f64) -> f64 {
         let t = self.limits.torque_max_at(m.omega_m_rad_s);
-        motor_nm.clamp(-t, t)
+        // (A law on an unreadable speed gives no torque.)
+        if motor_nm.is_finite() {
+            motor_nm.clamp(-t, t)
+        } else {
+            0.0
+        }
     }
 }
 
@@ -458,5 +475,31 @@ mod tests {
         // A large one: the fixed threshold; none: the floor.
         assert_eq!(int.open_nm(1e5), OPEN_NM);
         assert_eq!(int.open_nm(0.0), OPEN_FLOOR_NM);
+    }
+
+    #[test]
+    fn the_governor_gives_no_torque_on_speeds_it_cannot_read_and_does_not_panic() {
+        // Both speed readings NaN (both sensors lost while the off-going clutch opens): the
+        // governor has no speed to bound the motor at, so the motor gets no torque; with one
+        // reading left it bounds the motor on that one.
+        let p = MachineParams::wheel_loader_10t();
+        let mut int = Interrupted::new(&p, 1e-3, DEFAULT_RAMP_S);
+        int.start(0.0, Gear::First);
+        let blind = Measurement {
+            t_s: 0.1,
+            omega_m_rad_s: f64::NAN,
+            omega_v_rad_s: f64::NAN,
+        };
+        assert_eq!(int.governed(&blind, 500.0), 0.0);
+        assert_eq!(int.governed(&blind, f64::NAN), 0.0);
+        assert_eq!(int.bounded(&blind, f64::NAN), 0.0);
+        // At the speed limit through gear 1 (the motor's reading lost): nothing that speeds
+        // the motor up.
+        let w_v = p.motor_speed_max_rad_s / p.total_ratio(Gear::First);
+        let at_limit = Measurement {
+            omega_v_rad_s: w_v,
+            ..blind
+        };
+        assert!(int.governed(&at_limit, 500.0) <= 0.0);
     }
 }

@@ -45,6 +45,13 @@
 //!   output reading (not zero) that has not changed while the motor has moved by
 //!   [`CROSS_TOL_RAD_S`] latches [`Fault::OutputSensor`] the same way.
 //!
+//! * **the surviving reading**: after one speed sensor's fault the limp drives on the other
+//!   alone ([`Monitor::survivor_lost`]): it is checked for range and rate as before (from the
+//!   last sample accepted before the fault, so that both lost at once are seen at once), and
+//!   for a freeze, which the lost sensor can no longer show: unchanged to the bit, not zero,
+//!   while the estimated motion has moved it by twice [`CROSS_TOL_RAD_S`] (referred to the
+//!   motor). Then neither speed can be trusted.
+//!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
@@ -57,6 +64,7 @@ mod frozen;
 mod range;
 mod release;
 mod response;
+mod survivor;
 #[cfg(test)]
 mod tests;
 
@@ -135,6 +143,7 @@ pub struct Monitor {
     frozen_in_shift: frozen::FrozenInShift,
     release: release::Release,
     response: response::Response,
+    survivor: survivor::Survivor,
 }
 
 impl Monitor {
@@ -149,6 +158,7 @@ impl Monitor {
             frozen_in_shift: frozen::FrozenInShift::NEW,
             release: release::Release::new(ratio),
             response: response::Response::NEW,
+            survivor: survivor::Survivor::NEW,
         }
     }
 
@@ -197,6 +207,43 @@ impl Monitor {
     /// unless a fault is latched already.
     pub fn latch(&mut self, f: Fault) {
         self.fault.get_or_insert(f);
+    }
+
+    /// After a speed sensor's fault, whether the other reading is lost too (module doc): the
+    /// output's `omega_v` after the motor's, the motor's `omega_m` after the output's; `accel`
+    /// is the estimated acceleration of that speed \[rad/s²\], `to_motor` its ratio to the
+    /// motor's speed (the limp gear's for the output, 1 for the motor). Latches; `false` for
+    /// any other fault.
+    pub fn survivor_lost(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        accel: f64,
+        to_motor: f64,
+    ) -> bool {
+        let last = self.range.last();
+        let (w, before, rate_max) = match self.fault {
+            Some(Fault::MotorSensor) => (
+                omega_v,
+                last.map(|l| (l.0, l.2)),
+                self.range.output_rate_max(),
+            ),
+            Some(Fault::OutputSensor) => (
+                omega_m,
+                last.map(|l| (l.0, l.1)),
+                self.range.motor_rate_max(),
+            ),
+            _ => return false,
+        };
+        self.survivor
+            .lost(t_s, w, before, rate_max, accel, to_motor)
+    }
+
+    /// Both speed readings are lost: a sensor's fault latched, and the survivor lost too
+    /// ([`Self::survivor_lost`]). Neither speed can be trusted.
+    pub fn blind(&self) -> bool {
+        self.survivor.is_lost()
     }
 
     /// The latched fault, if any.

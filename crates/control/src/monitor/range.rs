@@ -39,6 +39,16 @@ impl RangeRate {
         self.last.map(|l| l.0)
     }
 
+    /// The last sample accepted (time, motor speed, output speed).
+    pub fn last(&self) -> Option<(f64, f64, f64)> {
+        self.last
+    }
+
+    /// The rate check's bound on the motor speed \[rad/s²\].
+    pub fn motor_rate_max(&self) -> f64 {
+        self.motor_rate_max
+    }
+
     /// The rate check's bound on the output speed \[rad/s²\].
     pub fn output_rate_max(&self) -> f64 {
         self.output_rate_max

@@ -156,6 +156,7 @@ impl PaperConfig {
                 model: BrakeModel::new(p.theta_b_s, theta_m / (1.0 + constants::DRIVE_LEAD_GAIN)),
             },
             held_disturbance_rad_s2: None,
+            fault_load_nm: None,
         })
     }
 }

@@ -33,6 +33,9 @@ pub fn reason(f: Fault) -> Reason {
 
 /// Chooses the reaction to `f`, newly latched at `t_s`, and starts it.
 pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
+    if ctl.fault_load_nm.is_none() && ctl.now.load_nm.is_finite() {
+        ctl.fault_load_nm = Some(ctl.now.load_nm);
+    }
     let (to, gear) = match f {
         Fault::Mismatch => (Reaction::TorqueOff { from: ctl.last }, ctl.gear),
         // The machine is in the gear whose clutch holds, whatever was commanded: drive in it
@@ -92,16 +95,21 @@ pub(super) fn step(
 /// governor brakes it at the speed limit. It watches the motor's own reading (the speeds
 /// disagree with the gear: the output's, through a clutch that may slip or be lost, is no
 /// measure of the motor; a stuck motor reading is caught as such before it gets here), the
-/// output's through the gear only if that is lost.
+/// output's through the gear only if that is lost; with both lost, none.
 fn governed(ctl: &PaperController, m: &Measurement, motor_nm: f64) -> f64 {
     let r = ctl.k.ratio[ctl.gear.index()];
-    let w = if m.omega_m_rad_s.is_finite() {
+    // With both readings lost there is no speed to govern at (a dead-reckoned estimate drifts
+    // without bound): the ramp to zero as it is, the service brake stopping the machine.
+    let w = if ctl.monitor.blind() {
+        f64::NAN
+    } else if m.omega_m_rad_s.is_finite() {
         m.omega_m_rad_s
-    } else if m.omega_v_rad_s.is_finite() {
-        r * m.omega_v_rad_s
     } else {
-        return motor_nm;
+        r * m.omega_v_rad_s
     };
+    if !w.is_finite() {
+        return motor_nm;
+    }
     let t = ctl.k.limits.torque_max_at(w);
     let fade = crate::limits::governor_fade(ctl.k.limits.speed_max_rad_s, libm::fabs(w));
     let (lo, hi) = crate::limits::governed_range(t, fade, w);

@@ -54,7 +54,6 @@ impl Limp {
         Limp {
             engaging: !clamped,
             hold_open,
-            last: None,
             engage: Engage::Fast,
         }
     }
@@ -118,20 +117,26 @@ fn drive(
             return Outcome::TorqueOff;
         }
     }
-    // The reading the limp drives on must stay plausible too: a second sensor lost (not
-    // finite, or jumping faster than the wheels can) leaves nothing to drive on, so the torque
-    // goes off in gear.
-    let w_v = sub.omega_v_rad_s;
-    let jump = l.last.is_some_and(|(t0, w0)| {
-        let dt = sub.t_s - t0;
-        dt > 0.0
-            && libm::fabs(w_v - w0)
-                > ctl.monitor.output_rate_max() * dt + crate::monitor::RATE_FLOOR_RAD_S / r
-    });
-    if !sub.is_finite() || jump {
+    // The reading the limp drives on must stay plausible too (the monitor's check of the
+    // surviving reading): a second sensor lost leaves nothing to drive on, and the torque goes
+    // off in gear.
+    // The motion it is checked against is the model's, not the estimator's: the estimator is
+    // corrected by that very reading, and a frozen one would freeze it too.
+    let (a_m, a_v) = model_accel(ctl, l, &sub);
+    let lost = match f {
+        Fault::MotorSensor => {
+            ctl.monitor
+                .survivor_lost(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, a_v, r)
+        }
+        Fault::OutputSensor => {
+            ctl.monitor
+                .survivor_lost(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, a_m, 1.0)
+        }
+        _ => false,
+    };
+    if !sub.is_finite() || lost {
         return Outcome::TorqueOff;
     }
-    l.last = Some((sub.t_s, w_v));
     if !d.drive_torque_nm.is_finite() {
         let mut caps = [0.0; 2];
         caps[ctl.gear.index()] = ctl.k.clamp_nm;
@@ -180,6 +185,34 @@ fn drive(
         capacity_nm: caps,
         brake_nm: 0.0,
     })
+}
+
+/// The motor's and the wheels' accelerations the actuator model predicts \[rad/s²\], for the
+/// check of the surviving reading: with the limp gear's clutch clamped,
+/// `(J_v + eta J_m R²) a_v = eta R T_m - T_L`, `w_m' = R a_v`; while it engages, each clutch at
+/// its modelled capacity in the direction of its slip (`m`, the substituted readings),
+/// `J_m w_m' = T_m - T_c1 - T_c2`, `J_v a_v = eta (R_1 T_c1 + R_2 T_c2) - T_L`. The road load
+/// `T_L` is the estimator's when the fault latched ([`PaperController::fault_load_nm`]): the
+/// road does not change in the time the check takes, and the estimate after it may have taken
+/// the lost motion for load.
+fn model_accel(ctl: &PaperController, l: &Limp, m: &Measurement) -> (f64, f64) {
+    let k = &ctl.k;
+    let load = ctl.fault_load_nm.unwrap_or(ctl.now.load_nm);
+    let t_m = ctl.act.motor_nm(m.t_s);
+    if !l.engaging {
+        let r = k.ratio[ctl.gear.index()];
+        let a_v = (k.eta * r * t_m - load) / (k.j_v + k.eta * k.j_m * r * r);
+        return (r * a_v, a_v);
+    }
+    let mut t_c = [0.0; 2];
+    for (i, t) in t_c.iter_mut().enumerate() {
+        let c = ctl.act.capacity_nm(i, m.t_s);
+        let s = m.omega_m_rad_s - k.ratio[i] * m.omega_v_rad_s;
+        *t = if s < 0.0 { -c } else { c };
+    }
+    let a_m = (t_m - t_c[0] - t_c[1]) / k.j_m;
+    let a_v = (k.eta * (k.ratio[0] * t_c[0] + k.ratio[1] * t_c[1]) - load) / k.j_v;
+    (a_m, a_v)
 }
 
 /// The limp reaction on a clutch that holds, while the other clutch still lets go (module

@@ -155,6 +155,9 @@ pub struct PaperController {
     /// The estimator's motor disturbance when the motor's reading was lost \[rad/s²\]: it
     /// holds it from then on, and it is taken out of its input ([`Self::estimate`]).
     held_disturbance_rad_s2: Option<f64>,
+    /// The estimator's road load when the first fault latched \[N·m\]: what the check of a
+    /// limp's surviving reading predicts its motion with (`paper/limp.rs`).
+    fault_load_nm: Option<f64>,
 }
 
 impl PaperController {
@@ -292,19 +295,21 @@ impl PaperController {
         let t0 = self.t_last_s.unwrap_or(t);
         let (motor_nm, capacity_nm) = act.mean(t0, t);
         let fault = self.monitor.fault();
-        let motor = (fault != Some(Fault::MotorSensor)).then_some(m.omega_m_rad_s);
-        let output = (fault != Some(Fault::OutputSensor)).then_some(m.omega_v_rad_s);
+        // (Both lost: the model carries both speeds.)
+        let blind = self.monitor.blind();
+        let motor = (fault != Some(Fault::MotorSensor) && !blind).then_some(m.omega_m_rad_s);
+        let output = (fault != Some(Fault::OutputSensor) && !blind).then_some(m.omega_v_rad_s);
         // With the motor's reading lost, the disturbance the estimator had learnt on the motor
         // (from readings now known faulty) can no longer be seen, nor corrected: while the
         // motor turns free of the wheels it is dead-reckoned on the actuator model alone, that
         // disturbance (held by the estimator as it was) taken out of the torque it is added
         // to, and the laws are given none.
-        let blind = motor.is_none() && self.est.coupling() == Coupling::Slipping;
-        if blind && self.held_disturbance_rad_s2.is_none() {
+        let reckoned = motor.is_none() && self.est.coupling() == Coupling::Slipping;
+        if reckoned && self.held_disturbance_rad_s2.is_none() {
             self.held_disturbance_rad_s2 = Some(self.now.motor_disturbance_rad_s2);
         }
         let held_nm = match self.held_disturbance_rad_s2 {
-            Some(d) if blind => self.k.j_m * d,
+            Some(d) if reckoned => self.k.j_m * d,
             _ => 0.0,
         };
         let u = Inputs {

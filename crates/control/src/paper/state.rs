@@ -122,8 +122,6 @@ pub(super) struct Limp {
     /// The limp gear's clutch holds although commanded open: it is still held open, until its
     /// slip shows that it lets go after all.
     pub hold_open: bool,
-    /// The last reading driven on (time, wheel speed), for its own plausibility.
-    pub last: Option<(f64, f64)>,
     /// Where the engagement of the limp gear is.
     pub engage: Engage,
 }
