@@ -140,6 +140,7 @@ impl ActuatorModel {
         crate::monitor::ResponseModel {
             motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m),
             open,
+            frozen_only: false,
         }
     }
 

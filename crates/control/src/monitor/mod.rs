@@ -113,6 +113,10 @@ pub struct ResponseModel {
     /// Which clutches the release check watches: the off-going one, once the model has it
     /// open.
     pub open: [bool; 2],
+    /// Only the frozen motor reading is checked (the torque phase before the off-going
+    /// clutch's slip shows: that clutch may still hold, so the motion is no measure of the
+    /// model, but a live reading still changes); the response and release checks wait.
+    pub frozen_only: bool,
 }
 
 /// A sensor fault the monitor has latched.
@@ -184,9 +188,21 @@ impl Monitor {
         let a = model.motor_accel_rad_s2;
         // The time since the last sample the rate check accepted.
         let dt = (t_s - self.range.last_t_s().unwrap_or(t_s)).max(0.0);
-        if let Some(f) = self.frozen_in_shift.check(omega_m, dt, a) {
+        // (A motor at rest reads zero.)
+        let frozen = if model.frozen_only && omega_m == 0.0 {
+            self.frozen_in_shift = frozen::FrozenInShift::NEW;
+            None
+        } else {
+            self.frozen_in_shift.check(omega_m, dt, a)
+        };
+        if let Some(f) = frozen {
             self.fault = Some(f);
             return self.fault;
+        }
+        if model.frozen_only {
+            self.response.anchor(t_s, omega_m);
+            self.release = release::Release::new(self.release.ratio());
+            return None;
         }
         if omega_v.is_finite() {
             self.fault = self.release.check(t_s, omega_m, omega_v, &model);

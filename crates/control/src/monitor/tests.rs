@@ -75,6 +75,7 @@ fn release_case(predicted: f64, measured: impl Fn(f64) -> f64, n: usize) -> Opti
     let model = ResponseModel {
         motor_accel_rad_s2: predicted,
         open: [true, false],
+        frozen_only: false,
     };
     for k in 0..n {
         let t = k as f64 * 1e-3;
@@ -118,6 +119,7 @@ fn a_frozen_motor_reading_is_a_stuck_sensor_not_a_clutch_that_holds() {
     let model = ResponseModel {
         motor_accel_rad_s2: -300.0,
         open: [true, false],
+        frozen_only: false,
     };
     let mut found = None;
     for k in 0..500 {

@@ -571,16 +571,24 @@ impl PaperController {
     /// clutch at its modelled capacity in the direction of its measured slip, in the states
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
     fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
-        if !self.state.slipping_by_design() || !m.is_finite() {
+        // In the torque phase before the off-going clutch's slip shows, the frozen reading
+        // alone: with both readings stuck that slip never shows, while the motor, its clutch
+        // let go, runs up unseen.
+        let frozen_only = self.state.is(Normal::TorqueSlip);
+        if !(self.state.slipping_by_design() || frozen_only) || !m.is_finite() {
             return None;
         }
-        Some(self.act.response_model(
+        let model = self.act.response_model(
             m,
             self.k.ratio,
             self.k.j_m,
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
-        ))
+        );
+        Some(ResponseModel {
+            frozen_only,
+            ..model
+        })
     }
 }
 
