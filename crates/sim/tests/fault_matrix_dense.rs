@@ -786,17 +786,14 @@ fn docs_section(m: &Matrix) -> String {
 /// test fails if a listed class no longer breaks all of it (so that the list stays true), or
 /// breaks more.
 ///
-/// * Both readings frozen, or both read 0, or the motor's frozen and the output's 0, in the
-///   upshift and the interrupted shift: the controller, which sees a machine that neither
-///   speeds up nor slows down, keeps driving (and, the output reading 0, limps in gear 1) until
-///   the motor runs over its speed limit; its governor watches the readings it has lost. (The
-///   downshift, on 25 %, cannot speed the machine up that far.)
-/// * Both read NaN from the interrupted shift's open phase: the interrupted shift bounds its
-///   motor torque with a NaN (`Interrupted::governed`) and the controller panics.
+/// * Both readings frozen, or both read 0, or the motor's frozen and the output's 0, in gear
+///   before the interrupted shift (the automatic controller's first gear, from rest on the
+///   flat): no reading ever changes, so no check sees a fault; the driver's speed loop, which
+///   sees a machine that does not move, raises its demand to the motor's limit, and the motor
+///   runs over its speed limit in gear 1. (The paper's shifts find the same pairs: a reading
+///   left after one sensor's fault is checked against the model's motion, and in the upshift's
+///   torque slip the motor's reading is.)
 const KNOWN_STRICT: &[(&str, &str, &[&str])] = &[
-    ("up", "both sensors stuck", &["overspeed"]),
-    ("up", "both sensors read 0", &["overspeed"]),
-    ("up", "motor stuck, output reads 0", &["overspeed"]),
     ("interrupted up", "both sensors stuck", &["overspeed"]),
     ("interrupted up", "both sensors read 0", &["overspeed"]),
     (
@@ -804,7 +801,6 @@ const KNOWN_STRICT: &[(&str, &str, &[&str])] = &[
         "motor stuck, output reads 0",
         &["overspeed"],
     ),
-    ("interrupted up", "both sensors read NaN", &[PANIC]),
 ];
 
 #[test]
@@ -844,7 +840,7 @@ fn the_strict_invariants_hold_in_every_case_of_the_dense_matrix_but_the_known_ga
 }
 
 #[test]
-#[ignore = "issue 16: both speed sensors lost at once leave the controller blind (the motor overspeeds), and NaN on both in the interrupted shift's open phase panics the controller"]
+#[ignore = "issue 16: both speed sensors frozen (or at 0) in gear before the interrupted shift leave the automatic controller blind: the motor overspeeds (KNOWN_STRICT)"]
 fn target_the_strict_invariants_hold_in_every_case_of_the_dense_matrix() {
     assert_target(|c| !c.strict_broken.is_empty(), "strict invariants broken");
 }
