@@ -334,7 +334,15 @@ fn engage(
     // The other clutch's torque on the motor, in the direction of its slip.
     let t_co = sgn(s.slip[o]) * s.gain[o] * c_o;
     let s_l = s.slip[l];
-    if s.stuck[l] && !matches!(limp.engage, Engage::Clamp(_)) {
+    // The motor at the limp gear's speed and staying there, within the forced phase's slip
+    // and rate (its clutch holds more than the model has it carry, stuck, say, or the slip
+    // closed as the fault was found): it is engaged, whether or not the estimator's model can
+    // have it stuck; the soft clamp as after a shift's lock-up, its step at most eq.
+    // TorqueDrop at `Γ2,2`. (Left in the fast phase, the motor was held at the shift's minimum
+    // torque while the held clutch dragged the machine to a stop.)
+    let at_speed = libm::fabs(s_l) <= c::FORCED_SLIP_RAD_S
+        && libm::fabs(s.slip_rate[l]) <= libm::fabs(k.gamma_22);
+    if (s.stuck[l] || at_speed) && !matches!(limp.engage, Engage::Clamp(_)) {
         limp.engage = Engage::Clamp(m.t_s);
     }
     let mut caps = [0.0; 2];
