@@ -154,6 +154,9 @@ fn a_nan_motor_speed_before_the_handover_returns_to_the_off_going_gear_on_one_se
         );
         assert_ne!(tel.phase, Phase::Drive, "the upshift is under way at {t} s");
     }
+    // Gear 1 must carry the demand: its clutch at least `T_d*/(eta R_1)`.
+    let need = d.drive_torque_nm / (p.eta * p.total_ratio(Gear::First));
+    let mut last_c1 = 0.0;
     for k in 50..200 {
         let t = k as f64 * 1e-3;
         let (cmd, tel) = c.step(
@@ -164,13 +167,22 @@ fn a_nan_motor_speed_before_the_handover_returns_to_the_off_going_gear_on_one_se
             },
             &d,
         );
-        // Back in gear 1, its clutch clamped and clutch 2 open; the shift request is not taken
-        // up again; the motor tracks the demand through gear 1 on the substituted speed.
+        // Back in gear 1 and clutch 2 open; the shift request is not taken up again; the
+        // motor tracks the demand through gear 1 on the substituted speed. Gear 1's clutch,
+        // which the torque release had begun to let go and which does not slip (the speeds
+        // are gear 1's), carries the demand and is raised to its clamp softly, as after a
+        // shift's lock-up: never lowered, clamped once the soft clamp's time is over.
         assert_eq!(
             (tel.phase, tel.reason, tel.gear),
             (Phase::FaultLimp, Reason::FaultMotorSensor, Gear::First)
         );
-        assert_eq!(cmd.capacity_nm, [p.clutch_capacity_max_nm, 0.0]);
+        let c1 = cmd.capacity_nm[0];
+        assert_eq!(cmd.capacity_nm[1], 0.0, "at {t} s");
+        assert!(c1 >= need && c1 >= last_c1, "at {t} s: {c1} N m");
+        if t >= 0.05 + powershift_control::paper::constants::CLAMP_SOFT_S + 1e-3 {
+            assert_eq!(c1, p.clutch_capacity_max_nm, "at {t} s");
+        }
+        last_c1 = c1;
         assert!(cmd.motor_torque_nm.is_finite() && cmd.motor_torque_nm > 0.0);
     }
 }

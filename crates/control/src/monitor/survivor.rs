@@ -71,3 +71,50 @@ impl Survivor {
         false
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 ms samples of a reading `w(t)`, with the model's acceleration `accel` (referred to the
+    /// motor: `to_motor` 1), from the last accepted sample `(0, w(0))`; the first time it is
+    /// found lost.
+    fn first_lost(w: impl Fn(f64) -> f64, accel: f64, rate_max: f64) -> Option<f64> {
+        let mut s = Survivor::NEW;
+        let before = Some((0.0, w(0.0)));
+        (1..1000)
+            .map(|k| k as f64 * 1e-3)
+            .find(|&t| s.lost(t, w(t), before, rate_max, accel, 1.0))
+    }
+
+    #[test]
+    fn a_live_reading_that_moves_with_the_model_is_kept() {
+        // The motor accelerating at 20 rad/s² and read so, within the rate bound.
+        assert_eq!(first_lost(|t| 200.0 + 20.0 * t, 20.0, 100.0), None);
+        // A machine at rest reads zero, whatever the model says.
+        assert_eq!(first_lost(|_| 0.0, 20.0, 100.0), None);
+    }
+
+    #[test]
+    fn a_frozen_reading_is_lost_once_the_model_has_moved_it_by_twice_the_tolerance() {
+        // Stuck at 200 rad/s from the first sample (1 ms) while the model has the motor at
+        // 20 rad/s²: lost once the model has moved it by `2 CROSS_TOL` since, never earlier,
+        // and within two samples of it (the sum of the steps' rounding).
+        let t = first_lost(|_| 200.0, 20.0, 100.0).unwrap();
+        let moved = 1e-3 + 2.0 * CROSS_TOL_RAD_S / 20.0;
+        assert!(t >= moved - 1e-12 && t <= moved + 2e-3, "{t} vs {moved}");
+    }
+
+    #[test]
+    fn a_jump_or_a_lost_reading_is_lost_at_once_and_latches() {
+        // From 200 rad/s to 0 in one sample: faster than 100 rad/s² allows.
+        assert_eq!(
+            first_lost(|t| if t < 0.01 { 200.0 } else { 0.0 }, 0.0, 100.0),
+            Some(0.01)
+        );
+        assert_eq!(first_lost(|_| f64::NAN, 0.0, 100.0), Some(1e-3));
+        let mut s = Survivor::NEW;
+        assert!(s.lost(0.1, f64::NAN, None, 100.0, 0.0, 1.0));
+        assert!(s.lost(0.2, 200.0, None, 100.0, 0.0, 1.0) && s.is_lost());
+    }
+}
