@@ -786,13 +786,13 @@ fn docs_section(m: &Matrix) -> String {
 /// test fails if a listed class no longer breaks all of it (so that the list stays true), or
 /// breaks more.
 ///
-/// * Both readings frozen, or both read 0, or the motor's frozen and the output's 0, in gear
-///   before the interrupted shift (the automatic controller's first gear, from rest on the
-///   flat): no reading ever changes, so no check sees a fault; the driver's speed loop, which
-///   sees a machine that does not move, raises its demand to the motor's limit, and the motor
-///   runs over its speed limit in gear 1. (The paper's shifts find the same pairs: a reading
-///   left after one sensor's fault is checked against the model's motion, and in the upshift's
-///   torque slip the motor's reading is.)
+/// * Both readings frozen, or both read 0, or the motor's frozen and the output's 0, from rest
+///   at the start of the run before the interrupted shift (the automatic controller's first
+///   gear on the flat): both read zero, as at rest, so no check sees a fault; the driver's
+///   speed loop, which sees a machine that does not move, raises its demand to the motor's
+///   limit, and the motor runs over its speed limit in gear 1. (Once moving, two readings
+///   frozen together in gear are found against the model's motion; a reading left after one
+///   sensor's fault is checked the same way, and in the upshift's torque slip the motor's.)
 const KNOWN_STRICT: &[(&str, &str, &[&str])] = &[
     ("interrupted up", "both sensors stuck", &["overspeed"]),
     ("interrupted up", "both sensors read 0", &["overspeed"]),
@@ -840,7 +840,7 @@ fn the_strict_invariants_hold_in_every_case_of_the_dense_matrix_but_the_known_ga
 }
 
 #[test]
-#[ignore = "issue 16: both speed sensors frozen (or at 0) in gear before the interrupted shift leave the automatic controller blind: the motor overspeeds (KNOWN_STRICT)"]
+#[ignore = "issue 16: both speed sensors reading 0 from rest before the interrupted shift leave the automatic controller blind: the motor overspeeds (KNOWN_STRICT)"]
 fn target_the_strict_invariants_hold_in_every_case_of_the_dense_matrix() {
     assert_target(|c| !c.strict_broken.is_empty(), "strict invariants broken");
 }

@@ -52,6 +52,12 @@
 //!   while the estimated motion has moved it by twice [`CROSS_TOL_RAD_S`] (referred to the
 //!   motor). Then neither speed can be trusted.
 //!
+//! * **both frozen in gear** ([`Monitor::check_both_frozen`]): with the gear clamped, both
+//!   readings unchanged to the bit, not zero, while the modelled drive torque against the road
+//!   load estimated when they last changed has moved the motor by twice [`CROSS_TOL_RAD_S`]:
+//!   the in-gear frozen check compares each with the other, so two stuck at once pass it.
+//!   Neither speed can be trusted either.
+//!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
@@ -148,6 +154,7 @@ pub struct Monitor {
     release: release::Release,
     response: response::Response,
     survivor: survivor::Survivor,
+    both_frozen: survivor::BothFrozen,
 }
 
 impl Monitor {
@@ -163,6 +170,7 @@ impl Monitor {
             release: release::Release::new(ratio),
             response: response::Response::NEW,
             survivor: survivor::Survivor::NEW,
+            both_frozen: survivor::BothFrozen::NEW,
         }
     }
 
@@ -254,6 +262,35 @@ impl Monitor {
         };
         self.survivor
             .lost(t_s, w, before, rate_max, accel, to_motor)
+    }
+
+    /// In the clamped gear of total ratio `r`, with no fault latched: both readings frozen
+    /// together ([`survivor::BothFrozen`]; `load_nm` the road load estimate, `wheel_nm` the
+    /// modelled drive torque, `j_eq` the inertia at the wheels with the motor's through the
+    /// gear). Neither speed can then be trusted: latches [`Fault::MotorSensor`] with the
+    /// survivor lost ([`Self::blind`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn check_both_frozen(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        load_nm: f64,
+        wheel_nm: f64,
+        j_eq: f64,
+        r: f64,
+    ) -> Option<Fault> {
+        if self.fault.is_some() {
+            return None;
+        }
+        if self
+            .both_frozen
+            .check(t_s, omega_m, omega_v, load_nm, wheel_nm, j_eq, r)
+        {
+            self.fault = Some(Fault::MotorSensor);
+            self.survivor.set_lost();
+        }
+        self.fault
     }
 
     /// Both speed readings are lost: a sensor's fault latched, and the survivor lost too

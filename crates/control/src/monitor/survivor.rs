@@ -28,6 +28,11 @@ impl Survivor {
         self.lost
     }
 
+    /// Latches it lost (found by another check).
+    pub fn set_lost(&mut self) {
+        self.lost = true;
+    }
+
     /// Whether the surviving reading `w` at `t_s` is lost: not finite, changing since the last
     /// accepted one (at first, the last sample the rate check accepted, `before`) faster than
     /// `rate_max` allows, or unchanged to the bit, not zero (a machine at rest reads zero),
@@ -72,6 +77,59 @@ impl Survivor {
     }
 }
 
+/// Both readings frozen together in gear (module doc of [`super`]): the in-gear frozen check
+/// compares each with the other, so two stuck at once pass it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct BothFrozen {
+    /// The readings when they last changed (time, motor, output), and the road load estimate
+    /// then \[N·m\].
+    last: Option<(f64, f64, f64, f64)>,
+    /// The motor's motion the model has predicted since \[rad/s\].
+    moved: f64,
+}
+
+impl BothFrozen {
+    pub const NEW: BothFrozen = BothFrozen {
+        last: None,
+        moved: 0.0,
+    };
+
+    /// Whether both readings, unchanged to the bit and not zero (a machine at rest reads
+    /// zero), have been so while the model has moved the motor by twice the cross-check's
+    /// tolerance: in the clamped gear of total ratio `r`, `(J_eq) a_v = wheel_nm - T_L`, with
+    /// `wheel_nm` the modelled drive torque at the wheels and `T_L` the road load estimate
+    /// `load_nm` from when the readings last changed (the estimate since is corrected by the
+    /// frozen readings themselves).
+    pub fn check(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        load_nm: f64,
+        wheel_nm: f64,
+        j_eq: f64,
+        r: f64,
+    ) -> bool {
+        let live = |w: f64| w.is_finite() && w != 0.0;
+        match self.last {
+            Some((t0, wm, wv, load)) if omega_m == wm && omega_v == wv && live(omega_m) => {
+                let dt = (t_s - t0).max(0.0);
+                let a_m = r * (wheel_nm - load) / j_eq;
+                if a_m.is_finite() {
+                    self.moved += libm::fabs(a_m) * dt;
+                }
+                self.last = Some((t_s, wm, wv, load));
+                self.moved >= 2.0 * CROSS_TOL_RAD_S
+            }
+            _ => {
+                self.last = Some((t_s, omega_m, omega_v, load_nm));
+                self.moved = 0.0;
+                false
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,6 +161,36 @@ mod tests {
         let t = first_lost(|_| 200.0, 20.0, 100.0).unwrap();
         let moved = 1e-3 + 2.0 * CROSS_TOL_RAD_S / 20.0;
         assert!(t >= moved - 1e-12 && t <= moved + 2e-3, "{t} vs {moved}");
+    }
+
+    #[test]
+    fn both_readings_frozen_in_gear_are_lost_once_the_model_moves_the_machine() {
+        // Gear of total ratio 58, 15 000 kg·m² at the wheels: 10 kN·m of drive against the
+        // 4 kN·m of road load held from when the readings last changed accelerate the wheels
+        // at 0.4 rad/s², the motor at 23.2 rad/s²; both readings frozen at 200 and 3.45 rad/s
+        // from 1 ms are lost once that has moved the motor by `2 CROSS_TOL`, not before.
+        let (r, j_eq, wheel, load) = (58.0, 15_000.0, 10_000.0, 4_000.0);
+        let a_m = r * (wheel - load) / j_eq;
+        let mut b = BothFrozen::NEW;
+        let found = (1..1000).map(|k| k as f64 * 1e-3).find(|&t| {
+            // The estimate after the freeze takes the drive for load: it is not the one used.
+            let load_now = if t < 2e-3 { load } else { wheel };
+            b.check(t, 200.0, 3.45, load_now, wheel, j_eq, r)
+        });
+        let moved = 1e-3 + 2.0 * CROSS_TOL_RAD_S / a_m;
+        let t = found.unwrap();
+        assert!(t >= moved - 1e-12 && t <= moved + 2e-3, "{t} vs {moved}");
+        // At rest (both read zero), or balanced by the road, nothing is found.
+        let mut b = BothFrozen::NEW;
+        assert!(!(1..1000).any(|k| b.check(k as f64 * 1e-3, 0.0, 0.0, load, wheel, j_eq, r)));
+        let mut b = BothFrozen::NEW;
+        assert!(!(1..1000).any(|k| b.check(k as f64 * 1e-3, 200.0, 3.45, load, load, j_eq, r)));
+        // One reading alive: the in-gear frozen check's matter, not this one's.
+        let mut b = BothFrozen::NEW;
+        assert!(!(1..1000).any(|k| {
+            let t = k as f64 * 1e-3;
+            b.check(t, 200.0 + t, 3.45, load, wheel, j_eq, r)
+        }));
     }
 
     #[test]

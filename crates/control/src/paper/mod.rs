@@ -365,6 +365,24 @@ impl Controller for PaperController {
         let act = self.act;
         self.estimate(m, &act);
         tel.accel_v_est_rad_s2 = self.now.accel_v_rad_s2;
+        // Both readings frozen together in the clamped gear: the model's motion against them.
+        let fault = match (fault, clamped) {
+            (None, Some(g)) => {
+                let r = self.k.ratio[g.index()];
+                let wheel_nm = self.k.eta * r * act.motor_nm(m.t_s);
+                let j_eq = self.k.j_v + self.k.eta * self.k.j_m * r * r;
+                self.monitor.check_both_frozen(
+                    m.t_s,
+                    m.omega_m_rad_s,
+                    m.omega_v_rad_s,
+                    self.now.load_nm,
+                    wheel_nm,
+                    j_eq,
+                    r,
+                )
+            }
+            (f, _) => f,
+        };
         if let Some(f) = fault {
             if let State::Normal(_) = self.state {
                 fault::enter(self, f, m.t_s);
