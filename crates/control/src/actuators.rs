@@ -158,6 +158,7 @@ impl ActuatorModel {
             motor_accel_rad_s2: self.free_motor_accel(m, ratio, j_m, gain.map(|g| g.0)),
             motor_accel_sd_rad_s2: libm::sqrt(var) / j_m,
             open,
+            frozen_only: false,
         }
     }
 

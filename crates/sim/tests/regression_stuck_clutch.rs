@@ -6,9 +6,13 @@
 //! braked from 1.5 m/s to a stop in 0.45 s and nothing was detected. In the paper's upshift it
 //! braked against the oncoming clutch for 1.4 s, until the response check saw the motor; in the
 //! interrupted upshift the synchronisation braked the motor, and through the stuck clutch the
-//! machine, to a stop. Two checks now find it: the release check in the shift (the motor stays
-//! at the stuck gear's speed although the model has that clutch open) and the drag check just
-//! after a lock-up (the wheels decelerate as if the drive were reversed). The reaction is the
+//! machine, to a stop. Three checks now find it: the release check in the shift (the motor stays
+//! at the stuck gear's speed although the model has that clutch open), the response check
+//! (the motor does not move as the modelled torques make it move: a clutch that holds more
+//! than modelled and a motor that gives less move it alike, and in the paper's upshift the
+//! stuck clutch, slipping at some 4 rad/s at what it holds, stays outside the release check's
+//! band, so it is named a motor fault) and the drag check just after a lock-up (the wheels decelerate
+//! as if the drive were reversed). The reaction is the
 //! limp in the stuck clutch's gear: the machine is in that gear whatever is commanded.
 
 mod common;
@@ -48,9 +52,21 @@ fn check(sc: &Scenario, rows: &[TraceRow], t0: f64, clutch: u8, steady_demand: b
     let r_g = p.total_ratio(gear);
     let found = rows
         .iter()
-        .find(|r| r.reason.name() == "fault-clutch-not-released")
+        .find(|r| r.t_s >= t0 && r.reason.name().starts_with("fault-"))
         .unwrap_or_else(|| panic!("{}: not found", sc.name));
     assert!(found.t_s >= t0);
+    // Named as a clutch that holds, or as a motor that does not move as the modelled torques
+    // make it move: with the off-going clutch let go in the model and the oncoming one
+    // slipping, `J_m w_m' = T_m - T_c1 - T_c2`; a motor that stays at the stuck gear's speed
+    // says that the motor gives less, or the clutches take more, than modelled, and the speeds
+    // alone cannot tell which until the model's motion has left the gear's band (the release
+    // check). Either way the machine is in that gear, which the reaction must follow.
+    assert!(
+        ["fault-clutch-not-released", "fault-motor-response"].contains(&found.reason.name()),
+        "{}: found as {}",
+        sc.name,
+        found.reason.name()
+    );
     let after: Vec<&TraceRow> = rows.iter().filter(|r| r.t_s >= found.t_s).collect();
     assert!(
         after

@@ -45,6 +45,19 @@
 //!   output reading (not zero) that has not changed while the motor has moved by
 //!   [`CROSS_TOL_RAD_S`] latches [`Fault::OutputSensor`] the same way.
 //!
+//! * **the surviving reading**: after one speed sensor's fault the limp drives on the other
+//!   alone ([`Monitor::survivor_lost`]): it is checked for range and rate as before (from the
+//!   last sample accepted before the fault, so that both lost at once are seen at once), and
+//!   for a freeze, which the lost sensor can no longer show: unchanged to the bit, not zero,
+//!   while the estimated motion has moved it by twice [`CROSS_TOL_RAD_S`] (referred to the
+//!   motor). Then neither speed can be trusted.
+//!
+//! * **both frozen in gear** ([`Monitor::check_both_frozen`]): with the gear clamped, both
+//!   readings unchanged to the bit, not zero, while the modelled drive torque against the road
+//!   load estimated when they last changed has moved the motor by twice [`CROSS_TOL_RAD_S`]:
+//!   the in-gear frozen check compares each with the other, so two stuck at once pass it.
+//!   Neither speed can be trusted either.
+//!
 //! A fault latches for the rest of the run: a real transmission controller clears it at the next
 //! key cycle, after a service check, not on its own.
 
@@ -57,6 +70,7 @@ mod frozen;
 mod range;
 mod release;
 mod response;
+mod survivor;
 #[cfg(test)]
 mod tests;
 
@@ -108,6 +122,10 @@ pub struct ResponseModel {
     /// Which clutches the release check watches: the off-going one, once the model has it
     /// open.
     pub open: [bool; 2],
+    /// Only the frozen motor reading is checked (the torque phase before the off-going
+    /// clutch's slip shows: that clutch may still hold, so the motion is no measure of the
+    /// model, but a live reading still changes); the response and release checks wait.
+    pub frozen_only: bool,
 }
 
 /// A sensor fault the monitor has latched.
@@ -138,6 +156,8 @@ pub struct Monitor {
     frozen_in_shift: frozen::FrozenInShift,
     release: release::Release,
     response: response::Response,
+    survivor: survivor::Survivor,
+    both_frozen: survivor::BothFrozen,
 }
 
 impl Monitor {
@@ -152,6 +172,8 @@ impl Monitor {
             frozen_in_shift: frozen::FrozenInShift::NEW,
             release: release::Release::new(ratio),
             response: response::Response::NEW,
+            survivor: survivor::Survivor::NEW,
+            both_frozen: survivor::BothFrozen::NEW,
         }
     }
 
@@ -177,9 +199,21 @@ impl Monitor {
         let a = model.motor_accel_rad_s2;
         // The time since the last sample the rate check accepted.
         let dt = (t_s - self.range.last_t_s().unwrap_or(t_s)).max(0.0);
-        if let Some(f) = self.frozen_in_shift.check(omega_m, dt, a) {
+        // (A motor at rest reads zero.)
+        let frozen = if model.frozen_only && omega_m == 0.0 {
+            self.frozen_in_shift = frozen::FrozenInShift::NEW;
+            None
+        } else {
+            self.frozen_in_shift.check(omega_m, dt, a)
+        };
+        if let Some(f) = frozen {
             self.fault = Some(f);
             return self.fault;
+        }
+        if model.frozen_only {
+            self.response.anchor(t_s, omega_m);
+            self.release = release::Release::new(self.release.ratio());
+            return None;
         }
         if omega_v.is_finite() {
             self.fault = self.release.check(t_s, omega_m, omega_v, &model);
@@ -202,6 +236,72 @@ impl Monitor {
     /// unless a fault is latched already.
     pub fn latch(&mut self, f: Fault) {
         self.fault.get_or_insert(f);
+    }
+
+    /// After a speed sensor's fault, whether the other reading is lost too (module doc): the
+    /// output's `omega_v` after the motor's, the motor's `omega_m` after the output's; `accel`
+    /// is the estimated acceleration of that speed \[rad/s²\], `to_motor` its ratio to the
+    /// motor's speed (the limp gear's for the output, 1 for the motor). Latches; `false` for
+    /// any other fault.
+    pub fn survivor_lost(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        accel: f64,
+        to_motor: f64,
+    ) -> bool {
+        let last = self.range.last();
+        let (w, before, rate_max) = match self.fault {
+            Some(Fault::MotorSensor) => (
+                omega_v,
+                last.map(|l| (l.0, l.2)),
+                self.range.output_rate_max(),
+            ),
+            Some(Fault::OutputSensor) => (
+                omega_m,
+                last.map(|l| (l.0, l.1)),
+                self.range.motor_rate_max(),
+            ),
+            _ => return false,
+        };
+        self.survivor
+            .lost(t_s, w, before, rate_max, accel, to_motor)
+    }
+
+    /// In the clamped gear of total ratio `r`, with no fault latched: both readings frozen
+    /// together ([`survivor::BothFrozen`]; `load_nm` the road load estimate, `wheel_nm` the
+    /// modelled drive torque, `j_eq` the inertia at the wheels with the motor's through the
+    /// gear). Neither speed can then be trusted: latches [`Fault::MotorSensor`] with the
+    /// survivor lost ([`Self::blind`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn check_both_frozen(
+        &mut self,
+        t_s: f64,
+        omega_m: f64,
+        omega_v: f64,
+        load_nm: f64,
+        wheel_nm: f64,
+        j_eq: f64,
+        r: f64,
+    ) -> Option<Fault> {
+        if self.fault.is_some() {
+            return None;
+        }
+        if self
+            .both_frozen
+            .check(t_s, omega_m, omega_v, load_nm, wheel_nm, j_eq, r)
+        {
+            self.fault = Some(Fault::MotorSensor);
+            self.survivor.set_lost();
+        }
+        self.fault
+    }
+
+    /// Both speed readings are lost: a sensor's fault latched, and the survivor lost too
+    /// ([`Self::survivor_lost`]). Neither speed can be trusted.
+    pub fn blind(&self) -> bool {
+        self.survivor.is_lost()
     }
 
     /// The latched fault, if any.

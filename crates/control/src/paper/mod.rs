@@ -158,6 +158,12 @@ pub struct PaperController {
     adaptation: AdaptationConfig,
     /// The present shift has gone without abort, watchdog or fault reaction so far.
     shift_clean: bool,
+    /// The estimator's motor disturbance when the motor's reading was lost \[rad/s²\]: it
+    /// holds it from then on, and it is taken out of its input ([`Self::estimate`]).
+    held_disturbance_rad_s2: Option<f64>,
+    /// The estimator's road load when the first fault latched \[N·m\]: what the check of a
+    /// limp's surviving reading predicts its motion with (`paper/limp.rs`).
+    fault_load_nm: Option<f64>,
 }
 
 impl PaperController {
@@ -327,20 +333,38 @@ impl PaperController {
         let t0 = self.t_last_s.unwrap_or(t);
         let (motor_nm, capacity_nm) = act.mean(t0, t);
         let fault = self.monitor.fault();
-        let motor = (fault != Some(Fault::MotorSensor)).then_some(m.omega_m_rad_s);
-        let output = (fault != Some(Fault::OutputSensor)).then_some(m.omega_v_rad_s);
+        // (Both lost: the model carries both speeds.)
+        let blind = self.monitor.blind();
+        let motor = (fault != Some(Fault::MotorSensor) && !blind).then_some(m.omega_m_rad_s);
+        let output = (fault != Some(Fault::OutputSensor) && !blind).then_some(m.omega_v_rad_s);
+        // With the motor's reading lost, the disturbance the estimator had learnt on the motor
+        // (from readings now known faulty) can no longer be seen, nor corrected: while the
+        // motor turns free of the wheels it is dead-reckoned on the actuator model alone, that
+        // disturbance (held by the estimator as it was) taken out of the torque it is added
+        // to, and the laws are given none.
+        let reckoned = motor.is_none() && self.est.coupling() == Coupling::Slipping;
+        if reckoned && self.held_disturbance_rad_s2.is_none() {
+            self.held_disturbance_rad_s2 = Some(self.now.motor_disturbance_rad_s2);
+        }
+        let held_nm = match self.held_disturbance_rad_s2 {
+            Some(d) if reckoned => self.k.j_m * d,
+            _ => 0.0,
+        };
         let u = Inputs {
-            motor_nm,
+            motor_nm: motor_nm - held_nm,
             capacity_nm,
             brake_nm: self.brake.model.mean_nm(t0, t),
         };
         self.est.step(t, &u, motor, output);
         let now = Inputs {
-            motor_nm: act.motor_nm(t),
+            motor_nm: act.motor_nm(t) - held_nm,
             capacity_nm: [act.capacity_nm(0, t), act.capacity_nm(1, t)],
             brake_nm: self.brake.model.torque_nm(t),
         };
         self.now = self.est.estimate(&now);
+        if motor.is_none() {
+            self.now.motor_disturbance_rad_s2 = 0.0;
+        }
         if t.is_finite() {
             let t0 = *self.t_first_s.get_or_insert(t);
             self.settled |= t - t0 >= constants::ESTIMATOR_SETTLE_S;
@@ -379,6 +403,24 @@ impl Controller for PaperController {
         let act = self.act;
         self.estimate(m, &act);
         tel.accel_v_est_rad_s2 = self.now.accel_v_rad_s2;
+        // Both readings frozen together in the clamped gear: the model's motion against them.
+        let fault = match (fault, clamped) {
+            (None, Some(g)) => {
+                let r = self.k.ratio[g.index()];
+                let wheel_nm = self.k.eta * r * act.motor_nm(m.t_s);
+                let j_eq = self.k.j_v + self.k.eta * self.k.j_m * r * r;
+                self.monitor.check_both_frozen(
+                    m.t_s,
+                    m.omega_m_rad_s,
+                    m.omega_v_rad_s,
+                    self.now.load_nm,
+                    wheel_nm,
+                    j_eq,
+                    r,
+                )
+            }
+            (f, _) => f,
+        };
         if let Some(f) = fault {
             if let State::Normal(_) = self.state {
                 fault::enter(self, f, m.t_s);
@@ -585,12 +627,20 @@ impl PaperController {
     /// clutch at its estimated gain times its modelled capacity in the direction of its measured slip, in the states
     /// where both clutches slip by design (`None` elsewhere): the monitor's response check.
     fn response_model(&self, m: &Measurement) -> Option<ResponseModel> {
+        // In the torque phase before the off-going clutch's slip shows, the frozen reading
+        // alone: with both readings stuck that slip never shows, while the motor, its clutch
+        // let go, runs up unseen.
+        let frozen_only = self.state.is(Normal::TorqueSlip);
         // A clutch the estimator has stuck (a lock-up still in doubt) turns the motor with the
-        // wheels: the free motor's response is not what to expect then.
-        if !self.state.slipping_by_design() || !m.is_finite() || self.est.stuck().is_some() {
+        // wheels: the free motor's response is not what to expect then (a frozen reading is
+        // still one).
+        if !(self.state.slipping_by_design() || frozen_only)
+            || !m.is_finite()
+            || (!frozen_only && self.est.stuck().is_some())
+        {
             return None;
         }
-        Some(self.act.response_model(
+        let model = self.act.response_model(
             m,
             self.k.ratio,
             self.k.j_m,
@@ -602,7 +652,11 @@ impl PaperController {
             ],
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
-        ))
+        );
+        Some(ResponseModel {
+            frozen_only,
+            ..model
+        })
     }
 }
 
