@@ -47,7 +47,12 @@ fn optimal_writes_a_run_with_its_figure_and_the_same_bytes_twice() {
     // The trace has the run's columns, the summary the run's shift metrics and the optimum.
     let trace = std::fs::read_to_string(a.join("trace.csv")).unwrap();
     let header = trace.lines().next().unwrap();
-    assert_eq!(header, powershift_sim::recorder::column_names().collect::<Vec<_>>().join(","));
+    assert_eq!(
+        header,
+        powershift_sim::recorder::column_names()
+            .collect::<Vec<_>>()
+            .join(",")
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["shift"]["completed"], true);

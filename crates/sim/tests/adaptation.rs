@@ -60,5 +60,8 @@ fn the_learnt_gain_of_the_upshift_s_oncoming_clutch_converges_to_the_true_one() 
 fn a_machine_as_modelled_learns_nothing() {
     // No gain error to find: what is learnt stays within the estimator's own doubt.
     let g = learn(1.0, 3);
-    assert!(g.iter().all(|(v, done)| *done && (v - 1.0).abs() < 0.02), "{g:?}");
+    assert!(
+        g.iter().all(|(v, done)| *done && (v - 1.0).abs() < 0.02),
+        "{g:?}"
+    );
 }

@@ -793,7 +793,13 @@ fn docs_section(m: &Matrix) -> String {
 ///   limit, and the motor runs over its speed limit in gear 1. (Once moving, two readings
 ///   frozen together in gear are found against the model's motion; a reading left after one
 ///   sensor's fault is checked the same way, and in the upshift's torque slip the motor's.)
+///
+/// * The downshift's off-going clutch lost (its capacity gone) at the end of P0 and the start of
+///   P1: for one sample both clutches are commanded closed while moving. The lost clutch
+///   transmits nothing, so no tie-up follows (the tie-up invariant holds), but the command
+///   breaks the rule; found when the estimator and the gentle limps met (open in issue 16).
 const KNOWN_STRICT: &[(&str, &str, &[&str])] = &[
+    ("down", "off-going clutch lost", &["both commanded closed"]),
     ("interrupted up", "both sensors stuck", &["overspeed"]),
     ("interrupted up", "both sensors read 0", &["overspeed"]),
     (

@@ -270,7 +270,7 @@ impl Monitor {
     }
 
     /// In the clamped gear of total ratio `r`, with no fault latched: both readings frozen
-    /// together ([`survivor::BothFrozen`]; `load_nm` the road load estimate, `wheel_nm` the
+    /// together (`survivor::BothFrozen`; `load_nm` the road load estimate, `wheel_nm` the
     /// modelled drive torque, `j_eq` the inertia at the wheels with the motor's through the
     /// gear). Neither speed can then be trusted: latches [`Fault::MotorSensor`] with the
     /// survivor lost ([`Self::blind`]).
