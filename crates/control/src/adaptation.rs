@@ -13,13 +13,17 @@
 //!   [`AdaptationConfig::untrusted_sd`], in proportion between (an off-going clutch slips
 //!   only briefly, and its estimate is seldom fully certain);
 //! * **bounded per shift**: by [`AdaptationConfig::step_max`];
-//! * **bounded in total**: within [`crate::paper::GAIN_ERROR_RANGE`].
+//! * **bounded in total**: within [`GAIN_ERROR_RANGE`].
 //!
 //! The adapted state ([`Adapted`]) is read after a run and given back at power-up
 //! ([`crate::paper::PaperConfig::gain_error`]); the estimator then starts its gains there.
 
+use crate::Range;
 use crate::estimator::{GAIN_TRUSTED_SD, GAIN_UNTRUSTED_SD};
-use crate::paper::GAIN_ERROR_RANGE;
+
+/// Allowed adapted friction-gain error \[-\] (at power-up, and as learnt): a clutch whose
+/// capacity is off by more than half its command is a fault, not a calibration.
+pub const GAIN_ERROR_RANGE: Range = Range::closed(-0.5, 0.5);
 
 /// Settings of the adaptation.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -63,7 +63,6 @@ fn a_motor_derated_to_20_percent_ends_stopped_after_a_bounded_roll_back() {
 }
 
 #[test]
-#[ignore = "known defect (open in issue 16): the surviving-reading check names fault-motor-speed-sensor at 4.6 s while the brake governs the speed on the 30 % downhill (a false detection)"]
 fn downhill_beyond_the_motor_s_braking_the_brake_holds_the_speed_limit() {
     // 30 % downhill in gear 2 at 9 m/s with no demand: the grade pulls 16.5 kN·m at the wheels,
     // the motor brakes with at most P_max / w_max R_2 / eta = 6.9 kN·m at its limit.

@@ -23,9 +23,7 @@ pub const GAMMA_21_RANGE: Range = Range::closed(1.0, 200.0);
 pub const GAMMA_22_RANGE: Range = Range::closed(-200.0, -1.0);
 /// Allowed controller period \[s\].
 pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
-/// Allowed adapted friction-gain error at power-up \[-\]: a clutch whose capacity is off by
-/// more than half its command is a fault, not a calibration.
-pub const GAIN_ERROR_RANGE: Range = Range::closed(-0.5, 0.5);
+pub use crate::adaptation::GAIN_ERROR_RANGE;
 /// Allowed largest adaptation step of a gain error in one shift \[-\] (0: no adaptation).
 pub const ADAPTATION_STEP_RANGE: Range = Range::closed(0.0, 0.5);
 /// Allowed certainty an estimate needs to adapt from, one standard deviation \[-\].

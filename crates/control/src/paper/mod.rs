@@ -407,7 +407,15 @@ impl Controller for PaperController {
         let fault = match (fault, clamped) {
             (None, Some(g)) => {
                 let r = self.k.ratio[g.index()];
-                let wheel_nm = self.k.eta * r * act.motor_nm(m.t_s);
+                // The wheels' torque from the motor, less the service brake's, which opposes
+                // the motion: a brake that holds a downhill at the governor's speed leaves
+                // readings that are constant to the last bit, and a model without it moves.
+                let brake_nm = libm::copysign(self.brake.model.torque_nm(m.t_s), m.omega_v_rad_s);
+                // Through the final drive in the direction the power flows (a braking motor
+                // is driven by the wheels, `r / eta`).
+                let t_m = act.motor_nm(m.t_s);
+                let k = crate::limits::wheel_gain(self.k.eta, r, t_m, m.omega_v_rad_s);
+                let wheel_nm = k * t_m - brake_nm;
                 let j_eq = self.k.j_v + self.k.eta * self.k.j_m * r * r;
                 self.monitor.check_both_frozen(
                     m.t_s,
