@@ -16,7 +16,7 @@
 //! * **bounded in total**: within [`GAIN_ERROR_RANGE`].
 //!
 //! The adapted state ([`Adapted`]) is read after a run and given back at power-up
-//! ([`crate::paper::PaperConfig::gain_error`]); the estimator then starts its gains there.
+//! (`PaperConfig::gain_error` of the paper controller); the estimator then starts its gains there.
 
 use crate::Range;
 use crate::estimator::{GAIN_TRUSTED_SD, GAIN_UNTRUSTED_SD};
