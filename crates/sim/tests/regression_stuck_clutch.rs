@@ -162,7 +162,6 @@ fn a_clutch_stuck_in_the_paper_upshift_is_found_and_the_machine_limps_in_its_gea
 }
 
 #[test]
-#[ignore = "known defect (open in issue 16): the drag check needs the estimated load to jump by the demand plus 2 kN m and finds the stuck clutch 2 only 0.24 s after the lock-up; the machine slows from 1.51 to 0.68 m/s (the test asks at least half)"]
 fn a_clutch_stuck_in_the_paper_downshift_is_found_after_the_lock_up_and_does_not_stop_the_machine()
 {
     let (_, nominal) = run(&nominal("downshift.toml"));

@@ -11,6 +11,12 @@
 //! [`DRAG_CHECK_S`] after its lock-up, larger than the drive torque the shift carried plus
 //! [`DRAG_MARGIN_NM`] (the wheels decelerate as if the drive were reversed) latches
 //! [`Fault::ClutchHolds`] for the other gear, whose clutch then carries the limp reaction.
+//!
+//! The jump is looked for twice: in the estimator's road load, and in the load the measured
+//! wheel deceleration gives over each [`DRAG_WINDOW_S`], `T_L = K T_m - J_eq Δw_v/Δt`. The
+//! estimator learns a road in gear slowly on purpose (a 3 kN·m step in some 0.2 s), and a
+//! stuck clutch brakes a 10 t machine from 1.5 m/s to a stop in half a second: the measured
+//! deceleration names it within one window.
 
 use super::PaperController;
 use super::state::Normal;
@@ -25,6 +31,9 @@ pub const DRAG_CHECK_S: f64 = 0.6;
 pub const DRAG_MARGIN_NM: f64 = 2000.0;
 /// How long the jump must last \[s\].
 pub const DRAG_SUSTAIN_S: f64 = 0.05;
+/// The window of the measured deceleration \[s\]: with the realistic output pickup (0.005 rad/s
+/// of noise at the wheels) its load is known to some 2 kN·m, a tenth of a stuck clutch's.
+pub const DRAG_WINDOW_S: f64 = 0.05;
 
 /// The drag check's state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +44,8 @@ pub(super) struct DragCheck {
     t_lockup_s: f64,
     /// Since when the check has seen a jump.
     since_s: Option<f64>,
+    /// The measured deceleration's window: its start (time, measured wheel speed).
+    window: Option<(f64, f64)>,
 }
 
 impl DragCheck {
@@ -43,6 +54,7 @@ impl DragCheck {
         reference: None,
         t_lockup_s: f64::NEG_INFINITY,
         since_s: None,
+        window: None,
     };
 
     /// A shift is requested with the resistance estimate `load_nm` and the demand `demand_nm`.
@@ -54,6 +66,7 @@ impl DragCheck {
     /// The shift locked up at `t_s`.
     pub fn locked_up(&mut self, t_s: f64) {
         self.t_lockup_s = t_s;
+        self.window = None;
     }
 }
 
@@ -78,13 +91,38 @@ pub(super) fn check(ctl: &mut PaperController, m: &Measurement, drive_nm: f64) -
     }
     if since < DRAG_SETTLE_S {
         ctl.drag.since_s = None;
+        ctl.drag.window = None;
         return None;
     }
+    let limit = libm::fabs(drive_ref) + DRAG_MARGIN_NM;
+    if measured_load_nm(ctl, m).is_some_and(|l| l - load_ref > limit) {
+        return Some(Fault::ClutchHolds(ctl.gear.other()));
+    }
     let jump = load_nm(ctl) - load_ref;
-    if jump <= libm::fabs(drive_ref) + DRAG_MARGIN_NM {
+    if jump <= limit {
         ctl.drag.since_s = None;
         return None;
     }
     let t0 = *ctl.drag.since_s.get_or_insert(m.t_s);
     (m.t_s - t0 >= DRAG_SUSTAIN_S).then_some(Fault::ClutchHolds(ctl.gear.other()))
+}
+
+/// The road load the measured wheel deceleration gives at the end of each [`DRAG_WINDOW_S`],
+/// `K T_m - J_eq Δw_v/Δt` with the clutch of the present gear clamped (`None` in between).
+fn measured_load_nm(ctl: &mut PaperController, m: &Measurement) -> Option<f64> {
+    let Some((t0, w0)) = ctl.drag.window else {
+        ctl.drag.window = Some((m.t_s, m.omega_v_rad_s));
+        return None;
+    };
+    if m.t_s - t0 < DRAG_WINDOW_S - 1e-9 {
+        return None;
+    }
+    ctl.drag.window = Some((m.t_s, m.omega_v_rad_s));
+    let a = (m.omega_v_rad_s - w0) / (m.t_s - t0);
+    let r = ctl.k.ratio[ctl.gear.index()];
+    let t_m = ctl.act.motor_nm(m.t_s);
+    let k = crate::limits::wheel_gain(ctl.k.eta, r, t_m, m.omega_v_rad_s);
+    let j_eq = ctl.k.j_v + k * ctl.k.j_m * r;
+    let load = k * t_m - j_eq * a;
+    load.is_finite().then_some(load)
 }
