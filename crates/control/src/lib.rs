@@ -25,6 +25,7 @@
 pub mod actuators;
 pub mod auto;
 pub mod brake;
+pub mod damping;
 pub mod detect;
 pub mod driver;
 pub mod estimate;

@@ -6,6 +6,7 @@ use super::{
 };
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeModel, ServiceBrake};
+use crate::damping::{DriveShaft, ShaftDamping};
 use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
 use crate::limits::MotorLimits;
 use crate::monitor::Monitor;
@@ -61,6 +62,10 @@ pub struct PaperConfig {
     /// The clutches' adapted friction-gain errors at power-up, `g_k` of
     /// [`crate::estimator`] (what a TCU keeps in non-volatile memory). Default 0.
     pub gain_error: [f64; 2],
+    /// How the drive shaft's compliance is treated when the model has one
+    /// ([`crate::damping`]); no effect with a rigid model. Default [`ShaftDamping::Off`], the
+    /// paper's controller as it is.
+    pub shaft_damping: ShaftDamping,
 }
 
 impl PaperConfig {
@@ -74,6 +79,7 @@ impl PaperConfig {
             gamma_22: DEFAULT_GAMMA_22,
             estimator: EstimatorConfig::IDEAL,
             gain_error: [0.0; 2],
+            shaft_damping: ShaftDamping::Off,
         }
     }
 
@@ -126,6 +132,13 @@ impl PaperConfig {
                 omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
             },
             act: ActuatorModel::new(p, self.period_s),
+            shaft: DriveShaft::new(
+                p,
+                self.period_s,
+                self.estimator.sensors[1],
+                self.shaft_damping,
+                (1.0 + constants::DRIVE_LEAD_GAIN) / theta_m,
+            ),
             est: Estimator::new(
                 p,
                 self.period_s,

@@ -18,11 +18,14 @@ use super::sample::{Sample, sgn};
 use super::state::{CrossShift, Forced, Handover, Normal};
 use super::{Constants, ShiftTimes, constants as c};
 use crate::actuators::ActuatorModel;
+use crate::damping::DriveShaft;
 use crate::laws::{critically_damped, critically_damped_at};
 use crate::{Command, Gear};
 
 /// The commands of `state` at sample `s`, tracking `tracked` \[N·m\] at the wheels, with the
-/// clutch of `gear` carrying the drive (the off-going one until lock-up).
+/// clutch of `gear` carrying the drive (the off-going one until lock-up); `shaft` is the drive
+/// shaft's rate constraint, when the model has a shaft ([`crate::damping`]).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn commands(
     k: &Constants,
     act: &ActuatorModel,
@@ -31,6 +34,7 @@ pub(super) fn commands(
     times: &ShiftTimes,
     s: &Sample,
     tracked: f64,
+    shaft: Option<&mut DriveShaft>,
 ) -> Command {
     let (off, on) = (gear, gear.other());
     let s_on = s.slip[on.index()];
@@ -39,14 +43,22 @@ pub(super) fn commands(
     // Each clutch is commanded what makes it transmit its target, at its estimated gain.
     let deadbeat = |g: Gear, target: f64| command_for(k, act, s, g, target);
     let mut caps = [0.0; 2];
+    // The rate constraint runs in drive and clamp only, and starts afresh from the motor's
+    // torque each time they are entered.
+    let mut shaft = shaft;
+    if !matches!(state, Normal::Drive | Normal::Clamp)
+        && let Some(sh) = shaft.take()
+    {
+        sh.release();
+    }
     let motor = match state {
         Normal::Drive => {
             caps[off.index()] = k.clamp_nm;
-            drive_motor_led(k, s, off, tracked)
+            drive_in_gear(k, s, off, tracked, shaft)
         }
         Normal::Clamp => {
             caps[off.index()] = clamp(k, s, off, tracked, s.t_s - times.phase_s);
-            drive_motor_led(k, s, off, tracked)
+            drive_in_gear(k, s, off, tracked, shaft)
         }
         Normal::TorqueRelease | Normal::P0Release => {
             caps[off.index()] = release(k, act, s, off, c_off);
@@ -124,11 +136,42 @@ pub(super) fn tracking_capacity(k: &Constants, g: Gear, drive_nm: f64) -> f64 {
     drive_nm / (k.eta * k.ratio[g.index()])
 }
 
-/// Drive law in gear `g`: `T_d*/(eta R_g) + J_m R_g â_v`, bounded by the motor.
+/// Drive law in gear `g`: `T_d*/(eta R_g) + J_m R_g â_v`, bounded by the motor; with a
+/// shaft in the model, the compliant law of [`crate::damping`] (the shaft carries the demand,
+/// the inertia term at the acceleration that gives, the damping term).
 pub(super) fn drive_motor(k: &Constants, s: &Sample, g: Gear, drive_nm: f64) -> f64 {
     let r = k.ratio[g.index()];
     let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, s.omega_v);
-    (drive_nm / gain + k.j_m * r * s.accel_v).clamp(s.motor_min_nm, s.motor_max_nm)
+    let t = match &s.shaft {
+        Some(f) => f.drive_target(g, gain, k.j_m, r, drive_nm),
+        None => drive_nm / gain + k.j_m * r * s.accel_v,
+    };
+    t.clamp(s.motor_min_nm, s.motor_max_nm)
+}
+
+/// The drive law in gear `g` in drive and clamp: [`drive_motor_led`], or with a shaft in the
+/// model its target under the shaft's rate constraint (when that is the variant), starting
+/// from the modelled motor torque, then led.
+fn drive_in_gear(
+    k: &Constants,
+    s: &Sample,
+    g: Gear,
+    drive_nm: f64,
+    shaft: Option<&mut DriveShaft>,
+) -> f64 {
+    let Some(sh) = shaft else {
+        return drive_motor_led(k, s, g, drive_nm);
+    };
+    let r = k.ratio[g.index()];
+    let gain = crate::limits::wheel_gain(k.eta, r, drive_nm, s.omega_v);
+    let target = sh.constrain(
+        g,
+        gain,
+        drive_nm,
+        s.motor_nm,
+        drive_motor(k, s, g, drive_nm),
+    );
+    (target + c::DRIVE_LEAD_GAIN * (target - s.motor_nm)).clamp(s.motor_min_nm, s.motor_max_nm)
 }
 
 /// The drive law with the motor lag compensated: the command leads the target by

@@ -86,6 +86,7 @@ mod state;
 
 use crate::actuators::ActuatorModel;
 use crate::brake::{BrakeCause, BrakeInputs, BrakeModel, ServiceBrake};
+use crate::damping::{DriveShaft, ShaftInputs};
 use crate::estimator::{Coupling, Estimate, Estimator, Inputs};
 use crate::monitor::{self, Fault, Monitor, ResponseModel};
 use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telemetry};
@@ -132,6 +133,9 @@ pub(crate) struct BrakeControl {
 pub struct PaperController {
     k: Constants,
     act: ActuatorModel,
+    /// The drive shaft, when the model has one and its compliance is treated
+    /// ([`crate::damping`]).
+    shaft: Option<DriveShaft>,
     /// The drivetrain estimator ([`crate::estimator`]).
     est: Estimator,
     /// Its estimate at this sample, with the present modelled torques.
@@ -203,6 +207,12 @@ impl PaperController {
     /// The estimator's state (its estimate at the last sample: [`Self::estimate_now`]).
     pub fn estimator(&self) -> &Estimator {
         &self.est
+    }
+
+    /// The drive shaft as the controller models and observes it, when its model has one and
+    /// its compliance is treated ([`crate::damping`]).
+    pub fn shaft(&self) -> Option<&DriveShaft> {
+        self.shaft.as_ref()
     }
 
     /// The estimate at the last sample.
@@ -297,6 +307,26 @@ impl PaperController {
             brake_nm: self.brake.model.mean_nm(t0, t),
         };
         self.est.step(t, &u, motor, output);
+        if let Some(shaft) = &mut self.shaft {
+            // The shaft observer runs on the same mean torques, each slipping clutch at its
+            // estimated gain in the direction of its estimated slip.
+            let e = self.est.estimate(&u);
+            let mut clutch_nm = [0.0; 2];
+            for c in 0..2 {
+                clutch_nm[c] = sample::sgn(e.slip_rad_s[c]) * e.gain[c] * capacity_nm[c];
+            }
+            let inputs = ShaftInputs {
+                motor_nm,
+                clutch_nm,
+                brake_nm: u.brake_nm,
+            };
+            shaft.observe(self.est.coupling(), &inputs, output, motor);
+            if !self.settled {
+                // Until the estimator has settled after power-up, the observer is held at the
+                // steady motion it estimates.
+                shaft.settle(e.omega_v_rad_s, e.accel_v_rad_s2, e.load_nm);
+            }
+        }
         let now = Inputs {
             motor_nm: act.motor_nm(t),
             capacity_nm: [act.capacity_nm(0, t), act.capacity_nm(1, t)],
@@ -366,17 +396,21 @@ impl PaperController {
     /// The wheels' acceleration the drive laws are given: the estimate, led by what the brake
     /// will add over the drive law's settling time ([`BrakeModel::lead_correction`]).
     fn law_accel(&self, t_s: f64) -> f64 {
+        with_correction(self.now.accel_v_rad_s2, self.brake_lead(t_s))
+    }
+
+    /// What the brake will add to the wheels' acceleration over the drive law's settling time
+    /// ([`BrakeModel::lead_correction`]) \[rad/s²\].
+    fn brake_lead(&self, t_s: f64) -> f64 {
         let j_eq = if self.state.clamped() {
             let r = self.k.ratio[self.gear.index()];
             self.k.j_v + self.k.eta * self.k.j_m * r * r
         } else {
             self.k.j_v
         };
-        let corr = self
-            .brake
+        self.brake
             .model
-            .lead_correction(t_s, self.now.omega_v_rad_s, j_eq);
-        with_correction(self.now.accel_v_rad_s2, corr)
+            .lead_correction(t_s, self.now.omega_v_rad_s, j_eq)
     }
 }
 
@@ -394,7 +428,7 @@ impl PaperController {
         } else {
             k.ratio[self.gear.index()]
         };
-        let s = Sample::new(
+        let mut s = Sample::new(
             &k,
             &self.act,
             m.t_s,
@@ -404,6 +438,23 @@ impl PaperController {
             accel_v,
             guard,
         );
+        if let Some(shaft) = &self.shaft {
+            let t = m.t_s;
+            let mut clutch_nm = [0.0; 2];
+            for c in 0..2 {
+                clutch_nm[c] = sample::sgn(self.now.slip_rad_s[c])
+                    * self.now.gain[c]
+                    * self.act.capacity_nm(c, t);
+            }
+            let now = ShaftInputs {
+                motor_nm: self.act.motor_nm(t),
+                clutch_nm,
+                brake_nm: self.brake.model.torque_nm(t),
+            };
+            let mut feed = shaft.feed(self.est.coupling(), &now);
+            feed.accel_corr = self.brake_lead(m.t_s);
+            s.shaft = Some(feed);
+        }
         if let Some(t) = selector::request(self, m, d, &s, tel) {
             self.apply(t, m.t_s);
         }
@@ -434,7 +485,16 @@ impl PaperController {
             // slipping closes at the rate it had, and a stuck one carries what it did.
             self.last
         } else {
-            generator::commands(&k, &self.act, n, self.gear, &self.times, &s, tracked)
+            generator::commands(
+                &k,
+                &self.act,
+                n,
+                self.gear,
+                &self.times,
+                &s,
+                tracked,
+                self.shaft.as_mut(),
+            )
         };
         tel.slip_rate_est_rad_s2 = if self.state.is(Normal::Drive) {
             0.0

@@ -5,6 +5,7 @@
 
 use super::Constants;
 use crate::actuators::ActuatorModel;
+use crate::damping::ShaftFeed;
 use crate::estimator::Estimate;
 
 /// Signals of one sample that every phase uses.
@@ -40,6 +41,9 @@ pub(super) struct Sample {
     pub motor_min_nm: f64,
     /// Whether the speed governor is cutting the available torque.
     pub governed: bool,
+    /// The drive shaft, when the model has one and its compliance is treated
+    /// ([`crate::damping`]): what the drive laws use instead of the rigid inertia term.
+    pub shaft: Option<ShaftFeed>,
 }
 
 impl Sample {
@@ -95,6 +99,7 @@ impl Sample {
             motor_max_nm,
             motor_min_nm,
             governed: fade < 1.0,
+            shaft: None,
         }
     }
 

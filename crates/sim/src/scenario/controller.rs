@@ -11,6 +11,7 @@ use super::PERIOD_RANGE;
 use crate::error::{ScenarioError, check};
 use crate::sensors::SensorsSpec;
 use powershift_control::ConfigError;
+use powershift_control::damping::ShaftDamping;
 use powershift_control::hold::HoldConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
@@ -52,10 +53,10 @@ impl ControllerKind {
     /// The settings a kind takes besides `kind` and `period_s`.
     pub const fn settings(self) -> &'static [&'static str] {
         match self {
-            ControllerKind::Paper => &["gamma_21", "gamma_22"],
+            ControllerKind::Paper => &["gamma_21", "gamma_22", "shaft_damping"],
             ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
             ControllerKind::Hold => &["inertia_compensation"],
-            ControllerKind::Auto => &["gamma_21", "gamma_22"],
+            ControllerKind::Auto => &["gamma_21", "gamma_22", "shaft_damping"],
         }
     }
 }
@@ -77,6 +78,9 @@ pub struct ControllerSpec {
     pub gamma_21: f64,
     /// Paper controller: `Γ2,2` \[rad/s²\].
     pub gamma_22: f64,
+    /// Paper controller: how it treats a compliant drive shaft in its model
+    /// ([`powershift_control::damping`]); `"off"` (default), `"rate-limit"` or `"active"`.
+    pub shaft_damping: ShaftDamping,
     /// Open-loop baseline: overlap time \[s\].
     pub overlap_s: f64,
     /// Open-loop baseline: overpressure factor \[-\].
@@ -101,6 +105,7 @@ impl ControllerSpec {
             gamma_21: self.gamma_21,
             gamma_22: self.gamma_22,
             estimator: sensors.estimator_config(&model),
+            shaft_damping: self.shaft_damping,
             ..PaperConfig::new(model, gear, self.period_s)
         }
     }
@@ -153,6 +158,7 @@ pub(super) struct ControllerSection {
     inertia_compensation: Option<bool>,
     gamma_21: Option<f64>,
     gamma_22: Option<f64>,
+    shaft_damping: Option<String>,
     overlap_s: Option<f64>,
     overpressure: Option<f64>,
 }
@@ -173,6 +179,7 @@ impl Default for ControllerSection {
             inertia_compensation: None,
             gamma_21: None,
             gamma_22: None,
+            shaft_damping: None,
             overlap_s: None,
             overpressure: None,
         }
@@ -206,10 +213,11 @@ impl ControllerSection {
             self.jitter_s,
             powershift_plant::Range::closed(0.0, self.period_s),
         )?;
-        let given: [(&str, bool); 5] = [
+        let given: [(&str, bool); 6] = [
             ("inertia_compensation", self.inertia_compensation.is_some()),
             ("gamma_21", self.gamma_21.is_some()),
             ("gamma_22", self.gamma_22.is_some()),
+            ("shaft_damping", self.shaft_damping.is_some()),
             ("overlap_s", self.overlap_s.is_some()),
             ("overpressure", self.overpressure.is_some()),
         ];
@@ -228,6 +236,16 @@ impl ControllerSection {
                 });
             }
         }
+        let shaft_damping = match &self.shaft_damping {
+            None => ShaftDamping::default(),
+            Some(name) => ShaftDamping::from_name(name).ok_or_else(|| ScenarioError::Form {
+                path: "controller.shaft_damping".into(),
+                message: format!(
+                    "unknown shaft damping {name:?}; the variants are: {}",
+                    ShaftDamping::ALL.map(|d| d.name()).join(", ")
+                ),
+            })?,
+        };
         let spec = ControllerSpec {
             kind,
             period_s: self.period_s,
@@ -239,6 +257,7 @@ impl ControllerSection {
             gamma_22: self
                 .gamma_22
                 .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22),
+            shaft_damping,
             overlap_s: self
                 .overlap_s
                 .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S),

@@ -58,6 +58,9 @@ impl Scenario {
             ControllerKind::Paper => {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
+                if c.shaft_damping != Default::default() {
+                    m.insert("shaft_damping".into(), c.shaft_damping.name().into());
+                }
             }
             ControllerKind::OpenLoop => {
                 m.insert("overlap_s".into(), c.overlap_s.into());
@@ -69,6 +72,9 @@ impl Scenario {
             ControllerKind::Auto => {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
+                if c.shaft_damping != Default::default() {
+                    m.insert("shaft_damping".into(), c.shaft_damping.name().into());
+                }
                 m.insert("manager".into(), self.manager.to_json());
             }
         }
