@@ -44,10 +44,13 @@
 //!   the excitation signal and the characteristic frequency"). A ramp of rate `r` into an
 //!   oscillator of frequency `w_n` leaves a vibration of at most `2 r / w_n` (in the units of its
 //!   static response) whatever the size of the step: the spectrum of the ramp's rate, a pulse
-//!   of height `r` and length `Δ/r`, is `2 r |sin(w Δ/2r)| / w ≤ 2 r / w` at `w`. So the drive
-//!   torque the motor is asked for at the wheels in gear changes at most at
-//!   `r = ε w_n |T_d*| / 2` with `ε` = [`RATE_LIMIT_RESIDUAL`]: a residual swing of 1 % of the
-//!   demand, 2 % peak to peak, the issue's target ([`RateLimit`]).
+//!   of height `r` and length `Δ/r`, is `2 r |sin(w Δ/2r)| / w ≤ 2 r / w` at `w`. A bound of
+//!   1 % of the demand would need `r = 0.01 w_n |T_d*| / 2`, a ramp of `2/(0.01 w_n)` = 7 s
+//!   over the whole demand in gear 2 of the 10 t machine: no shift could use it. The spectrum
+//!   has its zeros where the ramp lasts whole periods of the mode, `Δ/r = 2π n / w_n`, so the
+//!   constraint is set to carry the whole demand in one period of the mode,
+//!   `r = w_n |T_d*| / (2π)` ([`RateLimit`]): a step of the whole demand leaves no vibration in
+//!   the undamped mode, a smaller step `Δ` at most `(|T_d*|/π) |sin(π Δ / |T_d*|)|`.
 //!
 //! [`ShaftDamping::Off`] is the default: the paper's controller as it was, with the rigid law,
 //! to show the difference (a scenario selects a variant, `controller.shaft_damping`).
@@ -95,10 +98,6 @@ impl ShaftDamping {
         Self::ALL.into_iter().find(|d| d.name() == name)
     }
 }
-
-/// The residual vibration the rate constraint allows, relative to the demand (amplitude):
-/// 1 %, so 2 % peak to peak \[-\].
-pub const RATE_LIMIT_RESIDUAL: f64 = 0.01;
 
 /// The active damping law in one gear (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,7 +158,8 @@ impl DampingDesign {
 }
 
 /// The paper's rate constraint on the drive torque in gear (module doc): the motor's target,
-/// referred to the wheels, moves at most at `RATE_LIMIT_RESIDUAL w_n |T_d*| / 2`.
+/// referred to the wheels, moves at most at `w_n |T_d*| / (2π)`: the whole demand in one
+/// period of the mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RateLimit {
     /// The mode's natural frequency in each gear \[rad/s\].
@@ -182,7 +182,7 @@ impl RateLimit {
     /// The largest rate of the drive torque at the wheels in `gear` for a demand of
     /// `demand_nm` \[N·m/s\].
     pub fn rate_nm_s(&self, gear: Gear, demand_nm: f64) -> f64 {
-        RATE_LIMIT_RESIDUAL * self.omega_n_rad_s[gear.index()] * libm::fabs(demand_nm) / 2.0
+        self.omega_n_rad_s[gear.index()] * libm::fabs(demand_nm) / (2.0 * core::f64::consts::PI)
     }
 
     /// `target_nm` at the motor, moved from the last limited target (at first from
