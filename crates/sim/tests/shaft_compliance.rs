@@ -213,41 +213,63 @@ const DOWNSHIFT: &str = include_str!("../../../scenarios/downshift-compliant.tom
 #[test]
 fn stuck_clutch_carries_the_law_with_the_shaft_torque_as_its_load() {
     // T_ck = (T_m J_g + J_m R_k T_s) / (J_g + eta J_m R_k^2), the paper's eq. cp4_tc1_engage
-    // with the gear side's inertia for J_v and the shaft torque for T_v, from the trace.
-    for (text, k) in [(UPSHIFT, 1), (DOWNSHIFT, 0)] {
-        let sc = scenario(text);
+    // with the gear side's inertia for J_v and the shaft torque for T_v, from the trace: each
+    // clutch while it is stuck, the old gear's before the shift and the new gear's after it.
+    // The paper's controller as it is (the plant's law does not depend on it): its rigid
+    // model rings the shaft after the lock-up until the monitor's cross-check latches a limp
+    // (docs/model.md), so the new gear alone is stuck for less than 0.5 s.
+    for text in [UPSHIFT, DOWNSHIFT] {
+        let sc = scenario_with(text, &["controller.shaft_damping=\"off\""]);
         let p = sc.machine;
         let (r, rows) = run(&sc);
         assert!(r.shift.unwrap().completed);
-        let rk = p.total_ratio(if k == 0 { Gear::First } else { Gear::Second });
-        let mut n = 0;
-        // Power flowing to the wheels (the law's eta), clear of the flow band.
-        for row in rows
-            .iter()
-            .filter(|w| w.locked[k] && !w.locked[1 - k] && w.drive_torque_nm > 500.0)
-        {
+        let (mut n, mut back) = (0, 0);
+        // The wheels driven, clear of the flow band. The flow's direction is the plant's
+        // hybrid state (with its band's memory), which the trace does not carry: the law holds
+        // to 1e-9 at the efficiency `e` of one direction, `eta` forward or `1/eta` back (the
+        // two differ by 20 %; a motor braking the gear side while the shaft still drives the
+        // wheels turns the flow back, as in the downshift's limp at 2.108 s).
+        for (k, row) in rows.iter().flat_map(|w| {
+            (0..2)
+                .filter(|&k| w.locked[k] && !w.locked[1 - k] && w.drive_torque_nm > 500.0)
+                .map(move |k| (k, w))
+        }) {
+            let rk = p.total_ratio(if k == 0 { Gear::First } else { Gear::Second });
+            let rj = p.total_ratio(if k == 0 { Gear::Second } else { Gear::First });
             let ts = row.shaft.unwrap().torque_nm;
             let (tm, tj) = (row.motor_torque_nm, row.clutch_torque_nm[1 - k]);
             let jg = p.j_gear_kg_m2;
-            // With the partner slipping: (J_g + eta J_m R_k^2) a_g = eta R_k T_m + eta
-            // (R_j - R_k) T_cj - T_s, T_ck = T_m - T_cj - J_m R_k a_g.
-            let rj = p.total_ratio(if k == 0 { Gear::Second } else { Gear::First });
-            let a_g = (p.eta * rk * tm + p.eta * (rj - rk) * tj - ts)
-                / (jg + p.eta * p.j_m_kg_m2 * rk * rk);
-            let law = tm - tj - p.j_m_kg_m2 * rk * a_g;
+            // With the partner slipping: (J_g + e J_m R_k^2) a_g = e R_k T_m + e (R_j - R_k)
+            // T_cj - T_s, T_ck = T_m - T_cj - J_m R_k a_g.
+            let law = |e: f64| {
+                let a_g =
+                    (e * rk * tm + e * (rj - rk) * tj - ts) / (jg + e * p.j_m_kg_m2 * rk * rk);
+                tm - tj - p.j_m_kg_m2 * rk * a_g
+            };
+            let tc = row.clutch_torque_nm[k];
+            let close = |law: f64| (tc - law).abs() < 1e-9 * law.abs().max(1.0);
+            let e = if close(law(p.eta)) {
+                p.eta
+            } else {
+                back += 1;
+                1.0 / p.eta
+            };
             assert!(
-                (row.clutch_torque_nm[k] - law).abs() < 1e-9 * law.abs().max(1.0),
-                "t = {}: {} vs {law}",
+                close(law(e)),
+                "t = {}: {tc} vs {} (eta) or {} (1/eta)",
                 row.t_s,
-                row.clutch_torque_nm[k]
+                law(p.eta),
+                law(1.0 / p.eta)
             );
             if tj == 0.0 {
-                let paper =
-                    (tm * jg + p.j_m_kg_m2 * ts * rk) / (jg + rk * rk * p.eta * p.j_m_kg_m2);
-                assert!((row.clutch_torque_nm[k] - paper).abs() < 1e-9 * paper.abs());
+                let paper = (tm * jg + p.j_m_kg_m2 * ts * rk) / (jg + rk * rk * e * p.j_m_kg_m2);
+                assert!((tc - paper).abs() < 1e-9 * paper.abs());
             }
             n += 1;
         }
+        println!("{n} stuck samples, {back} with the flow back");
+        // Most of them forward, as the shift's own demand drives the wheels.
+        assert!(back < n / 4, "{back} of {n}");
         assert!(n > 500, "{n} stuck samples");
     }
 }
@@ -266,11 +288,13 @@ fn every_shipped_scenario_runs_on_the_compliant_driveline_with_closed_books() {
         "transport",
     ] {
         let text = std::fs::read_to_string(format!("../../scenarios/{name}.toml")).unwrap();
-        // The work cycles at a finer step: the paper's controller, whose model is rigid, rings
-        // the shaft there up to +-90 kN m (docs/model.md), and at 1 ms RK4's truncation on the
-        // gear side's 12 Hz mode is 1e-9 of the throughput.
+        // The work cycles and the downshift at a finer step: the paper's controller, whose
+        // model is rigid, rings the shaft there (up to +-90 kN m in the cycles, docs/model.md;
+        // 1.3 kJ of damper heat in the downshift), and at 1 ms RK4's truncation on the gear
+        // side's 12 Hz mode is 1e-9 of the throughput
+        // (`books_residual_is_the_integrators_fourth_order_truncation`).
         let fine = ["sim.max_step_s=2.5e-4"];
-        let cycle = matches!(name, "load-and-carry" | "transport");
+        let cycle = matches!(name, "load-and-carry" | "transport" | "downshift");
         let sc = compliant(&text, if cycle { &fine[..] } else { &[] });
         let (r, rows) = run(&sc);
         let shaft = r.energy.shaft.expect("compliant books");
@@ -521,4 +545,23 @@ fn bad_driveline_input_names_the_key_the_value_and_the_rule() {
     );
     let e = err(&["machine.shaft_stiffness_nm_per_rad=5e5"]);
     assert!(e.contains("j_gear_kg_m2` = 0") && e.contains("> 0"), "{e}");
+}
+
+#[test]
+fn books_residual_is_the_integrators_fourth_order_truncation() {
+    // The downshift run compliant with the paper's rigid-model controller rings the shaft:
+    // the residual of the energy books is RK4's global truncation, which falls as h^4 (a
+    // bookkeeping or event error would not converge, or at a lower order).
+    let text = std::fs::read_to_string("../../scenarios/downshift.toml").unwrap();
+    let residual = |h: &str| {
+        let sc = compliant(&text, &[&format!("sim.max_step_s={h}")]);
+        let (r, _) = run(&sc);
+        r.energy.residual_j.abs()
+    };
+    let e = [residual("1e-3"), residual("5e-4"), residual("2.5e-4")];
+    for i in 0..2 {
+        let order = (e[i] / e[i + 1]).log2();
+        println!("order {order:.2} ({:.2e} J to {:.2e} J)", e[i], e[i + 1]);
+        assert!((order - 4.0).abs() < 0.3, "{order}: {e:?}");
+    }
 }
