@@ -114,3 +114,45 @@ fn docs_have_the_measured_damping_table() {
         );
     }
 }
+
+#[test]
+fn a_bad_shaft_damping_names_the_key_the_value_and_the_variants() {
+    let text = include_str!("../../../scenarios/upshift-compliant.toml");
+    let err = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        powershift_sim::Scenario::from_toml_str(text, "t", &sets)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let e = err(&["controller.shaft_damping=\"on\""]);
+    assert!(
+        e.contains("controller.shaft_damping") && e.contains("\"on\"") && e.contains("rate-limit"),
+        "{e}"
+    );
+    let open = [
+        "controller.kind=\"hold\"",
+        "controller.shaft_damping=\"active\"",
+    ];
+    // The scenario's own gamma settings are rejected first for `hold`; without them:
+    let stripped: String = text
+        .lines()
+        .filter(|l| !l.starts_with("gamma_2") && !l.starts_with("shaft_damping"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let sets: Vec<String> = open.iter().map(|s| s.to_string()).collect();
+    let e = powershift_sim::Scenario::from_toml_str(&stripped, "t", &sets)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        e.contains("controller.shaft_damping") && e.contains("paper"),
+        "{e}"
+    );
+    // Every variant loads, and the default is the paper's controller as it is.
+    for d in ShaftDamping::ALL {
+        assert!(err(&[&format!("controller.shaft_damping=\"{}\"", d.name())]).is_empty());
+    }
+    let plain = scenario(&stripped);
+    assert_eq!(plain.controller.shaft_damping, ShaftDamping::Off);
+}
