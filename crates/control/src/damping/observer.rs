@@ -348,6 +348,18 @@ impl ShaftObserver {
         (t_g - self.x[LOAD] - self.brake_on_vehicle(u.brake_nm)) / (j_a + self.c.j_v)
     }
 
+    /// How far the gear side turns from the driveline's centre of mass in `coupling`,
+    /// `J_v (ŵ_g - ŵ_v) / (J_a + J_v)` \[rad/s\] (forward flow's `J_a`): the shaft's
+    /// oscillation in the output reading, which a rigid model of `J_a + J_v` lacks.
+    pub fn gear_side_swing(&self, coupling: Coupling) -> f64 {
+        let mode = match coupling {
+            Coupling::Slipping => ShaftMode::Slipping,
+            Coupling::Locked(g) => ShaftMode::Locked(g, true),
+        };
+        let (j_a, j_v) = (self.c.j_gear_side(mode), self.c.j_v);
+        j_v * self.twist_rate() / (j_a + j_v)
+    }
+
     /// Gear-side speed `ŵ_g` \[rad/s\].
     pub fn omega_g(&self) -> f64 {
         self.x[W_G]

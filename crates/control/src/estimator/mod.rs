@@ -257,6 +257,9 @@ pub struct Estimator {
     accel: [f64; 2],
     /// Break-away test in a stuck mode: the measured slip's exponential mean.
     slip_mean_rad_s: f64,
+    /// What the output reading carries that the rigid model does not, as a variance added to
+    /// the reading's ([`Estimator::set_output_model_error`]).
+    output_model_variance: f64,
     /// The mean capacities of the last sample and their rates \[N·m, N·m/s\].
     last_capacity: [f64; 2],
     capacity_rate: [f64; 2],
@@ -325,6 +328,7 @@ impl Estimator {
             primed: false,
             accel: [0.0; 2],
             slip_mean_rad_s: 0.0,
+            output_model_variance: 0.0,
             last_capacity: [0.0; 2],
             capacity_rate: [0.0; 2],
             trusted: gain_error,
@@ -398,6 +402,16 @@ impl Estimator {
         self.trusted = gain_error;
     }
 
+    /// How far the output reading may be from the rigid model's wheel speed for a reason the
+    /// model lacks, `rad_s` \[rad/s\] (the gear side's oscillation on a compliant shaft,
+    /// [`crate::damping`]): its square is added to the reading's variance, so that the filter
+    /// does not learn the oscillation as friction gains, road load or a break-away. 0 by
+    /// default, and 0 for a rigid model.
+    pub fn set_output_model_error(&mut self, rad_s: f64) {
+        let v = rad_s * rad_s;
+        self.output_model_variance = if v.is_finite() { v } else { 0.0 };
+    }
+
     /// One sample: the model driven by `u` from the last sample to `t_s`, then the readings
     /// (`None` for one the monitor does not trust).
     pub fn step(&mut self, t_s: f64, u: &Inputs, omega_m: Option<f64>, omega_v: Option<f64>) {
@@ -427,7 +441,10 @@ impl Estimator {
             let s = &self.cfg.sensors[i];
             let w = self.x[i];
             let corr = s.delay_s(w, period) * self.accel[i];
-            let r = (s.variance(w, period) + 0.25 * corr * corr).max(VARIANCE_FLOOR);
+            let mut r = (s.variance(w, period) + 0.25 * corr * corr).max(VARIANCE_FLOOR);
+            if i == W_V {
+                r += self.output_model_variance;
+            }
             readings[i] = Some((y + corr, r));
         }
         if let (Coupling::Locked(g), Some((ym, rm)), Some((yv, rv))) =

@@ -306,6 +306,13 @@ impl PaperController {
             capacity_nm,
             brake_nm: self.brake.model.mean_nm(t0, t),
         };
+        if let Some(shaft) = &self.shaft {
+            // The gear side's swing about the driveline's centre of mass, as the observer has
+            // it: what the output reading carries that the rigid estimator cannot model.
+            let swing = shaft.observer().gear_side_swing(self.est.coupling());
+            self.est
+                .set_output_model_error(if self.settled { swing } else { 0.0 });
+        }
         self.est.step(t, &u, motor, output);
         if let Some(shaft) = &mut self.shaft {
             // The shaft observer runs on the same mean torques, each slipping clutch at its
