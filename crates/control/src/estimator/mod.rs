@@ -403,8 +403,9 @@ impl Estimator {
     }
 
     /// How far the output reading may be from the rigid model's wheel speed for a reason the
-    /// model lacks, `rad_s` \[rad/s\] (the gear side's oscillation on a compliant shaft,
-    /// [`crate::damping`]): its square is added to the reading's variance, so that the filter
+    /// model lacks, `rad_s` \[rad/s\] (the gear side's oscillation on a compliant shaft, as
+    /// the paper controller's shaft observer has it): its square is added to the reading's
+    /// variance, so that the filter
     /// does not learn the oscillation as friction gains, road load or a break-away. 0 by
     /// default, and 0 for a rigid model.
     pub fn set_output_model_error(&mut self, rad_s: f64) {
