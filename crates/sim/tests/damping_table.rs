@@ -156,3 +156,48 @@ fn a_bad_shaft_damping_names_the_key_the_value_and_the_variants() {
     let plain = scenario(&stripped);
     assert_eq!(plain.controller.shaft_damping, ShaftDamping::Off);
 }
+
+#[test]
+fn with_active_damping_the_work_cycles_keep_the_shaft_within_what_the_motor_can_drive() {
+    // The work cycles (shift management, the driver) on the compliant driveline at 1 ms. The
+    // paper's controller as it is rings the shaft beyond anything the motor can drive through
+    // gear 1 statically, `eta R_1 T_m,max` (docs/model.md: +-90 kN m, and the monitor latches
+    // a fault); with active damping the shaft stays inside it, no fault reaction runs, and the
+    // books close (the ringing was what RK4's truncation grew on).
+    for name in ["load-and-carry", "transport"] {
+        let text = std::fs::read_to_string(format!("../../scenarios/{name}.toml")).unwrap();
+        let run = |d: ShaftDamping| {
+            let sets = [
+                "machine.driveline=\"compliant\"".to_string(),
+                format!("controller.shaft_damping=\"{}\"", d.name()),
+            ];
+            let sc = powershift_sim::Scenario::from_toml_str(&text, name, &sets).unwrap();
+            let p = sc.machine;
+            let bound =
+                p.eta * p.total_ratio(powershift_plant::Gear::First) * p.motor_torque_max_nm;
+            let mut rec = powershift_sim::recorder::MemoryRecorder::default();
+            let r = powershift_sim::simulate(&sc, &mut rec).unwrap_or_else(|e| panic!("{e}"));
+            let peak = rec
+                .rows
+                .iter()
+                .map(|w| w.shaft.unwrap().torque_nm.abs())
+                .fold(0.0, f64::max);
+            let faulted = rec.rows.iter().any(|w| w.phase.name().starts_with("fault"));
+            println!(
+                "{name} {}: peak |T_s| {peak:.0} N m of {bound:.0}, fault reaction {faulted}, books {:.1e}",
+                d.name(),
+                r.energy_balance_rel_error
+            );
+            (peak / bound, faulted, r.energy_balance_rel_error)
+        };
+        let (peak_off, faulted_off, _) = run(ShaftDamping::Off);
+        assert!(
+            peak_off > 1.0 && faulted_off,
+            "{name}: the rigid law's ringing is gone?"
+        );
+        let (peak, faulted, books) = run(ShaftDamping::Active);
+        assert!(peak < 1.0, "{name}: {peak}");
+        assert!(!faulted, "{name}");
+        assert!(books < 1e-9, "{name}: {books:e}");
+    }
+}
