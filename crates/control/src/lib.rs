@@ -26,6 +26,7 @@ pub mod actuators;
 pub mod adaptation;
 pub mod auto;
 pub mod brake;
+pub mod damping;
 pub mod detect;
 pub mod driver;
 pub mod estimate;

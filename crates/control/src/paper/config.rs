@@ -7,6 +7,7 @@ use super::{
 use crate::actuators::ActuatorModel;
 use crate::adaptation::{AdaptationConfig, Adapted};
 use crate::brake::{BrakeModel, ServiceBrake};
+use crate::damping::{DriveShaft, ShaftDamping};
 use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
 use crate::limits::MotorLimits;
 use crate::monitor::Monitor;
@@ -67,6 +68,10 @@ pub struct PaperConfig {
     /// How the gains adapt from shift to shift ([`crate::adaptation`]). Default
     /// [`AdaptationConfig::DEFAULT`].
     pub adaptation: AdaptationConfig,
+    /// How the drive shaft's compliance is treated when the model has one
+    /// ([`crate::damping`]); no effect with a rigid model. Default [`ShaftDamping::Off`], the
+    /// paper's controller as it is.
+    pub shaft_damping: ShaftDamping,
 }
 
 impl PaperConfig {
@@ -81,7 +86,19 @@ impl PaperConfig {
             estimator: EstimatorConfig::IDEAL,
             gain_error: [0.0; 2],
             adaptation: AdaptationConfig::DEFAULT,
+            shaft_damping: ShaftDamping::Off,
         }
+    }
+
+    /// The estimator's settings for model `p`: with a compliant shaft the controller treats,
+    /// default tunings become [`Tuning::COMPLIANT`](crate::estimator::Tuning::COMPLIANT).
+    fn estimator_config(&self, p: &MachineParams) -> EstimatorConfig {
+        let mut cfg = self.estimator;
+        let treated = p.is_compliant() && self.shaft_damping != ShaftDamping::Off;
+        if treated && cfg.tuning == crate::estimator::Tuning::DEFAULT {
+            cfg.tuning = crate::estimator::Tuning::COMPLIANT;
+        }
+        cfg
     }
 
     /// Checks every setting against its range, and the model.
@@ -148,10 +165,17 @@ impl PaperConfig {
                 omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
             },
             act: ActuatorModel::new(p, self.period_s),
+            shaft: DriveShaft::new(
+                p,
+                self.period_s,
+                self.estimator.sensors[1],
+                self.shaft_damping,
+                (1.0 + constants::DRIVE_LEAD_GAIN) / theta_m,
+            ),
             est: Estimator::new(
                 p,
                 self.period_s,
-                self.estimator,
+                self.estimator_config(p),
                 Coupling::Locked(self.gear),
                 self.gain_error,
             ),
@@ -170,7 +194,7 @@ impl PaperConfig {
             last_slip_rad_s: [0.0; 2],
             last: Command::default(),
             monitor: Monitor::new(p),
-            drag: DragCheck::NEW,
+            drag: DragCheck::for_model(p),
             adapted: Adapted::new(self.gain_error),
             adaptation: self.adaptation,
             shift_clean: false,

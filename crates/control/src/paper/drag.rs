@@ -46,6 +46,11 @@ pub(super) struct DragCheck {
     since_s: Option<f64>,
     /// The measured deceleration's window: its start (time, measured wheel speed).
     window: Option<(f64, f64)>,
+    /// Whether the measured deceleration is looked at: only with a rigid model. On a
+    /// compliant driveline the output pickup reads the gear side, which rings at the shaft's
+    /// mode (a few hertz) through the tenths of a second after a lock-up, and a 50 ms window
+    /// reads the ringing.
+    measured: bool,
 }
 
 impl DragCheck {
@@ -55,7 +60,16 @@ impl DragCheck {
         t_lockup_s: f64::NEG_INFINITY,
         since_s: None,
         window: None,
+        measured: true,
     };
+
+    /// No shift yet, for a machine whose model is `p`.
+    pub const fn for_model(p: &powershift_plant::MachineParams) -> DragCheck {
+        DragCheck {
+            measured: p.shaft_stiffness_nm_per_rad <= 0.0,
+            ..DragCheck::NEW
+        }
+    }
 
     /// A shift is requested with the resistance estimate `load_nm` and the demand `demand_nm`.
     pub fn shift_requested(&mut self, load_nm: f64, demand_nm: f64) {
@@ -95,7 +109,7 @@ pub(super) fn check(ctl: &mut PaperController, m: &Measurement, drive_nm: f64) -
         return None;
     }
     let limit = libm::fabs(drive_ref) + DRAG_MARGIN_NM;
-    if measured_load_nm(ctl, m).is_some_and(|l| l - load_ref > limit) {
+    if ctl.drag.measured && measured_load_nm(ctl, m).is_some_and(|l| l - load_ref > limit) {
         return Some(Fault::ClutchHolds(ctl.gear.other()));
     }
     let jump = load_nm(ctl) - load_ref;

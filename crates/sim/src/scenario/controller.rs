@@ -11,6 +11,7 @@ use super::PERIOD_RANGE;
 use crate::error::{ScenarioError, check};
 use crate::sensors::SensorsSpec;
 use powershift_control::ConfigError;
+use powershift_control::damping::ShaftDamping;
 use powershift_control::hold::HoldConfig;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
@@ -52,10 +53,10 @@ impl ControllerKind {
     /// The settings a kind takes besides `kind` and `period_s`.
     pub const fn settings(self) -> &'static [&'static str] {
         match self {
-            ControllerKind::Paper => &["gamma_21", "gamma_22", "gain_error"],
+            ControllerKind::Paper => &["gamma_21", "gamma_22", "gain_error", "shaft_damping"],
             ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
             ControllerKind::Hold => &["inertia_compensation"],
-            ControllerKind::Auto => &["gamma_21", "gamma_22", "gain_error"],
+            ControllerKind::Auto => &["gamma_21", "gamma_22", "gain_error", "shaft_damping"],
         }
     }
 }
@@ -80,6 +81,9 @@ pub struct ControllerSpec {
     /// Paper controller: each clutch's adapted friction-gain error at power-up \[-\], what
     /// a TCU keeps in non-volatile memory ([`powershift_control::adaptation`]).
     pub gain_error: [f64; 2],
+    /// Paper controller: how it treats a compliant drive shaft in its model
+    /// ([`powershift_control::damping`]); `"off"` (default), `"rate-limit"` or `"active"`.
+    pub shaft_damping: ShaftDamping,
     /// Open-loop baseline: overlap time \[s\].
     pub overlap_s: f64,
     /// Open-loop baseline: overpressure factor \[-\].
@@ -105,6 +109,7 @@ impl ControllerSpec {
             gamma_22: self.gamma_22,
             estimator: sensors.estimator_config(&model),
             gain_error: self.gain_error,
+            shaft_damping: self.shaft_damping,
             ..PaperConfig::new(model, gear, self.period_s)
         }
     }
@@ -192,6 +197,7 @@ pub(super) struct ControllerSection {
     gamma_21: Option<f64>,
     gamma_22: Option<f64>,
     gain_error: Option<[f64; 2]>,
+    shaft_damping: Option<String>,
     overlap_s: Option<f64>,
     overpressure: Option<f64>,
 }
@@ -213,6 +219,7 @@ impl Default for ControllerSection {
             gamma_21: None,
             gamma_22: None,
             gain_error: None,
+            shaft_damping: None,
             overlap_s: None,
             overpressure: None,
         }
@@ -246,11 +253,12 @@ impl ControllerSection {
             self.jitter_s,
             powershift_plant::Range::closed(0.0, self.period_s),
         )?;
-        let given: [(&str, bool); 6] = [
+        let given: [(&str, bool); 7] = [
             ("gain_error", self.gain_error.is_some()),
             ("inertia_compensation", self.inertia_compensation.is_some()),
             ("gamma_21", self.gamma_21.is_some()),
             ("gamma_22", self.gamma_22.is_some()),
+            ("shaft_damping", self.shaft_damping.is_some()),
             ("overlap_s", self.overlap_s.is_some()),
             ("overpressure", self.overpressure.is_some()),
         ];
@@ -272,6 +280,16 @@ impl ControllerSection {
                 });
             }
         }
+        let shaft_damping = match &self.shaft_damping {
+            None => ShaftDamping::default(),
+            Some(name) => ShaftDamping::from_name(name).ok_or_else(|| ScenarioError::Form {
+                path: "controller.shaft_damping".into(),
+                message: format!(
+                    "unknown shaft damping {name:?}; the variants are: {}",
+                    ShaftDamping::ALL.map(|d| d.name()).join(", ")
+                ),
+            })?,
+        };
         let spec = ControllerSpec {
             kind,
             period_s: self.period_s,
@@ -284,6 +302,7 @@ impl ControllerSection {
                 .gamma_22
                 .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22),
             gain_error: self.gain_error.unwrap_or([0.0; 2]),
+            shaft_damping,
             overlap_s: self
                 .overlap_s
                 .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S),

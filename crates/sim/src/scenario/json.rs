@@ -59,6 +59,9 @@ impl Scenario {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
                 m.insert("gain_error".into(), serde_json::json!(c.gain_error));
+                if c.shaft_damping != Default::default() {
+                    m.insert("shaft_damping".into(), c.shaft_damping.name().into());
+                }
             }
             ControllerKind::OpenLoop => {
                 m.insert("overlap_s".into(), c.overlap_s.into());
@@ -71,6 +74,9 @@ impl Scenario {
                 m.insert("gamma_21".into(), c.gamma_21.into());
                 m.insert("gamma_22".into(), c.gamma_22.into());
                 m.insert("gain_error".into(), serde_json::json!(c.gain_error));
+                if c.shaft_damping != Default::default() {
+                    m.insert("shaft_damping".into(), c.shaft_damping.name().into());
+                }
                 m.insert("manager".into(), self.manager.to_json());
             }
         }
