@@ -362,17 +362,37 @@ impl Instance {
     /// The scenario of the present parameters: the FMU's scenario with each parameter applied
     /// as `--set`, so that it is checked exactly as a scenario file is.
     pub fn scenario(&self) -> Result<Scenario, Refused> {
-        let sets: Vec<String> = self
+        // The two gain errors are one scenario key, an array; given only when one is not 0,
+        // so that a scenario of another kind of controller is not refused for them.
+        let gain = |k: &str| {
+            self.vars
+                .iter()
+                .zip(&self.values)
+                .find(|(v, _)| matches!(v.role, Role::Setting(s) if s == k))
+                .map_or(0.0, |(_, x)| *x)
+        };
+        let gain_error = [
+            gain("controller.gain_error_1"),
+            gain("controller.gain_error_2"),
+        ];
+        let mut sets: Vec<String> = self
             .vars
             .iter()
             .zip(&self.values)
             .filter_map(|(v, x)| match (v.role, v.ty) {
+                (Role::Setting("controller.gain_error_1" | "controller.gain_error_2"), _) => None,
                 (Role::Machine(name), _) => Some(format!("machine.{name}={x:?}")),
                 (Role::Setting(key), Type::Integer) => Some(format!("{key}={}", *x as i64)),
                 (Role::Setting(key), Type::Real) => Some(format!("{key}={x:?}")),
                 _ => None,
             })
             .collect();
+        if gain_error != [0.0; 2] {
+            sets.push(format!(
+                "controller.gain_error=[{:?}, {:?}]",
+                gain_error[0], gain_error[1]
+            ));
+        }
         Scenario::from_toml_str(&self.text, "fmu", &sets).map_err(|e| Refused(e.to_string()))
     }
 
@@ -496,6 +516,8 @@ fn start_value(v: &Var, sc: &Scenario) -> f64 {
             "controller.gamma_21" => sc.controller.gamma_21,
             "controller.gamma_22" => sc.controller.gamma_22,
             "controller.period_s" => sc.controller.period_s,
+            "controller.gain_error_1" => sc.controller.gain_error[0],
+            "controller.gain_error_2" => sc.controller.gain_error[1],
             "start.gear" => f64::from(sc.start_gear.number()),
             "start.speed_m_s" => sc.start_speed_m_s,
             "road.rolling_resistance" => sc.road.rolling_resistance,

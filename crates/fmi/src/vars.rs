@@ -205,6 +205,21 @@ fn common_parameters() -> Vec<Var> {
         powershift_control::paper::GAMMA_22_RANGE,
         "calibration Γ2,2: slip-rate target at lock-up of the oncoming clutch [-200, -1]",
     ));
+    for (name, k) in [
+        ("controller.gain_error_1", 1),
+        ("controller.gain_error_2", 2),
+    ] {
+        v.push(setting(
+            name,
+            Type::Real,
+            "",
+            powershift_control::adaptation::GAIN_ERROR_RANGE,
+            &format!(
+                "clutch {k}'s friction-gain error learnt before, what a TCU keeps in non-volatile memory \
+                 (the C ABI's ps_controller_adapted reads it after a run) [-0.5, 0.5]"
+            ),
+        ));
+    }
     v.push(setting(
         "controller.period_s",
         Type::Real,

@@ -257,3 +257,21 @@ fn the_model_description_is_well_formed_and_matches_the_variable_table() {
         assert_eq!(start_of("start.gear"), "2");
     }
 }
+
+#[test]
+fn the_gain_errors_learnt_before_are_parameters_checked_as_the_scenario_key() {
+    // What a TCU kept from earlier shifts starts the controller's estimator and adaptation
+    // there: the FMU's scenario carries it as `controller.gain_error`.
+    let mut i = Instance::new(Variant::ClosedLoop, &text("upshift.toml")).unwrap();
+    let g2 = vr(&i, "controller.gain_error_2");
+    assert_eq!(i.get(g2, Type::Real).unwrap(), 0.0);
+    i.set(g2, Type::Real, 0.2).unwrap();
+    assert_eq!(i.scenario().unwrap().controller.gain_error, [0.0, 0.2]);
+    // Out of range: refused with the key, the value and the range.
+    i.set(g2, Type::Real, 0.7).unwrap();
+    let e = i.scenario().unwrap_err().to_string();
+    assert!(
+        e.contains("gain_error[1]") && e.contains("0.7") && e.contains("[-0.5, 0.5]"),
+        "{e}"
+    );
+}
