@@ -25,9 +25,19 @@ fn held_run(sets: &[&str]) -> (Scenario, Vec<powershift_sim::recorder::TraceRow>
 }
 
 #[test]
-#[ignore = "known change (open in issue 17): the estimator-based paper controller delivers exactly the 8 kN m demand, less than the 20 % grade takes, and the machine rolls back instead of being held; the hold controller case still holds"]
 fn held_at_standstill_the_road_s_reaction_stays_within_what_it_can_supply() {
-    for kind in ["hold", "paper"] {
+    held_within_the_road_s_reaction("hold");
+}
+
+#[test]
+#[ignore = "open in issue 17: the estimator-based paper controller delivers the 8 kN m demand through the reverse flow's gain r/eta as soon as the machine creeps back, and on this 20 % grade it rolls back (0.25 m/s at 1 s) instead of being held; the hold controller's case alone is run by the test below"]
+fn held_at_standstill_under_the_paper_controller_the_road_s_reaction_stays_within_what_it_can_supply()
+ {
+    held_within_the_road_s_reaction("paper");
+}
+
+fn held_within_the_road_s_reaction(kind: &str) {
+    {
         let (sc, rows) = held_run(&[
             "road.grade_percent=20",
             "demand.drive_torque_nm=8000",
