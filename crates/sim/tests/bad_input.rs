@@ -189,7 +189,7 @@ proptest! {
     /// draws find the automatic controller's power upshift keeping the tracked demand at the
     /// motor's bound through its inertia phase after it has stopped saying so, issue 16.)
     #[test]
-#[ignore = "known defect (wave 2, open in issue 16): on a -14 % grade with 5 % rolling resistance the estimator learns a clutch-2 gain of about 1.48 in the inertia phase and the drive falls to 68 % of the demand with no reason named"]
+#[ignore = "open in issue 17: a draw where the automatic controller power-shifts at t = 0 (0.2 s after power-up, already past its upshift speed) on a -14 % grade: the estimator's road load is still 3 kN m off and the shift learns it as friction gains (clutch 1 +39 %, clutch 2 +28 %, exact model and sensors); clutch 2 then carries 57 % of the demand for 0.5025 s with no reason named (limit 0.5 s)"]
     fn sensible_values_leave_no_loss_of_tracking_unexplained(
         fractions in proptest::collection::vec(0.0..1.0f64, KEYS.len()),
         auto in any::<bool>(),
