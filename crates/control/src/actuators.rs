@@ -145,13 +145,10 @@ impl ActuatorModel {
         let mut open = [false; 2];
         let k = released.index();
         open[k] = self.capacity_nm(k, m.t_s) < open_below_nm;
-        // Each clutch's gain uncertainty times its capacity, over the motor's inertia. The
-        // band reaches back to the model's own gain too (a third of the distance per sd, as
-        // the check allows three): an estimate misled by what its model lacks (a shaft's
-        // twist read as a clutch's torque) must not name a motor fault on its own.
+        // Each clutch's gain uncertainty times its capacity, over the motor's inertia.
         let mut var = 0.0;
-        for (c, &(g, sd)) in gain.iter().enumerate() {
-            let t = (sd + libm::fabs(g - 1.0) / 3.0) * self.capacity_nm(c, m.t_s);
+        for (c, &(_, sd)) in gain.iter().enumerate() {
+            let t = sd * self.capacity_nm(c, m.t_s);
             var += t * t;
         }
         crate::monitor::ResponseModel {

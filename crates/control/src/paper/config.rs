@@ -165,6 +165,7 @@ impl PaperConfig {
                 omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
             },
             act: ActuatorModel::new(p, self.period_s),
+            compliant_model: p.is_compliant(),
             shaft: DriveShaft::new(
                 p,
                 self.period_s,

@@ -134,6 +134,8 @@ pub(crate) struct BrakeControl {
 pub struct PaperController {
     k: Constants,
     act: ActuatorModel,
+    /// The model has a compliant drive shaft (treated or not).
+    compliant_model: bool,
     /// The drive shaft, when the model has one and its compliance is treated
     /// ([`crate::damping`]).
     shaft: Option<DriveShaft>,
@@ -720,11 +722,19 @@ impl PaperController {
             self.k.ratio,
             self.k.j_m,
             // The clutches' estimated gains, and how sure of them the estimator is: a strong
-            // clutch is no motor that fails to respond.
-            [
-                (self.now.gain[0], self.now.gain_filter[0].1),
-                (self.now.gain[1], self.now.gain_filter[1].1),
-            ],
+            // clutch is no motor that fails to respond. On a compliant model the rigid
+            // estimator can read the shaft's swing as friction: there the band also reaches
+            // back to the model's own gain (a third of the distance per standard deviation, as
+            // the check allows three), so that such an estimate names no motor fault alone.
+            core::array::from_fn(|c| {
+                let (g, sd) = (self.now.gain[c], self.now.gain_filter[c].1);
+                let back = if self.compliant_model {
+                    libm::fabs(g - 1.0) / 3.0
+                } else {
+                    0.0
+                };
+                (g, sd + back)
+            }),
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
         );
