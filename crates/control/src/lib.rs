@@ -31,6 +31,7 @@ pub mod detect;
 pub mod driver;
 pub mod estimate;
 pub mod estimator;
+pub mod feasibility;
 pub mod guard;
 pub mod hold;
 pub mod interrupted;
