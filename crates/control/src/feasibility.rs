@@ -59,7 +59,7 @@
 //!
 //! The largest trackable demand is the smallest of these bounds; [`Feasibility::limit`] names it
 //! (on a tie, the first in the order speed, torque, clutch, power, torque-phase power). A demand
-//! is trackable when `|T_d*|` is at most that, the limit itself included. The bounds depend on the
+//! is trackable when `|T_d*|` is at most that, the limit itself included (to [`ROUNDING_REL`]). The bounds depend on the
 //! demand only through its sign (the gain `g_k`), so feasibility is monotonic in `|T_d*|`.
 //!
 //! Inputs that are not finite, and a model that fails [`MachineParams::validate`], give
@@ -67,6 +67,12 @@
 
 use crate::limits::{MotorLimits, wheel_gain};
 use powershift_plant::{Gear, MachineParams};
+
+/// A demand within this fraction above the largest trackable one counts as at it, and so as
+/// trackable \[-\]: the bounds are computed in floating point, and the same limit written another
+/// way (`η P_max / ω_v` or `η R_k P_max / (R_k ω_v)`) differs in its last digits. 1 N·m above a
+/// limit of 1 MN·m is still outside it.
+pub const ROUNDING_REL: f64 = 1e-12;
 
 /// What bounds a demand, named after the physics (see the module docs for each equation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -113,7 +119,7 @@ impl core::fmt::Display for Bound {
 /// Whether one demand can be tracked, and how far.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Feasibility {
-    /// Whether `|T_d*| ≤ max_demand_nm`.
+    /// Whether `|T_d*| ≤ max_demand_nm` (to [`ROUNDING_REL`]).
     pub trackable: bool,
     /// What bounds the demand: [`Bound::None`] when it is trackable, else the same as `limit`.
     pub bound: Bound,
@@ -265,7 +271,7 @@ pub fn of(p: &MachineParams, omega_v_rad_s: f64, m: Manoeuvre, demand_nm: f64) -
             g2 * limits.power_max_w / (p.total_ratio(Gear::First) * w),
         );
     }
-    let trackable = libm::fabs(demand_nm) <= t.max;
+    let trackable = libm::fabs(demand_nm) <= t.max * (1.0 + ROUNDING_REL);
     Feasibility {
         trackable,
         bound: if trackable { Bound::None } else { t.limit },
@@ -344,6 +350,9 @@ mod tests {
         let p = preset();
         let f = of(&p, 0.0, Manoeuvre::Stay(Gear::First), 30_000.0);
         assert_eq!(f.limit, Bound::MotorTorque);
-        assert_eq!(f.max_demand_nm, p.eta * (p.i_1 * p.i_final) * p.motor_torque_max_nm);
+        assert_eq!(
+            f.max_demand_nm,
+            p.eta * (p.i_1 * p.i_final) * p.motor_torque_max_nm
+        );
     }
 }
