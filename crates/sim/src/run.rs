@@ -97,9 +97,10 @@ pub fn simulate_sensed(
     row.target_speed_m_s = inputs.target_m_s;
     row.fault_injected = active_kind(&sc.faults, 0.0);
     let mut metrics = Metrics::new(session.plant(), session.state(), &sc.faults);
-    let mut tracker = sc
-        .shift
-        .map(|req| ShiftTracker::new(req, sc.start_gear.number()));
+    let mut tracker = sc.shift.map(|req| {
+        ShiftTracker::new(req, sc.start_gear.number())
+            .with_model(crate::scenario::controller_model(&sc.machine))
+    });
     let mut cycle = (sc.driver.is_some() || sc.controller.kind == ControllerKind::Auto)
         .then(|| CycleTracker::new(sc.start_gear.number()));
     // The compliant driveline's ride figures of the shift.

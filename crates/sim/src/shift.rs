@@ -25,6 +25,13 @@
 //!   reversals of a torque-carrying clutch (capacity above
 //!   [`crate::events::LOADED_CAPACITY_NM`]) in the window.
 //!
+//! * `feasibility`: whether the demand at the request could be tracked through the shift, by the
+//!   quasi-static power balance of [`powershift_control::feasibility`] for the controller's
+//!   nominal machine at the state of the request's sample (wheel speed, gear, demand): `trackable`,
+//!   `bound` (what bounds it, `none` if nothing), `limit` (what sets `max_demand_nm`),
+//!   `max_demand_nm` (the largest trackable demand), `demand_nm`, `omega_v_rad_s`. Only with the
+//!   model given ([`ShiftTracker::with_model`]), as the runs of scenarios do.
+//!
 //! * `driveline` (compliant driveline only): the shaft's oscillation after lock-up and the
 //!   ride figures ([`crate::ride`]).
 //!
@@ -36,6 +43,8 @@ use crate::events::ModeEvent;
 pub use crate::invariants::drive::{JERK_FILTER_HZ, JerkFilter};
 use crate::recorder::TraceRow;
 use crate::scenario::ShiftRequest;
+use powershift_control::feasibility::{self, Manoeuvre};
+use powershift_plant::{Gear, MachineParams};
 use serde::Serialize;
 
 /// The part of the window after lock-up left out of `tracking_max_rel` \[s\].
@@ -126,9 +135,50 @@ pub struct ShiftMetrics {
     /// Slip reversals of a torque-carrying clutch (capacity above
     /// [`crate::events::LOADED_CAPACITY_NM`]) in the window.
     pub slip_reversals: u32,
+    /// Whether the demand at the request could be tracked through the shift (the module docs);
+    /// absent when the tracker was not given the model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasibility: Option<FeasibilityAtRequest>,
     /// The compliant driveline's ride figures ([`crate::ride`]); absent for the rigid one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub driveline: Option<crate::ride::DrivelineMetrics>,
+}
+
+/// The feasibility of the demand at the shift request ([`powershift_control::feasibility`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FeasibilityAtRequest {
+    /// Whether the demand could be tracked through the shift.
+    pub trackable: bool,
+    /// What bounds it (`none` if it is trackable), a [`feasibility::Bound`] name.
+    pub bound: &'static str,
+    /// What sets `max_demand_nm`, a [`feasibility::Bound`] name.
+    pub limit: &'static str,
+    /// The largest trackable demand of the same sign \[N·m\]; `null` if unknown.
+    pub max_demand_nm: Option<f64>,
+    /// The demand at the request \[N·m\].
+    pub demand_nm: f64,
+    /// The wheel speed at the request \[rad/s\].
+    pub omega_v_rad_s: f64,
+}
+
+impl FeasibilityAtRequest {
+    /// For `model` at the state of `row`, shifting to `to` (staying in it if it is engaged).
+    pub fn of(model: &MachineParams, row: &TraceRow, to: Gear) -> Self {
+        let m = match Gear::from_number(i64::from(row.gear)) {
+            Some(Gear::First) if to == Gear::Second => Manoeuvre::Upshift,
+            Some(Gear::Second) if to == Gear::First => Manoeuvre::Downshift,
+            _ => Manoeuvre::Stay(to),
+        };
+        let f = feasibility::of(model, row.omega_v_rad_s, m, row.drive_torque_demand_nm);
+        Self {
+            trackable: f.trackable,
+            bound: f.bound.name(),
+            limit: f.limit.name(),
+            max_demand_nm: f.is_known().then_some(f.max_demand_nm),
+            demand_nm: row.drive_torque_demand_nm,
+            omega_v_rad_s: row.omega_v_rad_s,
+        }
+    }
 }
 
 /// Gathers [`ShiftMetrics`] from the rows and events of a run.
@@ -155,6 +205,8 @@ pub struct ShiftTracker {
     peak_accel: f64,
     window_end: f64,
     closed: bool,
+    model: Option<MachineParams>,
+    feasibility: Option<FeasibilityAtRequest>,
 }
 
 impl ShiftTracker {
@@ -182,6 +234,17 @@ impl ShiftTracker {
             peak_accel: 0.0,
             window_end: f64::NAN,
             closed: false,
+            model: None,
+            feasibility: None,
+        }
+    }
+
+    /// The same, with the controller's nominal machine `model`, for the feasibility of the
+    /// demand at the request (`feasibility` in the figures).
+    pub fn with_model(self, model: MachineParams) -> Self {
+        Self {
+            model: Some(model),
+            ..self
         }
     }
 
@@ -195,6 +258,9 @@ impl ShiftTracker {
                 return;
             }
             self.start = Some(row.t_s);
+            self.feasibility = self
+                .model
+                .map(|p| FeasibilityAtRequest::of(&p, row, self.req.to_gear));
             self.heat0 = row.friction_energy_j;
             self.jerk = JerkFilter::new(row.vehicle_accel_m_s2);
             self.events_seen = events.iter().take_while(|e| e.t_s < row.t_s).count();
@@ -305,6 +371,7 @@ impl ShiftTracker {
             friction_energy_j: self.heat,
             peak_jerk_m_s3: self.peak_jerk,
             peak_accel_m_s2: self.peak_accel,
+            feasibility: self.feasibility,
             driveline: None,
             lock_transitions: LockTransitions {
                 clutch1: self.transitions[0],
