@@ -1,5 +1,5 @@
 //! A `#![no_std]` static library that links the plant, the paper's controller, the automatic
-//! controller and the driver model, and has its
+//! controller, the driver model and the feasibility function, and has its
 //! own panic handler. It fails to build if any dependency pulls in `std` (E0152, a second
 //! `panic_impl`), and fails to link if anything allocates (no global allocator is defined,
 //! and `alloc` is not linked). It is a workspace of its own, built with `panic = "abort"` by
@@ -10,6 +10,7 @@
 
 use powershift_control::auto::AutoConfig;
 use powershift_control::driver::DriverConfig;
+use powershift_control::feasibility::{State, feasibility};
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Controller, Demand, Gear, Measurement};
 use powershift_plant::{MachineParams, Plant, Road};
@@ -52,9 +53,23 @@ pub fn powershift_nostd_step(omega_m: f64, omega_v: f64, demand: f64) -> f64 {
         target_gear: None,
     };
     let (cmd_auto, _) = a.step(&m, &d_auto);
+    // The feasibility of the demand (a pure function of the model and the state).
+    let f = feasibility(
+        &p,
+        State {
+            omega_v_rad_s: omega_v,
+            gear: Gear::First,
+        },
+        demand,
+    );
     let plant = Plant::new(p, &Road::default());
     match plant {
-        Ok(pl) => cmd.motor_torque_nm + cmd_auto.motor_torque_nm + pl.params().eta,
+        Ok(pl) => {
+            cmd.motor_torque_nm
+                + cmd_auto.motor_torque_nm
+                + pl.params().eta
+                + f.shift().max_demand_nm
+        }
         Err(_) => f64::NAN,
     }
 }
