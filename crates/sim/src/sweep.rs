@@ -214,9 +214,11 @@ pub fn run_stream<E: Send>(
 }
 
 /// The metric columns of `sweep.csv`, after the settings.
-/// The last four are the compliant driveline's ride figures ([`crate::ride`]), empty for the
-/// rigid one.
-pub const METRIC_COLUMNS: [&str; 14] = [
+/// Four are the compliant driveline's ride figures ([`crate::ride`]), empty for the rigid one;
+/// the last three the feasibility of the demand at the request
+/// ([`crate::shift::FeasibilityAtRequest`]: 1 or 0, the bound's name, the largest trackable
+/// demand), empty when the run has none.
+pub const METRIC_COLUMNS: [&str; 17] = [
     "completed",
     "shift_duration_s",
     "tracking_rms_rel",
@@ -231,6 +233,9 @@ pub const METRIC_COLUMNS: [&str; 14] = [
     "settling_s",
     "peak_accel_m_s2",
     "vdv_m_s175",
+    "trackable",
+    "feasibility_bound",
+    "max_trackable_demand_nm",
 ];
 
 pub(crate) fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
@@ -250,6 +255,13 @@ pub(crate) fn metric_fields(m: &ShiftMetrics) -> Vec<String> {
         o(m.driveline.and_then(|d| d.settling_s)),
         o(m.driveline.map(|d| d.peak_accel_m_s2)),
         o(m.driveline.map(|d| d.vdv_m_s175)),
+        m.feasibility
+            .map(|f| (f.trackable as u8).to_string())
+            .unwrap_or_default(),
+        m.feasibility
+            .map(|f| f.bound.to_string())
+            .unwrap_or_default(),
+        o(m.feasibility.and_then(|f| f.max_demand_nm)),
     ]
 }
 

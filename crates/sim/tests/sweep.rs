@@ -132,3 +132,37 @@ fn a_streamed_sweep_gives_the_rows_of_a_collected_one_across_chunk_boundaries() 
         .collect();
     assert_eq!(got, want_owned);
 }
+
+#[test]
+fn a_sweep_row_carries_the_feasibility_of_its_demand_and_it_turns_where_its_bound_says() {
+    // The upshift's torque phase needs the motor's power at gear 1's speed for what clutch 2
+    // carries: above the largest trackable demand a row is not trackable, below it is, and the
+    // bound that turns it is the torque phase's power.
+    use powershift_sim::sweep::{METRIC_COLUMNS, sweep_row};
+    let up = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/upshift.toml"),
+    )
+    .unwrap();
+    let axes = [Axis::parse("demand.drive_torque_nm=6000:18000:7").unwrap()];
+    let pts = points(&axes);
+    let rows = run_all(&up, "upshift", &[], &pts, 2, &|| {});
+    let col = |name: &str| 1 + axes.len() + METRIC_COLUMNS.iter().position(|c| *c == name).unwrap();
+    let mut seen = (false, false);
+    for (i, r) in rows.iter().enumerate() {
+        let line = sweep_row(i, r);
+        let f: Vec<&str> = line.trim_end().split(',').collect();
+        let demand: f64 = f[1].parse().unwrap();
+        let trackable = f[col("trackable")];
+        let bound = f[col("feasibility_bound")];
+        let max: f64 = f[col("max_trackable_demand_nm")].parse().unwrap();
+        assert!(max > 0.0, "{line}");
+        if demand <= max {
+            assert_eq!((trackable, bound), ("1", "none"), "{line}");
+            seen.0 = true;
+        } else {
+            assert_eq!((trackable, bound), ("0", "torque-phase-power"), "{line}");
+            seen.1 = true;
+        }
+    }
+    assert!(seen.0 && seen.1, "the grid spans both sides of the bound");
+}
