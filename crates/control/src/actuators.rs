@@ -118,13 +118,23 @@ impl ActuatorModel {
         j_m: f64,
         gain: [f64; 2],
     ) -> f64 {
-        let mut t_c = 0.0;
-        for (k, r) in ratio.iter().enumerate() {
-            let s = m.omega_m_rad_s - r * m.omega_v_rad_s;
+        let t_c = self.slipping_torques_nm(m, ratio, gain);
+        (self.motor_nm(m.t_s) - (t_c[0] + t_c[1])) / j_m
+    }
+
+    /// Each clutch's torque on the motor with both slipping \[N·m\]: `gain_k` times its
+    /// modelled capacity, in the direction of its measured slip `w_m - R_k w_v`.
+    pub fn slipping_torques_nm(
+        &self,
+        m: &crate::Measurement,
+        ratio: [f64; 2],
+        gain: [f64; 2],
+    ) -> [f64; 2] {
+        core::array::from_fn(|k| {
+            let s = m.omega_m_rad_s - ratio[k] * m.omega_v_rad_s;
             let c = gain[k] * self.capacity_nm(k, m.t_s);
-            t_c += if s < 0.0 { -c } else { c };
-        }
-        (self.motor_nm(m.t_s) - t_c) / j_m
+            if s < 0.0 { -c } else { c }
+        })
     }
 
     /// What the model predicts at this sample for the monitor's response and release checks:

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::fault_classes::faults;
+use common::fault_classes::{BASES, Base, faults};
 use common::{run, run_alone};
 use powershift_sim::Scenario;
 use powershift_sim::recorder::TraceRow;
@@ -32,30 +32,6 @@ fn phase_start(rows: &[TraceRow], phase: &str) -> f64 {
         .unwrap()
 }
 
-/// The shifts of the matrix.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Base {
-    /// The paper's power upshift (`upshift.toml`).
-    Up,
-    /// The paper's power downshift (`downshift.toml`).
-    Down,
-    /// The automatic controller's interrupted upshift on the flat (the first shift of
-    /// `load-and-carry.toml`): "before handover" is its synchronisation, "after" its engagement.
-    Interrupted,
-}
-
-const BASES: [Base; 3] = [Base::Up, Base::Down, Base::Interrupted];
-
-impl Base {
-    fn name(self) -> &'static str {
-        match self {
-            Base::Up => "up",
-            Base::Down => "down",
-            Base::Interrupted => "interrupted up",
-        }
-    }
-}
-
 struct Outcome {
     /// The first fault reason the controller gave, and when.
     detected: Option<(&'static str, f64)>,
@@ -76,13 +52,9 @@ struct Outcome {
 
 fn run_case(base: Base, when: When, entry: &str) -> (Outcome, powershift_sim::metrics::RunSummary) {
     let up = base != Base::Down;
-    let (name, duration) = match base {
-        // Long enough for what follows the reaction to settle: a limp that escalates, a machine
-        // that rolls away (its motor must stay below its limit all the same).
-        Base::Up => ("upshift.toml", 15.0),
-        Base::Down => ("downshift.toml", 15.0),
-        Base::Interrupted => ("load-and-carry.toml", 15.0),
-    };
+    // Long enough for what follows the reaction to settle: a limp that escalates, a machine
+    // that rolls away (its motor must stay below its limit all the same).
+    let (name, duration) = (base.file(), 15.0);
     let sets = [format!("sim.duration_s={duration}")];
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let (_, nominal) = run(&Scenario::load(&dir.join(name), &sets).unwrap());

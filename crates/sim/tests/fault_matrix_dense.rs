@@ -19,7 +19,7 @@
 
 mod common;
 
-use common::fault_classes::{faults, section, sensor_pairs};
+use common::fault_classes::{BASES, Base, faults, section, sensor_pairs};
 use powershift_sim::Scenario;
 use powershift_sim::invariants::drive::{DriveChecks, SURGE_FRACTION, SURGE_MIN_S};
 use powershift_sim::invariants::fault::{
@@ -41,42 +41,6 @@ const ACCEL_ALLOWANCE_M_S2: f64 = 1.0;
 const NAMED_WITHIN_S: f64 = 0.3;
 /// The docs' markers around the generated part.
 const MARK: (&str, &str) = ("<!-- dense-matrix -->\n", "<!-- /dense-matrix -->");
-
-/// The shifts of the matrix.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Base {
-    Up,
-    Down,
-    Interrupted,
-}
-
-const BASES: [Base; 3] = [Base::Up, Base::Down, Base::Interrupted];
-
-impl Base {
-    fn name(self) -> &'static str {
-        match self {
-            Base::Up => "up",
-            Base::Down => "down",
-            Base::Interrupted => "interrupted up",
-        }
-    }
-
-    fn file(self) -> &'static str {
-        match self {
-            Base::Up => "upshift.toml",
-            Base::Down => "downshift.toml",
-            Base::Interrupted => "load-and-carry.toml",
-        }
-    }
-
-    /// The clutch engaged before the shift and the oncoming one.
-    fn clutches(self) -> (u8, u8) {
-        match self {
-            Base::Down => (2, 1),
-            Base::Up | Base::Interrupted => (1, 2),
-        }
-    }
-}
 
 /// Where in a phase a fault starts.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -204,12 +204,7 @@ fn model_accel(ctl: &PaperController, l: &Limp, m: &Measurement) -> (f64, f64) {
         let a_v = (k.eta * r * t_m - load) / (k.j_v + k.eta * k.j_m * r * r);
         return (r * a_v, a_v);
     }
-    let mut t_c = [0.0; 2];
-    for (i, t) in t_c.iter_mut().enumerate() {
-        let c = ctl.act.capacity_nm(i, m.t_s);
-        let s = m.omega_m_rad_s - k.ratio[i] * m.omega_v_rad_s;
-        *t = if s < 0.0 { -c } else { c };
-    }
+    let t_c = ctl.act.slipping_torques_nm(m, k.ratio, [1.0; 2]);
     let a_m = (t_m - t_c[0] - t_c[1]) / k.j_m;
     let a_v = (k.eta * (k.ratio[0] * t_c[0] + k.ratio[1] * t_c[1]) - load) / k.j_v;
     (a_m, a_v)

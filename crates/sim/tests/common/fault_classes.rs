@@ -216,3 +216,46 @@ impl FaultRun {
         );
     }
 }
+
+/// The shifts of the fault matrices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Base {
+    /// The paper's power upshift (`upshift.toml`).
+    Up,
+    /// The paper's power downshift (`downshift.toml`).
+    Down,
+    /// The automatic controller's interrupted upshift on the flat (the first shift of
+    /// `load-and-carry.toml`): "before handover" is its synchronisation, "after" its engagement.
+    Interrupted,
+}
+
+/// Every base, in the matrices' order.
+pub const BASES: [Base; 3] = [Base::Up, Base::Down, Base::Interrupted];
+
+impl Base {
+    /// Its name in the matrices' tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Base::Up => "up",
+            Base::Down => "down",
+            Base::Interrupted => "interrupted up",
+        }
+    }
+
+    /// Its scenario file in `scenarios/`.
+    pub fn file(self) -> &'static str {
+        match self {
+            Base::Up => "upshift.toml",
+            Base::Down => "downshift.toml",
+            Base::Interrupted => "load-and-carry.toml",
+        }
+    }
+
+    /// The clutch engaged before the shift and the oncoming one.
+    pub fn clutches(self) -> (u8, u8) {
+        match self {
+            Base::Down => (2, 1),
+            Base::Up | Base::Interrupted => (1, 2),
+        }
+    }
+}
