@@ -26,8 +26,8 @@ pub struct Args {
     /// Rerun only the sample with this seed (from samples.csv or summary.csv) and print it.
     #[arg(long, value_name = "SAMPLE_SEED")]
     pub rerun: Option<u64>,
-    /// Output folder (not needed with --rerun; with it, the rerun's trace.csv and summary.json
-    /// go there).
+    /// Output folder (not needed with --rerun; with it, the rerun's trace.csv, summary.json
+    /// and figures, plot.png and estimate.png, go there).
     #[arg(long, required_unless_present = "rerun")]
     pub out: Option<PathBuf>,
     /// With --rerun and --out: also write the rerun's trace.mf4 (ASAM MDF 4).
@@ -202,6 +202,17 @@ fn study(st: &Study) -> Result<()> {
                     .map_or(String::new(), |m| format!(", {}", m.display()))
             );
             say!("        {}", files.summary.display());
+            // Its figures, as `powershift run` draws them, so that a failure can be looked at.
+            let (svg, png) = powershift_report::write_figures(dir)?;
+            say!("        {}", svg.display());
+            say!("        {}", png.display());
+            let estimate = dir.join(powershift_report::estimate::PNG_FILE);
+            if estimate.exists() {
+                say!(
+                    "        {} (the estimator against the true and measured slips)",
+                    estimate.display()
+                );
+            }
         }
         return Ok(());
     }

@@ -162,6 +162,15 @@ pub fn run(a: &Args) -> Result<()> {
                     dir.join(powershift_report::cycle::CSV_FILE).display()
                 );
             }
+            let estimate = dir.join(powershift_report::estimate::SVG_FILE);
+            if estimate.exists() {
+                say!(
+                    "        {}, {} and {} (the estimator's slips and slip rates against the true and measured ones)",
+                    estimate.display(),
+                    dir.join(powershift_report::estimate::PNG_FILE).display(),
+                    dir.join(powershift_report::estimate::CSV_FILE).display()
+                );
+            }
         }
     }
     Ok(())

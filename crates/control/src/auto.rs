@@ -199,6 +199,7 @@ impl AutoShift {
                         slip_rate_est_rad_s2: 0.0,
                         demand_tracked_nm: 0.0,
                         shift: ShiftInfo::NONE,
+                        estimate: Some(self.paper.estimated()),
                     };
                     (cmd, tel)
                 }
@@ -273,6 +274,7 @@ impl AutoShift {
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: 0.0,
             shift: ShiftInfo::NONE,
+            estimate: Some(self.paper.estimated()),
         };
         (cmd, tel)
     }

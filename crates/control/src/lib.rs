@@ -43,7 +43,9 @@ pub mod openloop;
 pub mod paper;
 pub mod telemetry;
 
-pub use telemetry::{Decision, KindReason, Phase, Reason, ShiftInfo, ShiftKind, Telemetry};
+pub use telemetry::{
+    Decision, Estimated, KindReason, Phase, Reason, ShiftInfo, ShiftKind, Telemetry,
+};
 
 pub use powershift_plant::{ActuatorCommand as Command, Gear};
 use powershift_plant::{ParamError, Range, RangeError};

@@ -125,6 +125,7 @@ impl Controller for OpenLoop {
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
+            estimate: None,
         };
         if !m.is_finite() {
             return crate::guard::hold(self.last, tel, Reason::MeasurementNotFinite);

@@ -263,6 +263,28 @@ pub struct Telemetry {
     pub demand_tracked_nm: f64,
     /// Shift management ([`ShiftInfo::NONE`] for controllers without one).
     pub shift: ShiftInfo,
+    /// What the controller's estimator makes of the machine at this sample (`None` for a
+    /// controller without one).
+    pub estimate: Option<Estimated>,
+}
+
+/// The estimator's view of the machine at one sample, as the controller reports it: what a
+/// calibration engineer logs beside the measured speeds to see what the controller believed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimated {
+    /// Motor speed `ŵ_m` \[rad/s\].
+    pub omega_m_rad_s: f64,
+    /// Wheel speed `ŵ_v` \[rad/s\].
+    pub omega_v_rad_s: f64,
+    /// Slip of each clutch, `ŵ_m - R_k ŵ_v` \[rad/s\].
+    pub slip_rad_s: [f64; 2],
+    /// Rate of each clutch's slip \[rad/s²\].
+    pub slip_rate_rad_s2: [f64; 2],
+    /// Road load at the wheels \[N·m\].
+    pub load_nm: f64,
+    /// Each clutch's friction gain, its capacity per commanded capacity, as the controller
+    /// uses it \[-\].
+    pub gain: [f64; 2],
 }
 
 impl Telemetry {
@@ -276,6 +298,7 @@ impl Telemetry {
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: 0.0,
             shift: ShiftInfo::NONE,
+            estimate: None,
         }
     }
 }

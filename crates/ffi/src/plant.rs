@@ -383,6 +383,7 @@ pub unsafe extern "C" fn ps_shift_metrics_observe(
             slip_rate_est_rad_s2: tel.slip_rate_est_rad_s2,
             demand_tracked_nm: tel.demand_tracked_nm,
             shift: powershift_control::ShiftInfo::NONE,
+            estimate: None,
         };
         if *reason != Reason::None && !m.reasons.iter().any(|r| r == reason.name()) {
             m.reasons.push(reason.name().to_string());

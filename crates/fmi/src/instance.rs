@@ -128,6 +128,7 @@ impl Stepper for ControllerOnly {
             omega_m_rad_s: i.omega_m_rad_s,
             omega_v_rad_s: i.omega_v_rad_s,
             slip_rad_s: [0.0; 2],
+            slip_rate_rad_s2: [0.0; 2],
             motor_torque_cmd_nm: cmd.motor_torque_nm,
             motor_torque_nm: 0.0,
             capacity_cmd_nm: cmd.capacity_nm,
@@ -152,6 +153,9 @@ impl Stepper for ControllerOnly {
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm: 0.0,
             shaft: None,
+            measured_rad_s: [i.omega_m_rad_s, i.omega_v_rad_s],
+            measured_slip_rad_s: [0.0; 2],
+            estimate: tel.estimate,
         })
     }
 

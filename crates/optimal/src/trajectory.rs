@@ -135,6 +135,7 @@ impl Problem {
                     kind: ShiftKind::Power,
                     ..ShiftInfo::NONE
                 },
+                estimate: None,
             };
             let p_max = m.params.motor_power_max_w;
             let w = x[WM].abs();
@@ -151,6 +152,7 @@ impl Problem {
                 omega_m_rad_s: x[WM],
                 omega_v_rad_s: x[WV],
                 slip_rad_s: slip,
+                slip_rate_rad_s2: [0, 1].map(|k| sol.accel_m - m.driveline.ratio[k] * sol.accel_v),
                 motor_torque_cmd_nm: cmd.motor_torque_nm,
                 motor_torque_nm: t_m,
                 capacity_cmd_nm: cmd.capacity_nm,
@@ -178,6 +180,10 @@ impl Problem {
                 brake_cmd_nm: 0.0,
                 brake_torque_nm: 0.0,
                 shaft: None,
+                // The optimum knows the state exactly: it reads what is.
+                measured_rad_s: [x[WM], x[WV]],
+                measured_slip_rad_s: slip,
+                estimate: None,
             });
             commands.push(cmd);
             telemetry.push(tel);

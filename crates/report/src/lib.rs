@@ -9,6 +9,7 @@
 //! text goes where it meets no other ([`layout`]), in an embedded font ([`font`]).
 
 pub mod cycle;
+pub mod estimate;
 pub mod figure;
 pub mod font;
 pub mod histogram;
@@ -30,13 +31,16 @@ pub const PNG_FILE: &str = "plot.png";
 /// Name of the CSV of exactly the data the figure plots.
 pub const PLOT_CSV_FILE: &str = "plot.csv";
 /// Every file [`write_figures`] may write in a run folder.
-pub const FIGURE_FILES: [&str; 6] = [
+pub const FIGURE_FILES: [&str; 9] = [
     SVG_FILE,
     PNG_FILE,
     PLOT_CSV_FILE,
     cycle::SVG_FILE,
     cycle::PNG_FILE,
     cycle::CSV_FILE,
+    estimate::SVG_FILE,
+    estimate::PNG_FILE,
+    estimate::CSV_FILE,
 ];
 
 /// Why a figure or report could not be made.
@@ -102,7 +106,7 @@ pub fn read_summary(dir: &Path) -> Result<serde_json::Value, ReportError> {
 /// The trace columns the figures draw, the time first.
 pub fn figure_columns() -> Vec<&'static str> {
     let mut out = figure::columns();
-    for c in cycle::columns() {
+    for c in cycle::columns().into_iter().chain(estimate::columns()) {
         if !out.contains(&c) {
             out.push(c);
         }
@@ -172,7 +176,46 @@ pub fn write_figures_of(
         std::fs::rename(&tmp, &path).map_err(|e| io_words(&path, &e))?;
     }
     write_cycle_figures(dir, table, summary)?;
+    write_estimate_figures(dir, table, summary)?;
     Ok((svg_path, png_path))
+}
+
+/// Draws `estimate.svg`, `estimate.png` and `estimate.csv` ([`estimate`]) for a run whose
+/// controller reported estimates, each through a temporary name; for any other run, removes
+/// those of an earlier run so that they cannot be taken for this one's.
+fn write_estimate_figures(
+    dir: &Path,
+    table: &TraceTable,
+    summary: &serde_json::Value,
+) -> Result<(), ReportError> {
+    let files = [estimate::SVG_FILE, estimate::PNG_FILE, estimate::CSV_FILE];
+    if !estimate::has_estimate(table) {
+        for f in files {
+            let _ = std::fs::remove_file(dir.join(f));
+        }
+        return Ok(());
+    }
+    let draw_err = |p: &Path, e: Box<dyn std::error::Error>| ReportError::Draw {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    let svg_path = dir.join(estimate::SVG_FILE);
+    let svg = estimate::to_svg(table, summary).map_err(|e| draw_err(&svg_path, e))?;
+    let svg_tmp = dir.join(".estimate.svg.tmp");
+    std::fs::write(&svg_tmp, svg).map_err(|e| io_words(&svg_tmp, &e))?;
+    let png_path = dir.join(estimate::PNG_FILE);
+    let png_tmp = dir.join(".estimate.tmp.png");
+    estimate::to_png(table, summary, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
+    let csv_tmp = dir.join(".estimate.csv.tmp");
+    std::fs::write(&csv_tmp, estimate::to_csv(table)).map_err(|e| io_words(&csv_tmp, &e))?;
+    for (tmp, name) in [
+        (csv_tmp, estimate::CSV_FILE),
+        (svg_tmp, estimate::SVG_FILE),
+        (png_tmp, estimate::PNG_FILE),
+    ] {
+        std::fs::rename(&tmp, dir.join(name)).map_err(|e| io_words(&dir.join(name), &e))?;
+    }
+    Ok(())
 }
 
 /// Draws `cycle.svg`, `cycle.png` and `cycle.csv` ([`cycle`]) for a run with shift management,

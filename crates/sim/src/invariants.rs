@@ -172,7 +172,14 @@ impl InvariantTracker {
         if w > self.motor_speed_limit {
             inv.overspeed_samples += 1;
         }
-        if !row.numbers().iter().all(|v| v.is_finite()) {
+        // The readings are what the pickups (and an injected sensor fault) give: a NaN there is
+        // the fault under test, not the simulation's.
+        let simulated = TraceRow {
+            measured_rad_s: [0.0; 2],
+            measured_slip_rad_s: [0.0; 2],
+            ..*row
+        };
+        if !simulated.numbers().iter().all(|v| v.is_finite()) {
             inv.non_finite_samples += 1;
         }
         if row.drive_torque_nm.abs() > inv.drive_torque_bound_nm {

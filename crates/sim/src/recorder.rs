@@ -14,7 +14,9 @@
 //! byte-identical across runs.
 
 use crate::faults::{FaultKind, FaultSpec};
-use powershift_control::{Command, Decision, KindReason, Phase, Reason, ShiftKind, Telemetry};
+use powershift_control::{
+    Command, Decision, Estimated, KindReason, Phase, Reason, ShiftKind, Telemetry,
+};
 use powershift_plant::dynamics::Solution;
 use powershift_plant::model::{
     IDX_E_FRICTION1, IDX_E_FRICTION2, IDX_OMEGA_M, IDX_OMEGA_V, IDX_TWIST,
@@ -318,6 +320,96 @@ pub const COLUMNS: &[Column] = &[
         "the compliant shaft's twist `φ` (empty for a rigid driveline)",
         |r| Maybe(r.shaft.map(|s| s.twist_rad)),
     ),
+    real(
+        "slip1_rate_rad_s2",
+        "rad/s²",
+        "slip rate of clutch 1, dw_m/dt - i_1 i_final dw_g/dt",
+        |r| Real(r.slip_rate_rad_s2[0]),
+    ),
+    real(
+        "slip2_rate_rad_s2",
+        "rad/s²",
+        "slip rate of clutch 2, dw_m/dt - i_2 i_final dw_g/dt",
+        |r| Real(r.slip_rate_rad_s2[1]),
+    ),
+    real(
+        "measured_omega_m_rad_s",
+        "rad/s",
+        "motor speed as the controller read it, through its pickup (and any injected sensor fault)",
+        |r| Real(r.measured_rad_s[0]),
+    ),
+    real(
+        "measured_omega_v_rad_s",
+        "rad/s",
+        "wheel speed as the controller read it (the output pickup over the final drive)",
+        |r| Real(r.measured_rad_s[1]),
+    ),
+    real(
+        "measured_slip1_rad_s",
+        "rad/s",
+        "slip of clutch 1 as the controller's readings give it, w_m - i_1 i_final w_v",
+        |r| Real(r.measured_slip_rad_s[0]),
+    ),
+    real(
+        "measured_slip2_rad_s",
+        "rad/s",
+        "slip of clutch 2 as the controller's readings give it, w_m - i_2 i_final w_v",
+        |r| Real(r.measured_slip_rad_s[1]),
+    ),
+    real(
+        "est_omega_m_rad_s",
+        "rad/s",
+        "the controller's estimate of the motor speed (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.omega_m_rad_s)),
+    ),
+    real(
+        "est_omega_v_rad_s",
+        "rad/s",
+        "the controller's estimate of the wheel speed (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.omega_v_rad_s)),
+    ),
+    real(
+        "est_slip1_rad_s",
+        "rad/s",
+        "the controller's estimate of the slip of clutch 1 (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.slip_rad_s[0])),
+    ),
+    real(
+        "est_slip2_rad_s",
+        "rad/s",
+        "the controller's estimate of the slip of clutch 2 (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.slip_rad_s[1])),
+    ),
+    real(
+        "est_slip1_rate_rad_s2",
+        "rad/s²",
+        "the controller's estimate of the slip rate of clutch 1 (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.slip_rate_rad_s2[0])),
+    ),
+    real(
+        "est_slip2_rate_rad_s2",
+        "rad/s²",
+        "the controller's estimate of the slip rate of clutch 2 (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.slip_rate_rad_s2[1])),
+    ),
+    real(
+        "est_load_nm",
+        "N·m",
+        "the controller's estimate of the road load at the wheels (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.load_nm)),
+    ),
+    real(
+        "est_clutch1_gain",
+        "-",
+        "the friction gain of clutch 1 the controller uses, capacity per commanded capacity (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.gain[0])),
+    ),
+    real(
+        "est_clutch2_gain",
+        "-",
+        "the friction gain of clutch 2 the controller uses (empty without an estimator)",
+        |r| Maybe(r.estimate.map(|e| e.gain[1])),
+    ),
 ];
 
 /// The compliant shaft at one sample.
@@ -369,6 +461,8 @@ pub struct TraceRow {
     pub omega_v_rad_s: f64,
     /// Slips \[rad/s\].
     pub slip_rad_s: [f64; 2],
+    /// Slip rates, `dw_m/dt - R_k dw_g/dt` \[rad/s²\].
+    pub slip_rate_rad_s2: [f64; 2],
     /// Motor torque command \[N·m\].
     pub motor_torque_cmd_nm: f64,
     /// Motor torque delivered (after lag and power limit) \[N·m\].
@@ -417,6 +511,13 @@ pub struct TraceRow {
     pub brake_torque_nm: f64,
     /// The compliant shaft (`None` for the rigid driveline).
     pub shaft: Option<ShaftSignals>,
+    /// The speeds the controller read, `[w_m, w_v]` through its sensor models (and any
+    /// injected sensor fault) \[rad/s\].
+    pub measured_rad_s: [f64; 2],
+    /// The slips as the controller's readings give them, `w_m - R_k w_v` \[rad/s\].
+    pub measured_slip_rad_s: [f64; 2],
+    /// The controller's estimator's view (`None` for a controller without one).
+    pub estimate: Option<Estimated>,
 }
 
 impl TraceRow {
@@ -443,6 +544,10 @@ impl TraceRow {
             omega_m_rad_s: x[IDX_OMEGA_M],
             omega_v_rad_s: x[IDX_OMEGA_V],
             slip_rad_s: [plant.slip(x, 0), plant.slip(x, 1)],
+            slip_rate_rad_s2: {
+                let ratio = plant.driveline().ratio;
+                [0, 1].map(|k| s.accel_m - ratio[k] * s.accel_g)
+            },
             motor_torque_cmd_nm: cmd.motor_torque_nm,
             motor_torque_nm: inp.motor_torque_nm,
             capacity_cmd_nm: cmd.capacity_nm,
@@ -466,6 +571,9 @@ impl TraceRow {
             fault_injected: None,
             brake_cmd_nm: cmd.brake_nm,
             brake_torque_nm,
+            measured_rad_s: [x[IDX_OMEGA_M], x[IDX_OMEGA_V]],
+            measured_slip_rad_s: [plant.slip(x, 0), plant.slip(x, 1)],
+            estimate: tel.estimate,
             shaft: plant.is_compliant().then(|| ShaftSignals {
                 torque_nm: s.shaft_torque_nm,
                 twist_rad: x[IDX_TWIST],

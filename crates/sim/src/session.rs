@@ -43,6 +43,8 @@ pub struct Session<C> {
     jitter: Option<(f64, SplitMix64)>,
     /// A command not yet acting, and when it will.
     pending: Option<(Command, f64)>,
+    /// What the controller read at the present sample.
+    measured: Measurement,
 }
 
 impl<C: Controller> Session<C> {
@@ -60,7 +62,8 @@ impl<C: Controller> Session<C> {
         // pre-roll), and the controller's first command acts from t = 0 on, like every later
         // one.
         let held = settle(sc, &plant, &x, &mut ctrl);
-        let (cmd, tel) = ctrl.step(&sense(0.0, &x), d0);
+        let measured = sense(0.0, &x);
+        let (cmd, tel) = ctrl.step(&measured, d0);
         plant.start(0.0, &mut x, &held.unwrap_or(cmd))?;
         plant.apply_command(0.0, &cmd)?;
         let events = EventLog::new(&plant);
@@ -85,6 +88,7 @@ impl<C: Controller> Session<C> {
                 (sc.controller.jitter_s, SplitMix64::new(seed))
             }),
             pending: None,
+            measured,
         };
         let row = s.row();
         Ok((s, row))
@@ -149,7 +153,8 @@ impl<C: Controller> Session<C> {
         sense: &mut dyn FnMut(f64, &State) -> Measurement,
     ) -> Result<TraceRow, SimError> {
         let t = self.t_s();
-        (self.cmd, self.tel) = self.ctrl.step(&sense(t, &self.x), d);
+        self.measured = sense(t, &self.x);
+        (self.cmd, self.tel) = self.ctrl.step(&self.measured, d);
         let applied = match self.faults.as_mut() {
             None => self.cmd,
             Some(f) => {
@@ -193,6 +198,12 @@ impl<C: Controller> Session<C> {
         TraceRow {
             grade_percent: self.road.grade_percent,
             distance_m: self.distance_m,
+            measured_rad_s: [self.measured.omega_m_rad_s, self.measured.omega_v_rad_s],
+            measured_slip_rad_s: {
+                let ratio = self.plant.driveline().ratio;
+                let m = &self.measured;
+                [0, 1].map(|k| m.omega_m_rad_s - ratio[k] * m.omega_v_rad_s)
+            },
             ..TraceRow::new(
                 &self.plant,
                 self.t_s(),

@@ -424,6 +424,7 @@ impl Controller for PaperController {
             slip_rate_est_rad_s2: 0.0,
             demand_tracked_nm: d.drive_torque_nm,
             shift: crate::ShiftInfo::NONE,
+            estimate: None,
         };
         // The sensors' plausibility; a latched fault takes over with its reaction.
         // Right after an aborted shift the clamped gear may still be closing a slip the shift
@@ -637,7 +638,21 @@ impl PaperController {
         self.last = cmd;
         tel.phase = self.state.phase();
         tel.gear = self.gear;
+        tel.estimate = Some(self.estimated());
         (cmd, tel)
+    }
+
+    /// The estimator's view of the machine now, as the telemetry reports it.
+    pub fn estimated(&self) -> crate::Estimated {
+        let e = &self.now;
+        crate::Estimated {
+            omega_m_rad_s: e.omega_m_rad_s,
+            omega_v_rad_s: e.omega_v_rad_s,
+            slip_rad_s: e.slip_rad_s,
+            slip_rate_rad_s2: e.slip_rate_rad_s2,
+            load_nm: e.load_nm,
+            gain: e.gain,
+        }
     }
 
     /// Whether the engaged gear's clutch is clamped in the present state.

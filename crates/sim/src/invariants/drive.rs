@@ -423,6 +423,7 @@ pub(crate) mod tests {
             omega_m_rad_s: 0.5 * p.motor_speed_max_rad_s,
             omega_v_rad_s: 0.0,
             slip_rad_s: [0.0; 2],
+            slip_rate_rad_s2: [0.0; 2],
             motor_torque_cmd_nm: 0.0,
             motor_torque_nm: 0.5 * p.motor_torque_max_nm,
             capacity_cmd_nm: [0.0; 2],
@@ -447,6 +448,9 @@ pub(crate) mod tests {
             brake_cmd_nm: 0.0,
             brake_torque_nm: 0.0,
             shaft: None,
+            measured_rad_s: [0.5 * p.motor_speed_max_rad_s, 0.0],
+            measured_slip_rad_s: [0.0; 2],
+            estimate: None,
         }
     }
 

@@ -1,0 +1,148 @@
+//! The trace's measured and estimated columns against the plant's own (issue 17, item 1 and 2).
+//!
+//! * Kinematics: the true slip-rate columns are the derivatives of the true slips, and the
+//!   measured columns are the true ones when the sensors are ideal.
+//! * Estimation: on the realistic pickups, the estimator's slip rate is nearer the plant's than
+//!   the filtered difference of the measured slip that the controller used before it (a 20 ms
+//!   first-order filter, `control::estimate::RateEstimator`): the reason the estimator exists.
+//!   The test prints both errors (RMS and p95) at 1 ms and at 10 ms.
+
+mod common;
+
+use powershift_control::estimate::RateEstimator;
+use powershift_sim::Scenario;
+use powershift_sim::recorder::TraceRow;
+use std::path::Path;
+
+fn shipped(file: &str, sets: &[&str]) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(file);
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::load(&path, &sets).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Whether clutch `c` slips at row `k` and its neighbours, away from any stick or break-away:
+/// there the slip is smooth and its rate defined.
+fn slipping(rows: &[TraceRow], k: usize, c: usize) -> bool {
+    k >= 2 && k + 2 < rows.len() && rows[k - 2..=k + 2].iter().all(|r| !r.locked[c])
+}
+
+#[test]
+fn the_true_slip_rate_is_the_derivative_of_the_true_slip() {
+    let sc = shipped("upshift.toml", &[]);
+    let (_, rows) = common::run(&sc);
+    let mut checked = 0;
+    for k in 1..rows.len() - 1 {
+        for c in 0..2 {
+            if !slipping(&rows, k, c) || rows[k].phase != rows[k + 1].phase {
+                continue;
+            }
+            let dt = rows[k + 1].t_s - rows[k - 1].t_s;
+            let central = (rows[k + 1].slip_rad_s[c] - rows[k - 1].slip_rad_s[c]) / dt;
+            // The central difference errs by the third derivative times dt²/6; with the
+            // actuators' lags of 40–80 ms that is well under 1 rad/s² at 1 ms, and a law's
+            // switch between samples leaves a kink of at most the rate's own change.
+            let kink = (rows[k + 1].slip_rate_rad_s2[c] - rows[k - 1].slip_rate_rad_s2[c]).abs();
+            let err = (rows[k].slip_rate_rad_s2[c] - central).abs();
+            assert!(
+                err <= 1.0 + kink,
+                "t = {} s, clutch {}: slip rate {} against the slips' central difference {}",
+                rows[k].t_s,
+                c + 1,
+                rows[k].slip_rate_rad_s2[c],
+                central
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 3000, "only {checked} samples slipped");
+}
+
+#[test]
+fn ideal_sensors_read_the_true_speeds() {
+    let sc = shipped("upshift.toml", &[]);
+    let (_, rows) = common::run(&sc);
+    for r in &rows {
+        assert_eq!(
+            r.measured_rad_s,
+            [r.omega_m_rad_s, r.omega_v_rad_s],
+            "t = {}",
+            r.t_s
+        );
+        for c in 0..2 {
+            assert!(
+                (r.measured_slip_rad_s[c] - r.slip_rad_s[c]).abs() <= 1e-9 * r.omega_m_rad_s.abs(),
+                "t = {}",
+                r.t_s
+            );
+        }
+        assert!(
+            r.estimate.is_some(),
+            "the paper controller reports its estimate"
+        );
+    }
+}
+
+/// RMS and 95th percentile of `e`.
+fn rms_p95(mut e: Vec<f64>) -> (f64, f64) {
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    e.iter_mut().for_each(|x| *x = x.abs());
+    e.sort_by(f64::total_cmp);
+    (rms, e[(0.95 * (e.len() - 1) as f64).round() as usize])
+}
+
+/// The slip-rate errors of the estimator and of the filtered difference over the samples
+/// where the shift's clutches slip, on the realistic pickups at `period_s`.
+fn slip_rate_errors(file: &str, period_s: f64) -> ((f64, f64), (f64, f64)) {
+    let period = format!("controller.period_s={period_s}");
+    let sc = shipped(file, &["sensors.preset=\"realistic\"", &period]);
+    let (_, rows) = common::run(&sc);
+    let (mut est, mut diff) = (Vec::new(), Vec::new());
+    let mut filters = [RateEstimator::new(0.02), RateEstimator::new(0.02)];
+    let start = rows.iter().position(|r| r.phase.name() != "drive").unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        for c in 0..2 {
+            let rate = filters[c].update(r.t_s, r.measured_slip_rad_s[c]);
+            // Within the shift, from 50 ms after its start (the filter's settling), where the
+            // clutch slips.
+            if k < start || r.t_s < rows[start].t_s + 0.05 || !slipping(&rows, k, c) {
+                continue;
+            }
+            if r.phase.name() == "drive" {
+                continue;
+            }
+            let truth = r.slip_rate_rad_s2[c];
+            est.push(r.estimate.unwrap().slip_rate_rad_s2[c] - truth);
+            diff.push(rate - truth);
+        }
+    }
+    (rms_p95(est), rms_p95(diff))
+}
+
+#[test]
+fn on_real_pickups_the_estimator_reads_the_slip_rate_better_than_a_filtered_difference() {
+    println!(
+        "| shift | period | estimator RMS / p95 [rad/s²] | filtered difference RMS / p95 [rad/s²] |"
+    );
+    println!("| --- | --- | --- | --- |");
+    for file in ["upshift.toml", "downshift.toml"] {
+        for period in [0.001, 0.01] {
+            let (e, d) = slip_rate_errors(file, period);
+            println!(
+                "| {file} | {} ms | {:.1} / {:.1} | {:.1} / {:.1} |",
+                period * 1e3,
+                e.0,
+                e.1,
+                d.0,
+                d.1
+            );
+            assert!(
+                e.0 < d.0,
+                "{file} at {period} s: the estimator's RMS error {} is not below the filtered difference's {}",
+                e.0,
+                d.0
+            );
+        }
+    }
+}
