@@ -416,6 +416,41 @@ fn cycles_table() -> String {
     s
 }
 
+/// docs/controller.md: the estimator's errors against the plant on the realistic pickups, at
+/// 1 ms and at 10 ms, beside the filtered difference's (`summary.json`'s `estimator`).
+fn estimator_errors() -> String {
+    let mut s = String::from(
+        "| shift | period | slip error RMS / p95, measured → estimated [rad/s] | slip-rate error RMS / p95, filtered difference → estimator [rad/s²] |\n| --- | --- | --- | --- |\n",
+    );
+    for file in ["upshift.toml", "downshift.toml"] {
+        for period in ["0.001", "0.01"] {
+            let sets = [
+                "sensors.preset=\"realistic\"".to_string(),
+                format!("controller.period_s={period}"),
+            ];
+            let sc = shipped(file, &sets);
+            let e = powershift_sim::simulate(&sc, &mut NullRecorder)
+                .unwrap()
+                .estimator
+                .unwrap();
+            let ms = if period == "0.001" { 1 } else { 10 };
+            s.push_str(&format!(
+                "| {} | {ms} ms | {:.2} / {:.2} → {:.2} / {:.2} | {:.1} / {:.1} → {:.1} / {:.1} |\n",
+                file.trim_end_matches(".toml"),
+                e.measured_slip_rad_s.rms,
+                e.measured_slip_rad_s.p95,
+                e.slip_rad_s.rms,
+                e.slip_rad_s.p95,
+                e.difference_slip_rate_rad_s2.rms,
+                e.difference_slip_rate_rad_s2.p95,
+                e.slip_rate_rad_s2.rms,
+                e.slip_rate_rad_s2.p95,
+            ));
+        }
+    }
+    s
+}
+
 /// The cheap blocks.
 fn make(id: &str) -> Option<String> {
     match id {
@@ -435,6 +470,7 @@ fn make(id: &str) -> Option<String> {
         "controller-targets" => Some(controller_targets()),
         "controller-gamma" => Some(controller_gamma()),
         "cycles" => Some(cycles_table()),
+        "estimator-errors" => Some(estimator_errors()),
         _ => readme_run(id),
     }
 }
@@ -475,6 +511,7 @@ fn make_known(id: &str) -> bool {
                 | "controller-targets"
                 | "controller-gamma"
                 | "cycles"
+                | "estimator-errors"
                 | "readme-run-upshift"
                 | "readme-run-cycle"
         )

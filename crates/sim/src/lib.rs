@@ -39,6 +39,7 @@ pub mod controller;
 pub mod cycle;
 pub mod energy;
 pub mod error;
+pub mod estimation;
 pub mod events;
 pub mod faults;
 pub mod front;

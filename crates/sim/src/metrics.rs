@@ -135,6 +135,7 @@ impl Metrics {
             reasons: self.reasons.clone(),
             shift: None,
             cycle: None,
+            estimator: None,
         }
     }
 }

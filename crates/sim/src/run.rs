@@ -104,6 +104,7 @@ pub fn simulate_sensed(
     let mut cycle = (sc.driver.is_some() || sc.controller.kind == ControllerKind::Auto)
         .then(|| CycleTracker::new(sc.start_gear.number()));
     // The compliant driveline's ride figures of the shift.
+    let mut estimation = crate::estimation::EstimatorTracker::new();
     let mut ride: Option<Vec<RideSample>> =
         (sc.machine.is_compliant() && sc.shift.is_some()).then(Vec::new);
     for k in 0..=n {
@@ -131,6 +132,7 @@ pub fn simulate_sensed(
         if let Some(c) = cycle.as_mut() {
             c.observe(&row);
         }
+        estimation.observe(&row);
         if let (Some(r), Some(shaft)) = (ride.as_mut(), row.shaft) {
             r.push(RideSample {
                 t_s: row.t_s,
@@ -162,6 +164,7 @@ pub fn simulate_sensed(
         ));
     }
     summary.cycle = cycle.map(|c| c.finish(&summary.energy));
+    summary.estimator = estimation.finish();
     Ok(summary)
 }
 

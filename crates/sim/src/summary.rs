@@ -3,6 +3,7 @@
 
 use crate::cycle::CycleMetrics;
 use crate::energy::EnergyBooks;
+use crate::estimation::EstimatorErrors;
 use crate::events::{LockTransitions, ModeEvent};
 use crate::invariants::Invariants;
 use crate::invariants::drive::DriveChecks;
@@ -56,6 +57,9 @@ pub struct RunSummary {
     pub shift: Option<ShiftMetrics>,
     /// Work-cycle figures, for runs with a driver or automatic shifting ([`crate::cycle`]).
     pub cycle: Option<CycleMetrics>,
+    /// The estimator's errors against the plant in the run's shifts, for a controller that
+    /// reports estimates ([`crate::estimation`]).
+    pub estimator: Option<EstimatorErrors>,
 }
 
 /// One reason the controller gave, with when it first gave it and how often.

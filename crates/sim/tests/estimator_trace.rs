@@ -9,7 +9,6 @@
 
 mod common;
 
-use powershift_control::estimate::RateEstimator;
 use powershift_sim::Scenario;
 use powershift_sim::recorder::TraceRow;
 use std::path::Path;
@@ -84,42 +83,6 @@ fn ideal_sensors_read_the_true_speeds() {
     }
 }
 
-/// RMS and 95th percentile of `e`.
-fn rms_p95(mut e: Vec<f64>) -> (f64, f64) {
-    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-    e.iter_mut().for_each(|x| *x = x.abs());
-    e.sort_by(f64::total_cmp);
-    (rms, e[(0.95 * (e.len() - 1) as f64).round() as usize])
-}
-
-/// The slip-rate errors of the estimator and of the filtered difference over the samples
-/// where the shift's clutches slip, on the realistic pickups at `period_s`.
-fn slip_rate_errors(file: &str, period_s: f64) -> ((f64, f64), (f64, f64)) {
-    let period = format!("controller.period_s={period_s}");
-    let sc = shipped(file, &["sensors.preset=\"realistic\"", &period]);
-    let (_, rows) = common::run(&sc);
-    let (mut est, mut diff) = (Vec::new(), Vec::new());
-    let mut filters = [RateEstimator::new(0.02), RateEstimator::new(0.02)];
-    let start = rows.iter().position(|r| r.phase.name() != "drive").unwrap();
-    for (k, r) in rows.iter().enumerate() {
-        for c in 0..2 {
-            let rate = filters[c].update(r.t_s, r.measured_slip_rad_s[c]);
-            // Within the shift, from 50 ms after its start (the filter's settling), where the
-            // clutch slips.
-            if k < start || r.t_s < rows[start].t_s + 0.05 || !slipping(&rows, k, c) {
-                continue;
-            }
-            if r.phase.name() == "drive" {
-                continue;
-            }
-            let truth = r.slip_rate_rad_s2[c];
-            est.push(r.estimate.unwrap().slip_rate_rad_s2[c] - truth);
-            diff.push(rate - truth);
-        }
-    }
-    (rms_p95(est), rms_p95(diff))
-}
-
 #[test]
 fn on_real_pickups_the_estimator_reads_the_slip_rate_better_than_a_filtered_difference() {
     println!(
@@ -128,21 +91,55 @@ fn on_real_pickups_the_estimator_reads_the_slip_rate_better_than_a_filtered_diff
     println!("| --- | --- | --- | --- |");
     for file in ["upshift.toml", "downshift.toml"] {
         for period in [0.001, 0.01] {
-            let (e, d) = slip_rate_errors(file, period);
+            let p = format!("controller.period_s={period}");
+            let sc = shipped(file, &["sensors.preset=\"realistic\"", &p]);
+            let (r, _) = common::run(&sc);
+            let e = r
+                .estimator
+                .expect("the paper controller reports its estimate");
+            let (est, diff) = (e.slip_rate_rad_s2, e.difference_slip_rate_rad_s2);
             println!(
                 "| {file} | {} ms | {:.1} / {:.1} | {:.1} / {:.1} |",
                 period * 1e3,
-                e.0,
-                e.1,
-                d.0,
-                d.1
+                est.rms,
+                est.p95,
+                diff.rms,
+                diff.p95
             );
+            assert!(e.samples > 100, "{file}: {} samples", e.samples);
             assert!(
-                e.0 < d.0,
+                est.rms < diff.rms,
                 "{file} at {period} s: the estimator's RMS error {} is not below the filtered difference's {}",
-                e.0,
-                d.0
+                est.rms,
+                diff.rms
             );
         }
     }
+}
+
+/// The tracker's statistics on rows whose errors are known: an estimate off by a constant,
+/// readings exact.
+#[test]
+fn the_tracker_reports_a_known_error() {
+    use powershift_sim::estimation::EstimatorTracker;
+    let sc = shipped("upshift.toml", &[]);
+    let (_, rows) = common::run(&sc);
+    let mut t = EstimatorTracker::new();
+    for r in &rows {
+        let mut r = *r;
+        let mut e = r.estimate.unwrap();
+        e.slip_rad_s = [r.slip_rad_s[0] + 0.5, r.slip_rad_s[1] - 0.5];
+        e.slip_rate_rad_s2 = [r.slip_rate_rad_s2[0] + 2.0, r.slip_rate_rad_s2[1] - 2.0];
+        r.estimate = Some(e);
+        t.observe(&r);
+    }
+    let e = t.finish().unwrap();
+    assert!((e.slip_rad_s.rms - 0.5).abs() < 1e-9 && (e.slip_rad_s.p95 - 0.5).abs() < 1e-9);
+    assert!((e.slip_rate_rad_s2.rms - 2.0).abs() < 1e-9);
+    // Ideal readings: the measured slip is the true one.
+    assert!(
+        e.measured_slip_rad_s.rms < 1e-9,
+        "{:?}",
+        e.measured_slip_rad_s
+    );
 }

@@ -520,10 +520,20 @@ impl Estimator {
             let sd = self.slip_sd(r[c]).max(last_sd);
             // Reached zero from the side it was armed on, at the last sample's arming.
             let reached = self.armed[c] * last > 0.0 && self.armed[c] * slip <= 0.0;
+            // A clutch that broke away near zero slip and never left the doubt band may drift
+            // to the side its friction opposes: there the model has it cross zero too (the
+            // plant would stick or turn its friction round), not slip on against its torque;
+            // beyond the band that turns the direction round, and beyond the swing of a
+            // compliant shaft's gear side that the readings carry.
+            let swing = r[c] * libm::sqrt(self.output_model_variance);
+            let h = (DIR_SIGMAS * sd)
+                .max(DIR_SLIP_RAD_S)
+                .max(DIR_SIGMAS * swing);
+            let wrong_side = self.armed[c] == 0.0 && self.dir[c] * slip < -h;
             if libm::fabs(slip) > (LOCK_DOUBT_SIGMAS * sd).max(ARM_SLIP_RAD_S) {
                 self.armed[c] = if slip > 0.0 { 1.0 } else { -1.0 };
             }
-            if !reached || u.capacity_nm[c] <= 0.0 {
+            if !(reached || wrong_side) || u.capacity_nm[c] <= 0.0 {
                 continue;
             }
             let g = if c == 0 { Gear::First } else { Gear::Second };

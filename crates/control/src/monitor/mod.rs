@@ -270,7 +270,7 @@ impl Monitor {
     }
 
     /// In the clamped gear of total ratio `r`, with no fault latched: both readings frozen
-    /// together (`survivor::BothFrozen`; `load_nm` the road load estimate, `wheel_nm` the
+    /// together (`survivor::BothFrozen`; `load` the road load estimate and its standard deviation, `wheel_nm` the
     /// modelled drive torque, `j_eq` the inertia at the wheels with the motor's through the
     /// gear). Neither speed can then be trusted: latches [`Fault::MotorSensor`] with the
     /// survivor lost ([`Self::blind`]).
@@ -280,7 +280,7 @@ impl Monitor {
         t_s: f64,
         omega_m: f64,
         omega_v: f64,
-        load_nm: f64,
+        load: (f64, f64),
         wheel_nm: f64,
         j_eq: f64,
         r: f64,
@@ -290,7 +290,7 @@ impl Monitor {
         }
         if self
             .both_frozen
-            .check(t_s, omega_m, omega_v, load_nm, wheel_nm, j_eq, r)
+            .check(t_s, omega_m, omega_v, load, wheel_nm, j_eq, r)
         {
             self.fault = Some(Fault::MotorSensor);
             self.survivor.set_lost();

@@ -82,8 +82,8 @@ impl Survivor {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct BothFrozen {
     /// The readings when they last changed (time, motor, output), and the road load estimate
-    /// then \[N·m\].
-    last: Option<(f64, f64, f64, f64)>,
+    /// then with its standard deviation \[N·m\].
+    last: Option<(f64, f64, f64, f64, f64)>,
     /// The motor's motion the model has predicted since \[rad/s\].
     moved: f64,
 }
@@ -99,30 +99,34 @@ impl BothFrozen {
     /// tolerance: in the clamped gear of total ratio `r`, `(J_eq) a_v = wheel_nm - T_L`, with
     /// `wheel_nm` the modelled drive torque at the wheels and `T_L` the road load estimate
     /// `load_nm` from when the readings last changed (the estimate since is corrected by the
-    /// frozen readings themselves).
+    /// frozen readings themselves). Only the net torque beyond three standard deviations
+    /// `load_sd_nm` of that load counts: at power-up the road is unknown, and a machine that
+    /// cruises steadily, read exactly, reads the same from its first sample on.
+    #[allow(clippy::too_many_arguments)]
     pub fn check(
         &mut self,
         t_s: f64,
         omega_m: f64,
         omega_v: f64,
-        load_nm: f64,
+        (load_nm, load_sd_nm): (f64, f64),
         wheel_nm: f64,
         j_eq: f64,
         r: f64,
     ) -> bool {
         let live = |w: f64| w.is_finite() && w != 0.0;
         match self.last {
-            Some((t0, wm, wv, load)) if omega_m == wm && omega_v == wv && live(omega_m) => {
+            Some((t0, wm, wv, load, sd)) if omega_m == wm && omega_v == wv && live(omega_m) => {
                 let dt = (t_s - t0).max(0.0);
-                let a_m = r * (wheel_nm - load) / j_eq;
+                let net = (libm::fabs(wheel_nm - load) - 3.0 * sd).max(0.0);
+                let a_m = r * net / j_eq;
                 if a_m.is_finite() {
-                    self.moved += libm::fabs(a_m) * dt;
+                    self.moved += a_m * dt;
                 }
-                self.last = Some((t_s, wm, wv, load));
+                self.last = Some((t_s, wm, wv, load, sd));
                 self.moved >= 2.0 * CROSS_TOL_RAD_S
             }
             _ => {
-                self.last = Some((t_s, omega_m, omega_v, load_nm));
+                self.last = Some((t_s, omega_m, omega_v, load_nm, load_sd_nm));
                 self.moved = 0.0;
                 false
             }
@@ -175,22 +179,59 @@ mod tests {
         let found = (1..1000).map(|k| k as f64 * 1e-3).find(|&t| {
             // The estimate after the freeze takes the drive for load: it is not the one used.
             let load_now = if t < 2e-3 { load } else { wheel };
-            b.check(t, 200.0, 3.45, load_now, wheel, j_eq, r)
+            b.check(t, 200.0, 3.45, (load_now, 0.0), wheel, j_eq, r)
         });
         let moved = 1e-3 + 2.0 * CROSS_TOL_RAD_S / a_m;
         let t = found.unwrap();
         assert!(t >= moved - 1e-12 && t <= moved + 2e-3, "{t} vs {moved}");
         // At rest (both read zero), or balanced by the road, nothing is found.
         let mut b = BothFrozen::NEW;
-        assert!(!(1..1000).any(|k| b.check(k as f64 * 1e-3, 0.0, 0.0, load, wheel, j_eq, r)));
+        assert!(!(1..1000).any(|k| b.check(
+            k as f64 * 1e-3,
+            0.0,
+            0.0,
+            (load, 0.0),
+            wheel,
+            j_eq,
+            r
+        )));
         let mut b = BothFrozen::NEW;
-        assert!(!(1..1000).any(|k| b.check(k as f64 * 1e-3, 200.0, 3.45, load, load, j_eq, r)));
+        assert!(!(1..1000).any(|k| b.check(
+            k as f64 * 1e-3,
+            200.0,
+            3.45,
+            (load, 0.0),
+            load,
+            j_eq,
+            r
+        )));
         // One reading alive: the in-gear frozen check's matter, not this one's.
         let mut b = BothFrozen::NEW;
         assert!(!(1..1000).any(|k| {
             let t = k as f64 * 1e-3;
-            b.check(t, 200.0 + t, 3.45, load, wheel, j_eq, r)
+            b.check(t, 200.0 + t, 3.45, (load, 0.0), wheel, j_eq, r)
         }));
+    }
+
+    #[test]
+    fn an_uncertain_road_explains_what_it_can() {
+        // The same freeze with the load known only to 1 kN·m (one standard deviation): only the
+        // net torque beyond 3 kN·m counts, 3 kN·m of the 6, so the motion takes twice as long.
+        let (r, j_eq, wheel, load) = (58.0, 15_000.0, 10_000.0, 4_000.0);
+        let a_m = r * (wheel - load - 3_000.0) / j_eq;
+        let mut b = BothFrozen::NEW;
+        let t = (1..2000)
+            .map(|k| k as f64 * 1e-3)
+            .find(|&t| b.check(t, 200.0, 3.45, (load, 1_000.0), wheel, j_eq, r))
+            .unwrap();
+        let moved = 1e-3 + 2.0 * CROSS_TOL_RAD_S / a_m;
+        assert!(t >= moved - 1e-12 && t <= moved + 2e-3, "{t} vs {moved}");
+        // At power-up the road is unknown (20 kN·m): a steady reading is no fault.
+        let mut b = BothFrozen::NEW;
+        assert!(
+            !(1..5000)
+                .any(|k| { b.check(k as f64 * 1e-3, 200.0, 3.45, (0.0, 2.0e4), wheel, j_eq, r) })
+        );
     }
 
     #[test]

@@ -461,7 +461,7 @@ impl Controller for PaperController {
                     m.t_s,
                     m.omega_m_rad_s,
                     m.omega_v_rad_s,
-                    self.now.load_nm,
+                    (self.now.load_nm, self.now.load_sd_nm),
                     wheel_nm,
                     j_eq,
                     r,
