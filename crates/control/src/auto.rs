@@ -226,27 +226,28 @@ impl AutoShift {
         }
     }
 
-    /// In drive the paper's controller reports the demand as tracked and lets its motor
-    /// command saturate; report instead what the engaged gear can deliver, so that a driver's
-    /// anti-windup sees the limit: with the clutch stuck `T_d = K (T_m - J_m R â_v)`, `K` the
-    /// flow-dependent gain ([`crate::limits::wheel_gain`]), and
-    /// `|T_m|` is bounded by the torque and power limits at the measured speed.
+    /// In drive the tracked torque is what the engaged gear can deliver
+    /// ([`crate::limits::MotorLimits::bound_drive`]), so that a driver's anti-windup sees the
+    /// limit. The paper's controller bounds it so itself, at the same estimate, so this is a
+    /// guard only (it never changes what the paper's controller reported).
     fn bound_tracked(&self, m: &Measurement, a_v: f64, tel: &mut Telemetry) {
         if tel.phase != Phase::Drive {
             return;
         }
-        let r = self.ratio[tel.gear.index()];
-        let t_max = self.limits.torque_max_at(m.omega_m_rad_s);
-        let inertia = self.j_m * r * a_v;
-        let w = m.omega_v_rad_s;
-        let hi = crate::limits::wheel_gain(self.eta, r, 1.0, w) * (t_max - inertia);
-        let lo = crate::limits::wheel_gain(self.eta, r, -1.0, w) * (-t_max - inertia);
-        let t = tel.demand_tracked_nm;
-        if t > hi || t < lo {
-            tel.demand_tracked_nm = t.clamp(lo.min(hi), hi.max(lo));
-            if tel.reason == Reason::None {
-                tel.reason = Reason::DemandBoundedByMotor;
-            }
+        let k = crate::limits::DriveInGear {
+            ratio: self.ratio[tel.gear.index()],
+            eta: self.eta,
+            j_m_kg_m2: self.j_m,
+            omega_m_rad_s: m.omega_m_rad_s,
+            omega_v_rad_s: m.omega_v_rad_s,
+            accel_v_rad_s2: a_v,
+        };
+        let (t, why) = self.limits.bound_drive(&k, tel.demand_tracked_nm);
+        tel.demand_tracked_nm = t;
+        if let Some(why) = why
+            && tel.reason == Reason::None
+        {
+            tel.reason = why;
         }
     }
 

@@ -5,6 +5,7 @@
 //! controller bounds every motor command by [`MotorLimits::torque_max_at`] at the measured
 //! speed, so that it never asks for what the motor cannot give.
 
+use crate::Reason;
 use powershift_plant::MachineParams;
 
 /// The speed governor's band, a fraction of the speed limit: over its first half the motor
@@ -44,6 +45,61 @@ impl MotorLimits {
             self.torque_max_nm
         }
     }
+
+    /// Whether the power limit, not the torque limit, bounds the motor at `omega_m` (above the
+    /// corner speed `P_max / T_max`).
+    #[inline]
+    pub fn power_bound_at(&self, omega_m_rad_s: f64) -> bool {
+        libm::fabs(omega_m_rad_s) * self.torque_max_nm > self.power_max_w
+    }
+
+    /// The drive torques at the wheels the engaged gear (total ratio `r`, efficiency `eta`) can
+    /// deliver with its clutch stuck, `(lo, hi)` \[N·m\]: `T_d = K (T_m - J_m r â_v)` with `K` the
+    /// flow-dependent gain ([`wheel_gain`]) and `|T_m|` at most [`MotorLimits::torque_max_at`]
+    /// the measured motor speed; in steady state above the corner speed, `hi = eta P_max / w_v`.
+    #[inline]
+    pub fn drive_range_nm(&self, k: &DriveInGear) -> (f64, f64) {
+        let t_max = self.torque_max_at(k.omega_m_rad_s);
+        let inertia = k.j_m_kg_m2 * k.ratio * k.accel_v_rad_s2;
+        let w = k.omega_v_rad_s;
+        let hi = wheel_gain(k.eta, k.ratio, 1.0, w) * (t_max - inertia);
+        let lo = wheel_gain(k.eta, k.ratio, -1.0, w) * (-t_max - inertia);
+        (lo.min(hi), hi.max(lo))
+    }
+
+    /// `tracked_nm` bounded to [`MotorLimits::drive_range_nm`], with what bounded it: `None`
+    /// when it is within the range, else [`Reason::DemandBoundedByMotorPower`] above the
+    /// corner speed and [`Reason::DemandBoundedByMotor`] below it.
+    pub fn bound_drive(&self, k: &DriveInGear, tracked_nm: f64) -> (f64, Option<Reason>) {
+        let (lo, hi) = self.drive_range_nm(k);
+        if tracked_nm > hi || tracked_nm < lo {
+            let why = if self.power_bound_at(k.omega_m_rad_s) {
+                Reason::DemandBoundedByMotorPower
+            } else {
+                Reason::DemandBoundedByMotor
+            };
+            (tracked_nm.clamp(lo, hi), Some(why))
+        } else {
+            (tracked_nm, None)
+        }
+    }
+}
+
+/// The state of the machine in gear that [`MotorLimits::drive_range_nm`] needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveInGear {
+    /// Total ratio of the engaged gear \[-\].
+    pub ratio: f64,
+    /// Driveline efficiency \[-\].
+    pub eta: f64,
+    /// Motor inertia \[kg·m²\].
+    pub j_m_kg_m2: f64,
+    /// Measured motor speed \[rad/s\].
+    pub omega_m_rad_s: f64,
+    /// Measured wheel speed \[rad/s\].
+    pub omega_v_rad_s: f64,
+    /// Estimated wheel acceleration \[rad/s²\].
+    pub accel_v_rad_s2: f64,
 }
 
 /// The speed governor's factor on the torque that would speed the motor up, at the governed
@@ -93,6 +149,33 @@ mod tests {
         let corner = l.power_max_w / l.torque_max_nm;
         assert_eq!(l.torque_max_at(0.5 * corner), l.torque_max_nm);
         assert!((l.torque_max_at(2.0 * corner) - 0.5 * l.torque_max_nm).abs() < 1e-9);
+    }
+
+    #[test]
+    fn in_gear_the_drive_is_bounded_by_the_power_above_the_corner_and_the_torque_below() {
+        let p = MachineParams::wheel_loader_10t();
+        let l = MotorLimits::of(&p);
+        let r = p.i_2 * p.i_final;
+        let at = |omega_v: f64| DriveInGear {
+            ratio: r,
+            eta: p.eta,
+            j_m_kg_m2: p.j_m_kg_m2,
+            omega_m_rad_s: r * omega_v,
+            omega_v_rad_s: omega_v,
+            accel_v_rad_s2: 0.0,
+        };
+        let corner_v = p.motor_power_max_w / p.motor_torque_max_nm / r;
+        // Steady, above the corner speed: `eta P_max / w_v`, named the power bound.
+        let w = 2.0 * corner_v;
+        let (t, why) = l.bound_drive(&at(w), 1e6);
+        assert!((t - p.eta * p.motor_power_max_w / w).abs() <= 1e-9 * t);
+        assert_eq!(why, Some(Reason::DemandBoundedByMotorPower));
+        // Below it: `eta R T_max`, the torque bound; a demand within reach is left alone.
+        let w = 0.5 * corner_v;
+        let (t, why) = l.bound_drive(&at(w), 1e6);
+        assert!((t - p.eta * r * p.motor_torque_max_nm).abs() <= 1e-9 * t);
+        assert_eq!(why, Some(Reason::DemandBoundedByMotor));
+        assert_eq!(l.bound_drive(&at(w), 0.5 * t), (0.5 * t, None));
     }
 
     #[test]

@@ -201,7 +201,8 @@ named_enum! {
         ShiftNeedsPositiveDemand => "refused-nonpositive-demand",
         /// A new shift request arrived during a shift; it waits for the shift to end.
         ShiftInProgress => "shift-in-progress",
-        /// The tracked drive torque is bounded by the motor's torque or power limit.
+        /// The tracked drive torque is bounded by the motor's torque limit (in gear), or by its
+        /// torque or power limit (in a shift).
         DemandBoundedByMotor => "demand-bounded-by-motor-limit",
         /// The motor is near its speed limit: the governor cuts the torque that would speed it up.
         MotorSpeedGoverned => "motor-speed-governor",
@@ -243,6 +244,9 @@ named_enum! {
         /// A shift was refused: the estimator has not settled since power-up (its road load is
         /// not yet known to hand torque over on).
         ShiftRefusedEstimatorSettling => "refused-estimator-settling",
+        /// In gear, the drive torque is bounded by the motor's power at its speed:
+        /// `|T_d| <= eta P_max / |w_v|` in steady state (above the corner speed `P_max / T_max`).
+        DemandBoundedByMotorPower => "demand-bounded-by-motor-power",
     }
 }
 

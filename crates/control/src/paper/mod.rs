@@ -440,6 +440,9 @@ impl Controller for PaperController {
             .monitor
             .check(m.t_s, m.omega_m_rad_s, m.omega_v_rad_s, clamped);
         let act = self.act;
+        // The last sample's estimate bounds the tracked torque in drive (`bound_drive`), as
+        // the automatic shifting around this controller has it.
+        let accel_before = self.now.accel_v_rad_s2;
         self.estimate(m, &act);
         tel.accel_v_est_rad_s2 = self.now.accel_v_rad_s2;
         // Both readings frozen together in the clamped gear: the model's motion against them.
@@ -485,11 +488,37 @@ impl Controller for PaperController {
             return crate::guard::hold(self.last, tel, Reason::DemandNotFinite);
         }
         let cmd = self.shift(m, d, self.law_accel(m.t_s), &mut tel);
+        self.bound_drive(m, accel_before, &mut tel);
         self.finish(m, d.drive_torque_nm, cmd, tel)
     }
 }
 
 impl PaperController {
+    /// In drive the drive law saturates at the motor's limits: the tracked torque reported is
+    /// what the engaged gear then delivers, `K (T_m,max - J_m R â_v)`
+    /// ([`crate::limits::MotorLimits::bound_drive`]), with the limit that bounds it. Only the
+    /// telemetry: the commands are the drive law's.
+    fn bound_drive(&self, m: &Measurement, accel_v_rad_s2: f64, tel: &mut Telemetry) {
+        if !self.state.is(Normal::Drive) {
+            return;
+        }
+        let k = crate::limits::DriveInGear {
+            ratio: self.k.ratio[self.gear.index()],
+            eta: self.k.eta,
+            j_m_kg_m2: self.k.j_m,
+            omega_m_rad_s: m.omega_m_rad_s,
+            omega_v_rad_s: m.omega_v_rad_s,
+            accel_v_rad_s2,
+        };
+        let (t, why) = self.k.limits.bound_drive(&k, tel.demand_tracked_nm);
+        tel.demand_tracked_nm = t;
+        if let Some(why) = why
+            && tel.reason == Reason::None
+        {
+            tel.reason = why;
+        }
+    }
+
     /// The wheels' acceleration the drive laws are given: the estimate, led by what the brake
     /// will add over the drive law's settling time ([`BrakeModel::lead_correction`]).
     fn law_accel(&self, t_s: f64) -> f64 {

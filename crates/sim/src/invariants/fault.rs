@@ -54,6 +54,7 @@ pub fn is_fault(reason: Reason) -> bool {
         | Reason::ShiftRetryWait
         | Reason::ShiftRefusedRollingBack
         | Reason::ShiftRefusedEstimatorSettling
+        | Reason::DemandBoundedByMotorPower
         | Reason::ShiftAbortedRollingBack
         | Reason::BrakeSpeedGovernor
         | Reason::BrakeRollBackStop => false,
