@@ -26,6 +26,7 @@ macro_rules! say_raw {
 mod check;
 mod columns;
 mod compare;
+mod envelope;
 mod files;
 mod fmu;
 mod merge;
@@ -61,6 +62,9 @@ enum Command {
     /// Sweep scenario keys over a grid, in parallel: DIR/sweep.csv, DIR/pareto.csv, DIR/pareto.svg
     /// and DIR/pareto.png.
     Sweep(sweep::Args),
+    /// A shift over grade x demand x start speed: DIR/envelope.csv, DIR/envelope.toml and a map
+    /// a metric (DIR/map-success, map-rms, map-step, map-duration; .svg and .png).
+    Envelope(envelope::Args),
     /// Monte Carlo: the nominal controller against machines drawn around its model, with noisy,
     /// quantized sensors: DIR/samples.csv, DIR/summary.csv, DIR/histograms.svg.
     Robust(robust::Args),
@@ -118,6 +122,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Run(a) => run::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Sweep(a) => sweep::run(&a),
+        Command::Envelope(a) => envelope::run(&a),
         Command::Robust(a) => robust::run(&a),
         Command::Merge(a) => merge::run(&a),
         Command::Report(a) => report::run(&a),

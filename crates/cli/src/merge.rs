@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// The arguments of `powershift merge`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Shard folders written by `sweep --shard K/N` or `robust --shard K/N`, every K once.
+    /// Shard folders written by `sweep`, `robust` or `envelope` with `--shard K/N`, every K once.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     /// Output folder.
@@ -51,10 +51,10 @@ pub fn run(a: &Args) -> Result<()> {
         kinds.push((kind, d.as_path()));
     }
     let kind = kinds.first().map(|k| k.0.clone()).unwrap_or_default();
-    let data = if kind == "robust" {
-        "samples.csv"
-    } else {
-        "sweep.csv"
+    let data = match kind.as_str() {
+        "robust" => "samples.csv",
+        "envelope" => "envelope.csv",
+        _ => "sweep.csv",
     };
     let mut shards = Vec::with_capacity(dirs.len());
     for d in dirs {
@@ -66,6 +66,9 @@ pub fn run(a: &Args) -> Result<()> {
     }
     if kind == "robust" {
         return crate::robust::merge(&shards, out, force);
+    }
+    if kind == "envelope" {
+        return crate::envelope::merge(&shards, &dirs[0], out, force);
     }
     let m = powershift_sim::shard::merge(&shards).map_err(|e| anyhow::anyhow!(e))?;
     let files = ["sweep.csv", "pareto.csv", "pareto.svg", "pareto.png"];

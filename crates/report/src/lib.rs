@@ -9,6 +9,7 @@
 //! text goes where it meets no other ([`layout`]), in an embedded font ([`font`]).
 
 pub mod cycle;
+pub mod envelope;
 pub mod figure;
 pub mod font;
 pub mod histogram;

@@ -38,6 +38,7 @@ pub mod baseline;
 pub mod controller;
 pub mod cycle;
 pub mod energy;
+pub mod envelope;
 pub mod error;
 pub mod events;
 pub mod faults;

@@ -192,19 +192,35 @@ pub fn run_stream<E: Send>(
     tick: &(dyn Fn() + Sync),
     each: &mut (dyn FnMut(usize, PointResult) -> Result<(), E> + Send),
 ) -> Result<(), E> {
+    stream_indexed(
+        grid.len(),
+        owns,
+        threads,
+        &|i| {
+            let r = run_point(text, name, base, &grid.point(i));
+            tick();
+            r
+        },
+        each,
+    )
+}
+
+/// The streaming of [`run_stream`] for any point function: runs `point(i)` for the indices
+/// below `len` that `owns` accepts, on `threads` threads, a chunk at a time, and hands each
+/// result to `each` in index order. The results do not depend on the number of threads.
+pub fn stream_indexed<R: Send, E: Send>(
+    len: usize,
+    owns: &(dyn Fn(usize) -> bool + Sync),
+    threads: usize,
+    point: &(dyn Fn(usize) -> R + Sync),
+    each: &mut (dyn FnMut(usize, R) -> Result<(), E> + Send),
+) -> Result<(), E> {
     let chunk = CHUNK_PER_THREAD * threads.max(1);
     in_pool(threads, || {
-        let mut indices = (0..grid.len()).filter(|&i| owns(i)).peekable();
+        let mut indices = (0..len).filter(|&i| owns(i)).peekable();
         while indices.peek().is_some() {
             let batch: Vec<usize> = indices.by_ref().take(chunk).collect();
-            let rows: Vec<PointResult> = batch
-                .par_iter()
-                .map(|&i| {
-                    let r = run_point(text, name, base, &grid.point(i));
-                    tick();
-                    r
-                })
-                .collect();
+            let rows: Vec<R> = batch.par_iter().map(|&i| point(i)).collect();
             for (i, r) in batch.into_iter().zip(rows) {
                 each(i, r)?;
             }
