@@ -139,7 +139,11 @@ pub fn run(a: &Args) -> Result<()> {
             kind: "envelope".into(),
             shard: format!("{}/{}", s.k, s.n),
             points: grid.len(),
-            fingerprint: fingerprint(&text, &[a.grade.clone(), demand_spec(a), a.speed.clone()], &a.sets),
+            fingerprint: fingerprint(
+                &text,
+                &[a.grade.clone(), demand_spec(a), a.speed.clone()],
+                &a.sets,
+            ),
         };
         crate::files::write_atomic(out, "shard.toml", crate::files::toml_string(&m)?)?;
         say!(
@@ -202,12 +206,17 @@ fn title_of(dir: &Path) -> Result<String> {
 /// Reads `out/envelope.csv` back, draws the maps, and adds its rows up.
 pub fn write_maps(out: &Path, title: &str) -> Result<Tally> {
     let csv = out.join("envelope.csv");
-    let text = std::fs::read_to_string(&csv).with_context(|| format!("reading {}", csv.display()))?;
+    let text =
+        std::fs::read_to_string(&csv).with_context(|| format!("reading {}", csv.display()))?;
     let mut records = Vec::new();
     let mut tally = Tally::default();
     for (n, line) in text.lines().enumerate().skip(1) {
         let r = Record::parse(line).with_context(|| {
-            format!("{} line {}: a row that does not parse", csv.display(), n + 1)
+            format!(
+                "{} line {}: a row that does not parse",
+                csv.display(),
+                n + 1
+            )
         })?;
         tally.add(&r);
         records.push(r);
@@ -269,7 +278,12 @@ fn print_tally(t: &Tally, scenario: &Path, sets: &[String]) {
 
 /// `powershift merge` of envelope shards: `envelope.csv` joined, `envelope.toml` copied, the
 /// maps drawn, as one unsharded study writes them.
-pub fn merge(shards: &[(String, String, String)], first: &Path, out: &Path, force: bool) -> Result<()> {
+pub fn merge(
+    shards: &[(String, String, String)],
+    first: &Path,
+    out: &Path,
+    force: bool,
+) -> Result<()> {
     let csv = envelope::merge(shards).map_err(|e| anyhow::anyhow!(e))?;
     let maps = map_files();
     let mut files: Vec<&str> = vec!["envelope.csv", INFO];

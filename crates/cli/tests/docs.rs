@@ -381,6 +381,61 @@ fn controller_gamma() -> String {
     s
 }
 
+/// The coarse grid of docs/envelope.md's checked table.
+const ENVELOPE_COARSE: [&str; 6] = [
+    "--grade",
+    "5:30:3",
+    "--demand",
+    "0.2:1:3",
+    "--speed",
+    "0.8:2.5:2",
+];
+
+/// docs/envelope.md: the shipped shifts on a coarse envelope, at 1 ms and 10 ms, ideal sensors.
+fn envelope_table() -> String {
+    use powershift_sim::envelope::{Record, Tally};
+    let mut s = String::from(
+        "| shift | period | points | feasible | feasible meeting every target | infeasible meeting them | worst feasible point (grade, demand, start speed): why |\n\
+         | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    for shift in ["upshift", "downshift"] {
+        for (period, sets) in [
+            ("1 ms", vec![]),
+            ("10 ms", vec!["--set", "controller.period_s=0.01"]),
+        ] {
+            let out = tmp.path().join(format!("{shift}-{period}"));
+            let scenario = format!("scenarios/{shift}.toml");
+            let mut args = vec!["envelope", scenario.as_str(), "--jobs", "2", "--out"];
+            let o = out.display().to_string();
+            args.push(&o);
+            args.extend(ENVELOPE_COARSE);
+            args.extend(sets.iter());
+            cli(&args);
+            let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
+            let mut t = Tally::default();
+            for line in csv.lines().skip(1) {
+                t.add(&Record::parse(line).unwrap());
+            }
+            let worst = t.worst.as_ref().map_or("none".to_string(), |w| {
+                format!(
+                    "{} %, {:.0} N m, {} m/s: {}",
+                    w.grade_percent, w.demand_nm, w.speed_m_s, w.failure
+                )
+            });
+            s += &format!(
+                "| {shift} | {period} | {} | {} | {} ({:.0} %) | {} | {worst} |\n",
+                t.points,
+                t.feasible,
+                t.feasible_success,
+                100.0 * t.feasible_success as f64 / t.feasible.max(1) as f64,
+                t.infeasible_success,
+            );
+        }
+    }
+    s
+}
+
 /// docs/shift-management.md: the shipped cycles' figures.
 fn cycles_table() -> String {
     let mut s = String::from(
@@ -435,6 +490,7 @@ fn make(id: &str) -> Option<String> {
         "controller-targets" => Some(controller_targets()),
         "controller-gamma" => Some(controller_gamma()),
         "cycles" => Some(cycles_table()),
+        "envelope-coarse" => Some(envelope_table()),
         _ => readme_run(id),
     }
 }
@@ -475,6 +531,7 @@ fn make_known(id: &str) -> bool {
                 | "controller-targets"
                 | "controller-gamma"
                 | "cycles"
+                | "envelope-coarse"
                 | "readme-run-upshift"
                 | "readme-run-cycle"
         )

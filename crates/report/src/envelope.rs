@@ -194,7 +194,11 @@ where
     let all_cells = cells(&all);
     let fold = |f: fn(&[(f64, f64); 2]) -> f64, min: bool| {
         all_cells.iter().map(f).fold(
-            if min { f64::INFINITY } else { f64::NEG_INFINITY },
+            if min {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            },
             |a, b| if min { a.min(b) } else { a.max(b) },
         )
     };
@@ -217,11 +221,20 @@ where
             ("sans-serif", 15).into_font().color(&BLACK),
         ))?;
         let inner = area.margin(22, 0, 0, 0);
-        let mut c = panel(&inner, x, y, "drive-torque demand [kN m]", Some("grade [%]"), None)?;
+        let mut c = panel(
+            &inner,
+            x,
+            y,
+            "drive-torque demand [kN m]",
+            Some("grade [%]"),
+            None,
+        )?;
         let cs = cells(&rows);
-        c.draw_series(rows.iter().zip(&cs).map(|(r, cell)| {
-            Rectangle::new(*cell, colour(metric, metric.value(r)).filled())
-        }))?;
+        c.draw_series(
+            rows.iter()
+                .zip(&cs)
+                .map(|(r, cell)| Rectangle::new(*cell, colour(metric, metric.value(r)).filled())),
+        )?;
         c.draw_series(
             cs.iter()
                 .map(|cell| Rectangle::new(*cell, RGBColor(255, 255, 255).stroke_width(1))),
@@ -341,7 +354,10 @@ where
             colour(metric, Some(v0 + 0.5 * span / f64::from(steps))).filled(),
         ))?;
     }
-    area.draw(&Rectangle::new([(x0, top), (x1, bottom)], BLACK.stroke_width(1)))?;
+    area.draw(&Rectangle::new(
+        [(x0, top), (x1, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
     for (k, text) in [
         (0.0, "0".to_string()),
         (1.0, format!("{} target", metric.target())),

@@ -89,11 +89,9 @@ impl EnvelopeGrid {
                     nm: n.clone(),
                 });
             }
-            (None, Some(n)) => DemandAxis::Absolute(axes::parse_axis(
-                "--demand-nm",
-                n,
-                axes::DEMAND_NM_RANGE,
-            )?),
+            (None, Some(n)) => {
+                DemandAxis::Absolute(axes::parse_axis("--demand-nm", n, axes::DEMAND_NM_RANGE)?)
+            }
             (f, None) => DemandAxis::Relative(axes::parse_axis(
                 "--demand",
                 f.as_deref().unwrap_or(Flags::DEMAND),
@@ -101,11 +99,7 @@ impl EnvelopeGrid {
             )?),
         };
         Ok(EnvelopeGrid {
-            grades: axes::parse_axis(
-                "--grade",
-                &flags.grade,
-                axes::GRADE_RANGE,
-            )?,
+            grades: axes::parse_axis("--grade", &flags.grade, axes::GRADE_RANGE)?,
             demand,
             speeds: axes::parse_axis("--speed", &flags.speed, axes::SPEED_RANGE)?,
             machine: sc.machine,
@@ -134,10 +128,7 @@ pub fn run_point(text: &str, name: &str, base: &[String], p: &EnvelopePoint) -> 
                 .map(|m| (m, bounded))
                 .ok_or_else(|| "the scenario requests no shift".to_string())
         });
-    PointRun {
-        point: *p,
-        outcome,
-    }
+    PointRun { point: *p, outcome }
 }
 
 /// What a study's rows add up to.

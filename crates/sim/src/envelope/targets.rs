@@ -60,7 +60,7 @@ impl Targets {
                 "%",
             ),
             (
-                "|lock-up step| of the demand",
+                "abs(lock-up step) of the demand",
                 step_rel,
                 self.lockup_step_rel,
                 100.0,
@@ -75,13 +75,8 @@ impl Targets {
             ),
         ];
         checks.iter().find_map(|&(name, v, lim, scale, unit)| {
-            (v.is_nan() || v > lim).then(|| {
-                format!(
-                    "{name} {:.2}{unit} > {:.2}{unit}",
-                    v * scale,
-                    lim * scale
-                )
-            })
+            (v.is_nan() || v > lim)
+                .then(|| format!("{name} {:.2}{unit} > {:.2}{unit}", v * scale, lim * scale))
         })
     }
 
@@ -102,6 +97,9 @@ impl Targets {
             m.shift_duration_s.unwrap_or(f64::INFINITY) / self.shift_duration_s,
         ]
         .into_iter()
-        .fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) })
+        .fold(
+            0.0,
+            |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
+        )
     }
 }
