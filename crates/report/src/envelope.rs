@@ -204,10 +204,11 @@ where
     };
     let mut x = (fold(|c| c[0].0, true), fold(|c| c[1].0, false));
     let mut y = (fold(|c| c[0].1, true), fold(|c| c[1].1, false));
-    if !(x.0 < x.1) {
+    // An empty or one-point span (or no finite cell) gets a unit range.
+    if x.0.partial_cmp(&x.1) != Some(std::cmp::Ordering::Less) {
         x = (0.0, 1.0);
     }
-    if !(y.0 < y.1) {
+    if y.0.partial_cmp(&y.1) != Some(std::cmp::Ordering::Less) {
         y = (0.0, 1.0);
     }
     let body = root.margin(TITLE_H, LEGEND_H, 8, 0);
@@ -394,4 +395,55 @@ pub fn map_png(
 ) -> DrawResult<()> {
     let root = BitMapBackend::new(path, size(records)).into_drawing_area();
     draw(&root, records, metric, title)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(grade: f64, demand_nm: f64) -> Record {
+        let line = format!(
+            "0,{grade},,{demand_nm},1,0,0,1,1,1,0.01,0.02,1,-100,-100,1,1,0,,,,,1,none,20000,0,0.5,\"\""
+        );
+        Record::parse(&line).unwrap()
+    }
+
+    #[test]
+    fn a_column_s_cells_tile_it_without_gap_or_overlap_and_centre_on_their_points() {
+        let rs: Vec<Record> = [4000.0, 8000.0, 16000.0]
+            .iter()
+            .flat_map(|&d| [record(10.0, d), record(20.0, d)])
+            .collect();
+        let refs: Vec<&Record> = rs.iter().collect();
+        let cs = cells(&refs);
+        for (r, c) in refs.iter().zip(&cs) {
+            // Each cell spans its grade's ±5 % (half the 10 % step) and contains its demand.
+            assert_eq!(
+                (c[0].0, c[1].0),
+                (r.grade_percent - 5.0, r.grade_percent + 5.0)
+            );
+            assert!(c[0].1 < r.demand_nm / 1000.0 && r.demand_nm / 1000.0 < c[1].1);
+        }
+        // At one grade, each cell's top is the next one's bottom, half-way between demands.
+        let col: Vec<&[(f64, f64); 2]> = refs
+            .iter()
+            .zip(&cs)
+            .filter(|(r, _)| r.grade_percent == 10.0)
+            .map(|(_, c)| c)
+            .collect();
+        assert_eq!(col[0][1].1, 6.0);
+        assert_eq!(col[1][0].1, 6.0);
+        assert_eq!(col[1][1].1, 12.0);
+        assert_eq!(col[2][0].1, 12.0);
+    }
+
+    #[test]
+    fn the_colour_scale_runs_from_zero_to_three_targets_and_saturates_above() {
+        let m = Metric::TrackingRms;
+        assert_eq!(colour(m, Some(0.0)), RGBColor(68, 1, 84));
+        assert_eq!(colour(m, Some(4.5)), RGBColor(253, 231, 37));
+        assert_eq!(colour(m, Some(40.0)), colour(m, Some(4.5)));
+        assert_ne!(colour(m, Some(1.0)), colour(m, Some(2.0)));
+        assert_eq!(colour(m, None), RGBColor(190, 190, 190));
+    }
 }
