@@ -386,15 +386,52 @@ pub fn map_svg(records: &[Record], metric: Metric, title: &str) -> DrawResult<St
     Ok(svg)
 }
 
-/// The map as a PNG file at `path` (whose name must end in `.png`).
+/// The map as a PNG file at `path`.
 pub fn map_png(
     records: &[Record],
     metric: Metric,
     title: &str,
     path: &std::path::Path,
 ) -> DrawResult<()> {
-    let root = BitMapBackend::new(path, size(records)).into_drawing_area();
-    draw(&root, records, metric, title)
+    let (w, h) = size(records);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root, records, metric, title)?;
+    }
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    encode_png(file, w, h, &rgb)
+}
+
+/// Encodes an RGB image as PNG: with a palette when it has at most 256 colours (a map's flat
+/// cells and lines make it a few times smaller than RGB), else as RGB.
+fn encode_png<W: std::io::Write>(out: W, w: u32, h: u32, rgb: &[u8]) -> DrawResult<()> {
+    let mut palette: Vec<[u8; 3]> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    let mut indexed = Vec::with_capacity(rgb.len() / 3);
+    for px in rgb.chunks_exact(3) {
+        let c = [px[0], px[1], px[2]];
+        let i = *index.entry(c).or_insert_with(|| {
+            palette.push(c);
+            palette.len() - 1
+        });
+        if i > 255 {
+            break;
+        }
+        indexed.push(i as u8);
+    }
+    let mut e = png::Encoder::new(out, w, h);
+    e.set_depth(png::BitDepth::Eight);
+    e.set_compression(png::Compression::High);
+    if palette.len() <= 256 {
+        e.set_color(png::ColorType::Indexed);
+        e.set_palette(palette.concat());
+        e.write_header()?.write_image_data(&indexed)?;
+    } else {
+        e.set_color(png::ColorType::Rgb);
+        e.write_header()?.write_image_data(rgb)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
