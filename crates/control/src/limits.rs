@@ -69,19 +69,24 @@ impl MotorLimits {
 
     /// `tracked_nm` bounded to [`MotorLimits::drive_range_nm`], with what bounded it: `None`
     /// when it is within the range, else [`Reason::DemandBoundedByMotorPower`] above the
-    /// corner speed and [`Reason::DemandBoundedByMotor`] below it.
+    /// corner speed and [`Reason::DemandBoundedByMotor`] below it. A bound only ever brings the
+    /// tracked torque toward zero: a range that excludes zero (an acceleration estimate whose
+    /// inertia term exceeds the motor's torque) bounds it at zero, never beyond the demand.
     pub fn bound_drive(&self, k: &DriveInGear, tracked_nm: f64) -> (f64, Option<Reason>) {
         let (lo, hi) = self.drive_range_nm(k);
-        if tracked_nm > hi || tracked_nm < lo {
-            let why = if self.power_bound_at(k.omega_m_rad_s) {
-                Reason::DemandBoundedByMotorPower
-            } else {
-                Reason::DemandBoundedByMotor
-            };
-            (tracked_nm.clamp(lo, hi), Some(why))
+        let bounded = if tracked_nm > hi.max(0.0) {
+            hi.max(0.0)
+        } else if tracked_nm < lo.min(0.0) {
+            lo.min(0.0)
         } else {
-            (tracked_nm, None)
-        }
+            return (tracked_nm, None);
+        };
+        let why = if self.power_bound_at(k.omega_m_rad_s) {
+            Reason::DemandBoundedByMotorPower
+        } else {
+            Reason::DemandBoundedByMotor
+        };
+        (bounded, Some(why))
     }
 }
 
@@ -176,6 +181,23 @@ mod tests {
         assert!((t - p.eta * r * p.motor_torque_max_nm).abs() <= 1e-9 * t);
         assert_eq!(why, Some(Reason::DemandBoundedByMotor));
         assert_eq!(l.bound_drive(&at(w), 0.5 * t), (0.5 * t, None));
+        // An acceleration estimate that no motor torque could follow never raises the tracked
+        // torque above the demand: its range excludes zero, and the bound is zero.
+        for a in [-1e4, 1e4] {
+            let k = DriveInGear {
+                accel_v_rad_s2: a,
+                ..at(w)
+            };
+            let (lo, hi) = l.drive_range_nm(&k);
+            assert!(lo > 0.0 || hi < 0.0, "{a}: ({lo}, {hi})");
+            for demand in [-3000.0, 3000.0] {
+                let (t, _) = l.bound_drive(&k, demand);
+                assert!(
+                    t.abs() <= demand.abs() && t * demand >= 0.0,
+                    "{a}, {demand}: {t}"
+                );
+            }
+        }
     }
 
     #[test]
