@@ -10,6 +10,7 @@
 
 pub mod cycle;
 pub mod estimate;
+pub mod envelope;
 pub mod figure;
 pub mod font;
 pub mod histogram;
