@@ -35,6 +35,7 @@ pub mod feasibility;
 pub mod guard;
 pub mod hold;
 pub mod interrupted;
+pub mod landing;
 pub mod laws;
 pub mod limits;
 pub mod manager;

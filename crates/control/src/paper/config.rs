@@ -9,6 +9,7 @@ use crate::adaptation::{AdaptationConfig, Adapted};
 use crate::brake::{BrakeModel, ServiceBrake};
 use crate::damping::{DriveShaft, ShaftDamping};
 use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
+use crate::landing::Engagement;
 use crate::limits::MotorLimits;
 use crate::monitor::Monitor;
 use crate::{Command, ConfigError, Gear};
@@ -72,6 +73,8 @@ pub struct PaperConfig {
     /// ([`crate::damping`]); no effect with a rigid model. Default [`ShaftDamping::Off`], the
     /// paper's controller as it is.
     pub shaft_damping: ShaftDamping,
+    /// The inertia phases' law ([`crate::landing`]). Default [`Engagement::Paper`], the paper's.
+    pub engagement: Engagement,
 }
 
 impl PaperConfig {
@@ -87,6 +90,7 @@ impl PaperConfig {
             gain_error: [0.0; 2],
             adaptation: AdaptationConfig::DEFAULT,
             shaft_damping: ShaftDamping::Off,
+            engagement: Engagement::Paper,
         }
     }
 
@@ -160,7 +164,9 @@ impl PaperConfig {
                 wheel_radius_m: p.wheel_radius_m,
                 limits: MotorLimits::of(p),
                 period_s: self.period_s,
+                gamma_21: self.gamma_21,
                 gamma_22: self.gamma_22,
+                engagement: self.engagement,
                 omega0_first: constants::CROSS_SHIFT_SLIP_RAD_S + 2.0 * theta_m * self.gamma_21,
                 omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
             },
@@ -225,7 +231,11 @@ pub(super) struct Constants {
     pub(super) wheel_radius_m: f64,
     pub(super) limits: MotorLimits,
     pub(super) period_s: f64,
+    /// `Γ2,1` \[rad/s²\]: the landing's arrival rate at the cross-shift slip.
+    pub(super) gamma_21: f64,
     pub(super) gamma_22: f64,
+    /// The inertia phases' law.
+    pub(super) engagement: Engagement,
     /// `Ω0` of the first smooth phase, `Ω2,1 + 2 theta_m Γ2,1`.
     pub(super) omega0_first: f64,
     /// `Ω0` of the second smooth phase, `Ω_f + 2 theta_m Γ2,2`.

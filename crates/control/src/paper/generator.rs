@@ -14,11 +14,13 @@
 //!
 //! Each law is a function of its own; [`commands`] picks the one of the state.
 
+use super::engage::Travel;
 use super::sample::{Sample, sgn};
 use super::state::{CrossShift, Forced, Handover, Normal};
 use super::{Constants, ShiftTimes, constants as c};
 use crate::actuators::ActuatorModel;
 use crate::damping::DriveShaft;
+use crate::landing::Engagement;
 use crate::laws::{critically_damped, critically_damped_at};
 use crate::{Command, Gear};
 
@@ -50,6 +52,33 @@ pub(super) fn commands(
         && let Some(sh) = shaft.take()
     {
         sh.release();
+    }
+    if k.engagement == Engagement::Landing
+        && let Some(t) = travel(k, state, on)
+    {
+        let motor = match state {
+            Normal::P0Fast | Normal::P1FirstSmooth => {
+                caps[off.index()] = deadbeat(off, c_off);
+                if matches!(state, Normal::P0Fast) {
+                    t.bang_motor(s)
+                } else {
+                    t.landing_motor(k, act, s, caps)
+                }
+            }
+            _ => {
+                caps = complement(k, act, s, off, 0.0, tracked);
+                if matches!(state, Normal::InertiaFast | Normal::P2Fast) {
+                    t.bang_motor(s)
+                } else {
+                    t.landing_motor(k, act, s, caps)
+                }
+            }
+        };
+        return Command {
+            motor_torque_nm: motor,
+            capacity_nm: caps,
+            brake_nm: 0.0,
+        };
     }
     let motor = match state {
         Normal::Drive => {
@@ -113,6 +142,32 @@ pub(super) fn commands(
         motor_torque_nm: motor,
         capacity_nm: caps,
         brake_nm: 0.0,
+    }
+}
+
+/// The slip travel of the landing engagement in `state` ([`super::engage`]), `on` the oncoming
+/// gear: the oncoming slip falling to `Ω_f` at `Γ2,2` in the bang and the landing after a
+/// handover (the forced phase then holds `Γ2,2` through zero, so that a lock-up the estimator
+/// is not yet sure of holds a command that keeps the rate, as in the paper); clutch 1's slip rising to `Ω2,1` at `Γ2,1` in the downshift's P0 fast phase and
+/// P1. `None` in the states the landing leaves to the paper's laws (the forced phase included:
+/// a stalled landing falls back on its loop).
+pub(super) fn travel(k: &Constants, state: &Normal, on: Gear) -> Option<Travel> {
+    match state {
+        Normal::InertiaFast | Normal::InertiaSmooth | Normal::P2Fast | Normal::P3SecondSmooth => {
+            Some(Travel {
+                on,
+                target: c::FORCED_SLIP_RAD_S,
+                sigma: 1.0,
+                arrival: k.gamma_22,
+            })
+        }
+        Normal::P0Fast | Normal::P1FirstSmooth => Some(Travel {
+            on,
+            target: c::CROSS_SHIFT_SLIP_RAD_S,
+            sigma: -1.0,
+            arrival: k.gamma_21,
+        }),
+        _ => None,
     }
 }
 

@@ -77,6 +77,7 @@ mod config;
 pub mod constants;
 mod demand;
 pub mod drag;
+mod engage;
 pub mod fault;
 mod generator;
 mod limp;

@@ -23,6 +23,7 @@ use super::generator::{slip_rate, torque_phase_slip, tracking_capacity};
 use super::sample::Sample;
 use super::state::{CrossShift, Forced, Handover, Normal, State, Transition};
 use super::{PaperController, constants as c, drag};
+use crate::landing::Engagement;
 use crate::{Demand, Gear, Measurement, Reason, Telemetry};
 
 /// A shift request in drive: the shift's start, or the reason it is refused (named in `tel`);
@@ -109,6 +110,10 @@ pub(super) fn next(
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > -libm::fabs(k.gamma_22);
     let stalled_smooth =
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > 0.5 * k.gamma_22;
+    // The landing engagement's bang ends where its landing must start (`paper/engage.rs`).
+    let landing = k.engagement == Engagement::Landing;
+    let land_now =
+        landing && super::generator::travel(k, &n, on).is_some_and(|t| t.must_land(k, s));
     let abort = |to: Normal, reason: Reason| Some(Transition::Abort { to, reason });
     let go = |to: Normal| Some(Transition::Next(to));
     match n {
@@ -146,6 +151,15 @@ pub(super) fn next(
             go(Normal::TorqueHandover(Handover::START))
         }
         Normal::TorqueHandover(h) if emptied(h.emptying) => go(Normal::InertiaFast),
+        Normal::InertiaFast | Normal::P2Fast if landing => {
+            (land_now || stalled_fast).then(|| Transition::Next(smooth_after(n)))
+        }
+        // The landing arrives at `Ω_f` on its own plan (or stalls): the forced loop takes over.
+        Normal::InertiaSmooth | Normal::P3SecondSmooth if landing => (s_on <= c::FORCED_SLIP_RAD_S
+            || stalled_smooth)
+            .then(|| Transition::Next(forced_after(n))),
+        Normal::P0Fast if landing => (land_now || s_on >= c::CROSS_SHIFT_SLIP_RAD_S)
+            .then_some(Transition::Next(Normal::P1FirstSmooth)),
         Normal::InertiaFast if s_on + two_theta * rate_on <= k.omega0_second || stalled_fast => {
             go(Normal::InertiaSmooth)
         }
@@ -162,7 +176,11 @@ pub(super) fn next(
         Normal::P1FirstSmooth if s_on >= c::CROSS_SHIFT_SLIP_RAD_S => {
             go(Normal::P2CrossShift(CrossShift::START))
         }
-        Normal::P2CrossShift(x) if emptied(x.emptying) => go(Normal::P2Fast),
+        // The landing's bang starts once the off-going target is zero: the oncoming clutch
+        // completes what the decaying residual of clutch 2, slipping far forward, still gives.
+        Normal::P2CrossShift(x) if emptied(x.emptying) || (landing && x.emptying) => {
+            go(Normal::P2Fast)
+        }
         Normal::P2Fast if s_on + two_theta * rate_on <= k.omega0_second || stalled_fast => {
             go(Normal::P3SecondSmooth)
         }
@@ -173,6 +191,24 @@ pub(super) fn next(
             go(Normal::Drive)
         }
         _ => None,
+    }
+}
+
+/// The smooth phase after the fast phase `n` (upshift or downshift).
+fn smooth_after(n: Normal) -> Normal {
+    if n == Normal::InertiaFast {
+        Normal::InertiaSmooth
+    } else {
+        Normal::P3SecondSmooth
+    }
+}
+
+/// The forced phase after the smooth phase `n` (upshift or downshift).
+fn forced_after(n: Normal) -> Normal {
+    if n == Normal::InertiaSmooth {
+        Normal::InertiaForced(Forced::default())
+    } else {
+        Normal::P4Forced(Forced::default())
     }
 }
 

@@ -13,6 +13,7 @@ use crate::sensors::SensorsSpec;
 use powershift_control::ConfigError;
 use powershift_control::damping::ShaftDamping;
 use powershift_control::hold::HoldConfig;
+use powershift_control::landing::Engagement;
 use powershift_control::openloop::OpenLoopConfig;
 use powershift_control::paper::PaperConfig;
 use powershift_plant::{Gear, MachineParams};
@@ -53,10 +54,22 @@ impl ControllerKind {
     /// The settings a kind takes besides `kind` and `period_s`.
     pub const fn settings(self) -> &'static [&'static str] {
         match self {
-            ControllerKind::Paper => &["gamma_21", "gamma_22", "gain_error", "shaft_damping"],
+            ControllerKind::Paper => &[
+                "gamma_21",
+                "gamma_22",
+                "gain_error",
+                "shaft_damping",
+                "engagement",
+            ],
             ControllerKind::OpenLoop => &["overlap_s", "overpressure"],
             ControllerKind::Hold => &["inertia_compensation"],
-            ControllerKind::Auto => &["gamma_21", "gamma_22", "gain_error", "shaft_damping"],
+            ControllerKind::Auto => &[
+                "gamma_21",
+                "gamma_22",
+                "gain_error",
+                "shaft_damping",
+                "engagement",
+            ],
         }
     }
 }
@@ -84,6 +97,9 @@ pub struct ControllerSpec {
     /// Paper controller: how it treats a compliant drive shaft in its model
     /// ([`powershift_control::damping`]); `"off"` (default), `"rate-limit"` or `"active"`.
     pub shaft_damping: ShaftDamping,
+    /// Paper controller: the inertia phases' law ([`powershift_control::landing`]); `"paper"`
+    /// (default) or `"landing"`.
+    pub engagement: Engagement,
     /// Open-loop baseline: overlap time \[s\].
     pub overlap_s: f64,
     /// Open-loop baseline: overpressure factor \[-\].
@@ -110,6 +126,7 @@ impl ControllerSpec {
             estimator: sensors.estimator_config(&model),
             gain_error: self.gain_error,
             shaft_damping: self.shaft_damping,
+            engagement: self.engagement,
             ..PaperConfig::new(model, gear, self.period_s)
         }
     }
@@ -198,6 +215,7 @@ pub(super) struct ControllerSection {
     gamma_22: Option<f64>,
     gain_error: Option<[f64; 2]>,
     shaft_damping: Option<String>,
+    engagement: Option<String>,
     overlap_s: Option<f64>,
     overpressure: Option<f64>,
 }
@@ -220,6 +238,7 @@ impl Default for ControllerSection {
             gamma_22: None,
             gain_error: None,
             shaft_damping: None,
+            engagement: None,
             overlap_s: None,
             overpressure: None,
         }
@@ -253,7 +272,8 @@ impl ControllerSection {
             self.jitter_s,
             powershift_plant::Range::closed(0.0, self.period_s),
         )?;
-        let given: [(&str, bool); 7] = [
+        let given: [(&str, bool); 8] = [
+            ("engagement", self.engagement.is_some()),
             ("gain_error", self.gain_error.is_some()),
             ("inertia_compensation", self.inertia_compensation.is_some()),
             ("gamma_21", self.gamma_21.is_some()),
@@ -290,6 +310,16 @@ impl ControllerSection {
                 ),
             })?,
         };
+        let engagement = match &self.engagement {
+            None => Engagement::default(),
+            Some(name) => Engagement::from_name(name).ok_or_else(|| ScenarioError::Form {
+                path: "controller.engagement".into(),
+                message: format!(
+                    "unknown engagement {name:?}; the variants are: {}",
+                    Engagement::ALL.map(|e| e.name()).join(", ")
+                ),
+            })?,
+        };
         let spec = ControllerSpec {
             kind,
             period_s: self.period_s,
@@ -303,6 +333,7 @@ impl ControllerSection {
                 .unwrap_or(powershift_control::paper::DEFAULT_GAMMA_22),
             gain_error: self.gain_error.unwrap_or([0.0; 2]),
             shaft_damping,
+            engagement,
             overlap_s: self
                 .overlap_s
                 .unwrap_or(powershift_control::openloop::DEFAULT_OVERLAP_S),

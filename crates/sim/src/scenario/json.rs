@@ -62,6 +62,9 @@ impl Scenario {
                 if c.shaft_damping != Default::default() {
                     m.insert("shaft_damping".into(), c.shaft_damping.name().into());
                 }
+                if c.engagement != Default::default() {
+                    m.insert("engagement".into(), c.engagement.name().into());
+                }
             }
             ControllerKind::OpenLoop => {
                 m.insert("overlap_s".into(), c.overlap_s.into());
@@ -76,6 +79,9 @@ impl Scenario {
                 m.insert("gain_error".into(), serde_json::json!(c.gain_error));
                 if c.shaft_damping != Default::default() {
                     m.insert("shaft_damping".into(), c.shaft_damping.name().into());
+                }
+                if c.engagement != Default::default() {
+                    m.insert("engagement".into(), c.engagement.name().into());
                 }
                 m.insert("manager".into(), self.manager.to_json());
             }
