@@ -35,14 +35,21 @@ pub struct Args {
     /// front.csv written by `powershift optimal --objective time --front`.
     #[arg(long, value_name = "FRONT_CSV")]
     pub optimum: Option<PathBuf>,
+    /// Draw another sweep's fronts beside this one's on DIR/pareto.svg: LABEL=PARETO_CSV, the
+    /// pareto.csv of that sweep (e.g. the paper's engagement beside the landing's).
+    #[arg(long = "compare", value_name = "LABEL=PARETO_CSV")]
+    pub compare: Vec<String>,
 }
 
 /// Runs the sweep and writes its files.
 pub fn run(a: &Args) -> Result<()> {
-    let bounds = match &a.optimum {
+    let mut bounds = match &a.optimum {
         None => Vec::new(),
         Some(p) => optimum_bounds(p)?,
     };
+    for c in &a.compare {
+        bounds.extend(compared_fronts(c)?);
+    }
     sweep_into(
         &a.scenario,
         &a.grid,
@@ -87,7 +94,53 @@ fn optimum_bounds(path: &Path) -> Result<Vec<powershift_report::pareto::Bound>> 
             front: front.to_string(),
             label: format!("optimum: minimum time, {what} <= {at}"),
             points: drawn,
+            rgb: powershift_report::pareto::OPTIMUM_RGB,
         });
+    }
+    Ok(out)
+}
+
+/// The fronts of another sweep's `pareto.csv` (`--compare LABEL=PARETO_CSV`), one curve a
+/// panel, in order of duration.
+fn compared_fronts(arg: &str) -> Result<Vec<powershift_report::pareto::Bound>> {
+    let (label, path) = arg
+        .split_once('=')
+        .filter(|(l, p)| !l.is_empty() && !p.is_empty())
+        .ok_or_else(|| anyhow::anyhow!("--compare {arg:?}: expected LABEL=PARETO_CSV"))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("--compare {path}"))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name);
+    let (Some(f), Some(x), Some(y)) = (col("front"), col("shift_duration_s"), col("y")) else {
+        anyhow::bail!("--compare {path}: not a pareto.csv (columns front, shift_duration_s, y)");
+    };
+    let mut out: Vec<powershift_report::pareto::Bound> = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| -> Result<f64> {
+            let v: f64 = cells
+                .get(i)
+                .and_then(|c| c.parse().ok())
+                .ok_or_else(|| anyhow::anyhow!("--compare {path} line {}: a bad number", n + 2))?;
+            if !v.is_finite() {
+                anyhow::bail!("--compare {path} line {}: a non-finite number", n + 2);
+            }
+            Ok(v)
+        };
+        let front = cells.get(f).copied().unwrap_or("").to_string();
+        let point = (num(x)?, num(y)?);
+        match out.iter_mut().find(|b| b.front == front) {
+            Some(b) => b.points.push(point),
+            None => out.push(powershift_report::pareto::Bound {
+                label: format!("{label}: front"),
+                front,
+                points: vec![point],
+                rgb: powershift_report::pareto::COMPARED_RGB,
+            }),
+        }
+    }
+    for b in &mut out {
+        b.points.sort_by(|p, q| p.0.total_cmp(&q.0));
     }
     Ok(out)
 }

@@ -37,7 +37,15 @@ pub struct Bound {
     pub label: String,
     /// `(shift duration, bound)` points, in order.
     pub points: Vec<(f64, f64)>,
+    /// Its colour: [`OPTIMUM_RGB`] for the optimum, another for a second sweep's front
+    /// (`powershift sweep --compare`).
+    pub rgb: (u8, u8, u8),
 }
+
+/// The optimum's colour on the figure (blue).
+pub const OPTIMUM_RGB: (u8, u8, u8) = (31, 90, 200);
+/// A compared sweep's front's colour on the figure (green).
+pub const COMPARED_RGB: (u8, u8, u8) = (20, 140, 60);
 
 /// The figure of `points` as SVG text (all points held: for a streamed sweep, see
 /// [`pareto_svg_of`]).
@@ -199,17 +207,17 @@ where
             line.iter()
                 .map(|p| Circle::new(*p, 3, RGBColor(200, 0, 0).filled())),
         )?;
-        let blue = RGBColor(31, 90, 200);
         for b in &mine {
+            let color = RGBColor(b.rgb.0, b.rgb.1, b.rgb.2);
             c.draw_series(LineSeries::new(
                 b.points.iter().copied(),
-                blue.stroke_width(2),
+                color.stroke_width(2),
             ))?
             .label(b.label.as_str())
             .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
-            c.draw_series(b.points.iter().map(|p| Circle::new(*p, 4, blue.filled())))?;
+            c.draw_series(b.points.iter().map(|p| Circle::new(*p, 4, color.filled())))?;
         }
         if !mine.is_empty() {
             c.configure_series_labels()

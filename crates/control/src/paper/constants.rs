@@ -23,6 +23,11 @@ pub const CROSS_SHIFT_SLIP_RAD_S: f64 = 2.0;
 /// `theta_m`, so the smooth trajectory itself would cross zero at `Γ2,2`.
 pub const FORCED_SLIP_RAD_S: f64 = 0.15;
 
+/// The slip the landing engagement lands at before its forced phase, `Ω_L` \[rad/s\]: a third
+/// of `Ω_f`, since the landing arrives at the lock-up rate `Γ2,2` itself (the paper's smooth
+/// phase needs `Ω_f` to settle on it); at `Γ2,2 = -3` the forced phase lasts 17 ms.
+pub const LANDING_SLIP_RAD_S: f64 = 0.05;
+
 /// Duration of a torque handover in clutch time constants: `3 theta_c` lets the capacity
 /// actuators follow the linear ramps closely.
 pub const HANDOVER_THETA_C: f64 = 3.0;

@@ -156,7 +156,7 @@ pub(super) fn travel(k: &Constants, state: &Normal, on: Gear) -> Option<Travel> 
         Normal::InertiaFast | Normal::InertiaSmooth | Normal::P2Fast | Normal::P3SecondSmooth => {
             Some(Travel {
                 on,
-                target: c::FORCED_SLIP_RAD_S,
+                target: c::LANDING_SLIP_RAD_S,
                 sigma: 1.0,
                 arrival: k.gamma_22,
             })

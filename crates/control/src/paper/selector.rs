@@ -155,9 +155,10 @@ pub(super) fn next(
             (land_now || stalled_fast).then(|| Transition::Next(smooth_after(n)))
         }
         // The landing arrives at `Ω_f` on its own plan (or stalls): the forced loop takes over.
-        Normal::InertiaSmooth | Normal::P3SecondSmooth if landing => (s_on <= c::FORCED_SLIP_RAD_S
-            || stalled_smooth)
-            .then(|| Transition::Next(forced_after(n))),
+        Normal::InertiaSmooth | Normal::P3SecondSmooth if landing => {
+            (s_on <= c::LANDING_SLIP_RAD_S || stalled_smooth)
+                .then(|| Transition::Next(forced_after(n)))
+        }
         Normal::P0Fast if landing => (land_now || s_on >= c::CROSS_SHIFT_SLIP_RAD_S)
             .then_some(Transition::Next(Normal::P1FirstSmooth)),
         Normal::InertiaFast if s_on + two_theta * rate_on <= k.omega0_second || stalled_fast => {
