@@ -153,6 +153,11 @@ typedef struct PsCalibration {
    * run's [`ps_controller_adapted`] gave (kept in non-volatile memory); 0 for none.
    */
   double gain_error[2];
+  /**
+   * The inertia phases' law: 0 the paper's, 1 the landing (a bang of the motor, then a
+   * planned landing at `Γ2,2`; `powershift_control::landing`).
+   */
+  uint8_t engagement;
 } PsCalibration;
 
 /**

@@ -14,6 +14,7 @@
 //! `// SAFETY:` comment.
 
 use powershift_control::estimator::{EstimatorConfig, Method, SensorModel};
+use powershift_control::landing::Engagement;
 use powershift_control::paper::PaperConfig;
 use powershift_control::{Command, Controller, Demand, Gear, Measurement, Reason};
 use powershift_plant::MachineParams;
@@ -138,6 +139,9 @@ pub struct PsCalibration {
     /// Each clutch's adapted friction-gain error at power-up, in [-0.5, 0.5]: what the last
     /// run's [`ps_controller_adapted`] gave (kept in non-volatile memory); 0 for none.
     pub gain_error: [f64; 2],
+    /// The inertia phases' law: 0 the paper's, 1 the landing (a bang of the motor, then a
+    /// planned landing at `Γ2,2`; `powershift_control::landing`).
+    pub engagement: u8,
 }
 
 /// A speed sensor as the controller knows it ([`powershift_control::estimator::SensorModel`]).
@@ -298,6 +302,7 @@ pub extern "C" fn ps_calibration_default(model: PsMachine) -> PsCalibration {
         gamma_22: c.gamma_22,
         sensors: [PsSensor::IDEAL; 2],
         gain_error: [0.0; 2],
+        engagement: 0,
     }
 }
 
@@ -323,6 +328,11 @@ pub unsafe extern "C" fn ps_controller_new(
         let (Some(motor), Some(output)) = (cal.sensors[0].model(), cal.sensors[1].model()) else {
             return PsStatus::OutOfRange;
         };
+        let engagement = match cal.engagement {
+            0 => Engagement::Paper,
+            1 => Engagement::Landing,
+            _ => return PsStatus::OutOfRange,
+        };
         let cfg = PaperConfig {
             gamma_21: cal.gamma_21,
             gamma_22: cal.gamma_22,
@@ -331,6 +341,7 @@ pub unsafe extern "C" fn ps_controller_new(
                 ..EstimatorConfig::IDEAL
             },
             gain_error: cal.gain_error,
+            engagement,
             ..PaperConfig::new((&cal.model).into(), gear, cal.period_s)
         };
         let sensor_values = cal.sensors.iter().flat_map(|s| {
@@ -544,6 +555,12 @@ mod tests {
         // SAFETY: as above.
         let status = unsafe { ps_controller_new(&cal, &mut out) };
         assert_eq!(status, PsStatus::NotFinite);
+        assert!(out.is_null());
+        cal.gamma_22 = -3.0;
+        cal.engagement = 2;
+        // SAFETY: as above.
+        let status = unsafe { ps_controller_new(&cal, &mut out) };
+        assert_eq!(status, PsStatus::OutOfRange);
         assert!(out.is_null());
     }
 }
