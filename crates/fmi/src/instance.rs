@@ -364,7 +364,7 @@ impl Instance {
     pub fn scenario(&self) -> Result<Scenario, Refused> {
         // The two gain errors are one scenario key, an array; given only when one is not 0,
         // so that a scenario of another kind of controller is not refused for them.
-        let gain = |k: &str| {
+        let param = |k: &str| {
             self.vars
                 .iter()
                 .zip(&self.values)
@@ -372,8 +372,8 @@ impl Instance {
                 .map_or(0.0, |(_, x)| *x)
         };
         let gain_error = [
-            gain("controller.gain_error_1"),
-            gain("controller.gain_error_2"),
+            param("controller.gain_error_1"),
+            param("controller.gain_error_2"),
         ];
         let mut sets: Vec<String> = self
             .vars
@@ -381,6 +381,7 @@ impl Instance {
             .zip(&self.values)
             .filter_map(|(v, x)| match (v.role, v.ty) {
                 (Role::Setting("controller.gain_error_1" | "controller.gain_error_2"), _) => None,
+                (Role::Setting("controller.engagement"), _) => None,
                 (Role::Machine(name), _) => Some(format!("machine.{name}={x:?}")),
                 (Role::Setting(key), Type::Integer) => Some(format!("{key}={}", *x as i64)),
                 (Role::Setting(key), Type::Real) => Some(format!("{key}={x:?}")),
@@ -392,6 +393,16 @@ impl Instance {
                 "controller.gain_error=[{:?}, {:?}]",
                 gain_error[0], gain_error[1]
             ));
+        }
+        // The engagement is a name in a scenario; given only when not the default, for the same
+        // reason. A code out of range is refused by the scenario's own check of the name.
+        let engagement = param("controller.engagement");
+        if engagement != 0.0 {
+            let name = match engagement as i64 {
+                1 => "landing".to_string(),
+                n => format!("code {n}"),
+            };
+            sets.push(format!("controller.engagement={name:?}"));
         }
         Scenario::from_toml_str(&self.text, "fmu", &sets).map_err(|e| Refused(e.to_string()))
     }
@@ -518,6 +529,10 @@ fn start_value(v: &Var, sc: &Scenario) -> f64 {
             "controller.period_s" => sc.controller.period_s,
             "controller.gain_error_1" => sc.controller.gain_error[0],
             "controller.gain_error_2" => sc.controller.gain_error[1],
+            "controller.engagement" => match sc.controller.engagement {
+                powershift_control::landing::Engagement::Paper => 0.0,
+                powershift_control::landing::Engagement::Landing => 1.0,
+            },
             "start.gear" => f64::from(sc.start_gear.number()),
             "start.speed_m_s" => sc.start_speed_m_s,
             "road.rolling_resistance" => sc.road.rolling_resistance,

@@ -228,6 +228,13 @@ fn common_parameters() -> Vec<Var> {
         "controller period: the FMU steps its controller at multiples of it [1e-4, 0.1]",
     ));
     v.push(setting(
+        "controller.engagement",
+        Type::Integer,
+        "",
+        Range::closed(0.0, 1.0),
+        "the inertia phases' law: 0 the paper's, 1 the landing (a bang of the motor, then a planned landing at Γ2,2)",
+    ));
+    v.push(setting(
         "start.gear",
         Type::Integer,
         "",
