@@ -1,5 +1,6 @@
 //! No controller of the project beats the optimum on its own objective, on the shipped shifts:
-//! the paper's controller and the open-loop baseline, each run by the simulator (their figures
+//! the paper's controller (with the paper's engagement and with the landing), and the open-loop
+//! baseline, each run by the simulator (their figures
 //! come from these runs, whatever the controllers have become), against the optimum of the same
 //! scenario at the same controller period (the optimum's commands are held over the same
 //! samples as the controller's):
@@ -13,6 +14,7 @@
 //! The grid is 10 ms (the paper's controller is specified at 1 to 10 ms), so that the test
 //! takes seconds; `docs/optimal.md` has the 1 ms figures.
 
+use powershift_control::landing::Engagement;
 use powershift_optimal::Bounds;
 use powershift_optimal::problem::Problem;
 use powershift_optimal::search::{min_ise, min_time};
@@ -31,16 +33,18 @@ fn scenario(name: &str) -> powershift_sim::Scenario {
     powershift_sim::Scenario::load(&path, &[PERIOD.to_string()]).unwrap()
 }
 
-/// The shift metrics of `name` run by controller `kind`.
-fn run(name: &str, kind: ControllerKind) -> ShiftMetrics {
+/// The shift metrics of `name` run by controller `kind` with the inertia phases' `engagement`.
+fn run(name: &str, kind: ControllerKind, engagement: Engagement) -> ShiftMetrics {
     let mut sc = scenario(name);
     sc.controller.kind = kind;
+    sc.controller.engagement = engagement;
     let s = powershift_sim::simulate(&sc, &mut NullRecorder).unwrap();
     let m = s.shift.unwrap();
     assert!(
         m.completed,
-        "{name} [{}]: {:?}",
+        "{name} [{}, {}]: {:?}",
         kind.name(),
+        engagement.name(),
         m.incomplete_reason
     );
     m
@@ -51,11 +55,20 @@ fn no_controller_beats_the_optimum_on_its_own_objective() {
     for name in ["upshift.toml", "downshift.toml"] {
         let sc = scenario(name);
         let p = Problem::new(&sc).unwrap();
-        let runs: Vec<(ControllerKind, ShiftMetrics)> =
-            [ControllerKind::Paper, ControllerKind::OpenLoop]
-                .into_iter()
-                .map(|k| (k, run(name, k)))
-                .collect();
+        let runs: Vec<(String, ShiftMetrics)> = [
+            (ControllerKind::Paper, Engagement::Paper),
+            (ControllerKind::Paper, Engagement::Landing),
+            (ControllerKind::OpenLoop, Engagement::Paper),
+        ]
+        .into_iter()
+        .map(|(k, e)| {
+            let label = match k {
+                ControllerKind::Paper => format!("{}, engagement {}", k.name(), e.name()),
+                _ => k.name().to_string(),
+            };
+            (label, run(name, k, e))
+        })
+        .collect();
         let step = |m: &ShiftMetrics| m.lockup_torque_step_nm.unwrap().abs().max(p.min_step_nm());
         // ISE: one solve at the smallest |step| of the controllers bounds them all (the least ISE
         // does not grow as the step bound loosens).
@@ -69,7 +82,7 @@ fn no_controller_beats_the_optimum_on_its_own_objective() {
         };
         let ise = min_ise(&p, &bounds, None).expect("a minimum-ISE shift");
         for (kind, m) in &runs {
-            let label = format!("{name} [{}]", kind.name());
+            let label = format!("{name} [{kind}]");
             let duration = m.shift_duration_s.unwrap();
             eprintln!(
                 "{label}: duration {duration:.3} s, |step| {:.1} N m, RMS {:.3} %, ISE {:.1}; minimum ISE {:.3} at {:.3} s",
