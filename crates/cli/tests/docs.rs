@@ -381,6 +381,45 @@ fn controller_gamma() -> String {
     s
 }
 
+/// docs/controller.md: the paper's engagement and the landing at `Γ2,2 = -3` (a lock-up step
+/// under 1 % of the demand), ideal and realistic sensors, 1 ms and 10 ms.
+fn controller_landing() -> String {
+    let mut s = String::from(
+        "| scenario | sensors, period | engagement | duration s | RMS % | max % | step N m | eq. TorqueDrop N m | slip reversals |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for name in ["upshift", "downshift"] {
+        for (sensors, period) in [
+            ("ideal", 1),
+            ("ideal", 10),
+            ("realistic", 1),
+            ("realistic", 10),
+        ] {
+            for engagement in ["paper", "landing"] {
+                let m = shift(&shipped(
+                    &format!("{name}.toml"),
+                    &[
+                        "controller.gamma_22=-3".to_string(),
+                        format!("controller.engagement=\"{engagement}\""),
+                        format!("sensors.preset=\"{sensors}\""),
+                        format!("controller.period_s={}", f64::from(period) * 1e-3),
+                    ],
+                ));
+                s.push_str(&format!(
+                    "| {name} | {sensors}, {period} ms | {engagement} | {:.3} | {:.2} | {:.2} | {:.0} | {:.0} | {} |\n",
+                    m.shift_duration_s.unwrap(),
+                    100.0 * m.tracking_rms_rel,
+                    100.0 * m.tracking_max_rel,
+                    m.lockup_torque_step_nm.unwrap(),
+                    m.lockup_torque_step_predicted_nm.unwrap(),
+                    m.slip_reversals
+                ));
+            }
+        }
+    }
+    s
+}
+
 /// docs/shift-management.md: the shipped cycles' figures.
 fn cycles_table() -> String {
     let mut s = String::from(
@@ -434,6 +473,7 @@ fn make(id: &str) -> Option<String> {
         )),
         "controller-targets" => Some(controller_targets()),
         "controller-gamma" => Some(controller_gamma()),
+        "controller-landing" => Some(controller_landing()),
         "cycles" => Some(cycles_table()),
         _ => readme_run(id),
     }
@@ -474,6 +514,7 @@ fn make_known(id: &str) -> bool {
                 | "controller-compare"
                 | "controller-targets"
                 | "controller-gamma"
+                | "controller-landing"
                 | "cycles"
                 | "readme-run-upshift"
                 | "readme-run-cycle"

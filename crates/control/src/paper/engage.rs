@@ -10,9 +10,9 @@
 //! direction is `(T_max - T_h)/J_m` for a falling slip and `(T_h - T_min)/J_m` for a rising one,
 //! at the limits of the present sample's speed. The bang is the other end of the range.
 
-use super::Constants;
 use super::generator::slip_motor;
 use super::sample::Sample;
+use super::{Constants, constants as c};
 use crate::Gear;
 use crate::actuators::ActuatorModel;
 use crate::landing::{Approach, HEADROOM};
@@ -32,10 +32,22 @@ pub(super) struct Travel {
 }
 
 impl Travel {
+    /// The target, moved away from zero by [`c::LOCK_SIGMAS`] standard deviations of the slip
+    /// estimate when it lands at a slip that small: a landing at a slip the estimate cannot
+    /// resolve would arrive, in truth, short of it or past it.
+    pub fn target(&self, s: &Sample) -> f64 {
+        let doubt = c::LOCK_SIGMAS * s.slip_sd[self.on.index()];
+        if self.sigma > 0.0 {
+            self.target.max(doubt)
+        } else {
+            self.target
+        }
+    }
+
     /// The approach in the landing's coordinates ([`crate::landing`]).
     fn approach(&self, k: &Constants, s: &Sample) -> Approach {
         Approach {
-            x: self.sigma * (s.slip[self.on.index()] - self.target),
+            x: self.sigma * (s.slip[self.on.index()] - self.target(s)),
             v: self.sigma * s.slip_rate[self.on.index()],
             gamma: -libm::fabs(self.arrival),
             theta_s: k.theta_m,

@@ -154,10 +154,12 @@ pub(super) fn next(
         Normal::InertiaFast | Normal::P2Fast if landing => {
             (land_now || stalled_fast).then(|| Transition::Next(smooth_after(n)))
         }
-        // The landing arrives at `Ω_f` on its own plan (or stalls): the forced loop takes over.
+        // The landing arrives at its target on its own plan (or stalls): the forced loop takes
+        // over.
         Normal::InertiaSmooth | Normal::P3SecondSmooth if landing => {
-            (s_on <= c::LANDING_SLIP_RAD_S || stalled_smooth)
-                .then(|| Transition::Next(forced_after(n)))
+            let target =
+                super::generator::travel(k, &n, on).map_or(c::LANDING_SLIP_RAD_S, |t| t.target(s));
+            (s_on <= target || stalled_smooth).then(|| Transition::Next(forced_after(n)))
         }
         Normal::P0Fast if landing => (land_now || s_on >= c::CROSS_SHIFT_SLIP_RAD_S)
             .then_some(Transition::Next(Normal::P1FirstSmooth)),
