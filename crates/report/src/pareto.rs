@@ -189,7 +189,11 @@ where
             r = (r.0.min(*x), r.1.max(*x), r.2.min(*y), r.3.max(*y));
         }
         let x = span(r.0, r.1);
-        let y = span(r.2, r.3);
+        let mut y = span(r.2, r.3);
+        if !mine.is_empty() {
+            // Room at the top for the legend, above every point.
+            y.1 += 0.22 * (y.1 - y.0);
+        }
         let mut c = panel(&area, x, y, f.y_label, Some(f.x_label), None)?;
         c.draw_series(
             cloud
@@ -199,10 +203,16 @@ where
         )?;
         let mut line: Vec<(f64, f64)> = f.points.iter().map(|p| (p.x, p.y)).collect();
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
-        c.draw_series(LineSeries::new(
+        let own = c.draw_series(LineSeries::new(
             line.clone(),
             RGBColor(200, 0, 0).stroke_width(1),
         ))?;
+        if !mine.is_empty() {
+            // Beside other curves the sweep's own front needs its name too.
+            own.label("this sweep's front").legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(200, 0, 0).stroke_width(1))
+            });
+        }
         c.draw_series(
             line.iter()
                 .map(|p| Circle::new(*p, 3, RGBColor(200, 0, 0).filled())),
@@ -224,7 +234,7 @@ where
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 13))
-                .position(SeriesLabelPosition::LowerMiddle)
+                .position(SeriesLabelPosition::UpperRight)
                 .draw()?;
         }
         // The numbers, beside their points where they meet no other.
