@@ -89,7 +89,8 @@ impl Approach {
     /// `x + y t_L + theta_m (v - Γ)`; `None` if the rate never reaches `gamma` that way.
     pub fn miss(&self, y: f64) -> Option<f64> {
         let ratio = (y - self.v) / (y - self.gamma);
-        if !(ratio >= 1.0) || !ratio.is_finite() {
+        // (Written so that a NaN fails it too.)
+        if !(ratio.is_finite() && ratio >= 1.0) {
             return None;
         }
         let t = self.theta_s * libm::log(ratio);
@@ -129,7 +130,8 @@ impl Approach {
     /// The `y = U theta_m` of the landing from here (module doc), by bisection on its duration;
     /// `None` if the slip is at or past its target.
     pub fn landing_rate(&self) -> Option<f64> {
-        if !(self.x > 0.0) || !(self.gamma < 0.0) || !self.v.is_finite() {
+        let valid = self.x > 0.0 && self.gamma < 0.0 && self.v.is_finite();
+        if !valid {
             return None;
         }
         // Bisection on z = t_L/theta_m in (0, Z_MAX]: the distance left falls from x at z = 0

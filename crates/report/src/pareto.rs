@@ -210,7 +210,10 @@ where
         if !mine.is_empty() {
             // Beside other curves the sweep's own front needs its name too.
             own.label("this sweep's front").legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(200, 0, 0).stroke_width(1))
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    RGBColor(200, 0, 0).stroke_width(1),
+                )
             });
         }
         c.draw_series(
