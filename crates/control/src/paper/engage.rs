@@ -6,15 +6,14 @@
 //! The slip is held, `ṡ = 0`, by the motor torque `T_h = T_c + J_m (R â_v - d_m)` (eq. ddws with
 //! `T_c` the slipping clutches' modelled torque, `d_m` the estimator's disturbance). A constant
 //! `u = y/theta_m` is the motor command `T_h + J_m y` (eq. torqueDesired with `T_c'` added by
-//! [`super::generator::slip_motor`]), so the largest `y` the motor still has in the landing's
+//! the generator's `slip_motor`), so the largest `y` the motor still has in the landing's
 //! direction is `(T_max - T_h)/J_m` for a falling slip and `(T_h - T_min)/J_m` for a rising one,
 //! at the limits of the present sample's speed. The bang is the other end of the range.
 
-use super::generator::slip_motor;
 use super::sample::Sample;
+use super::state::Normal;
 use super::{Constants, constants as c};
 use crate::Gear;
-use crate::actuators::ActuatorModel;
 use crate::landing::{Approach, HEADROOM};
 
 /// A slip's travel to its target: `sigma = +1` falling toward it, `-1` rising; fixed by the
@@ -85,24 +84,45 @@ impl Travel {
             .bang_ends(y_bang, self.planned_rate(k, s), k.period_s)
     }
 
-    /// The landing's motor command: the constant `u` that brings the slip to its target as its
-    /// rate reaches the arrival rate, re-planned from this sample's estimates; at or past the
-    /// target the rate is held at the arrival rate (`u = Γ/theta_m`). `caps` are this sample's
-    /// capacity commands.
-    pub fn landing_motor(
-        &self,
-        k: &Constants,
-        act: &ActuatorModel,
-        s: &Sample,
-        caps: [f64; 2],
-    ) -> f64 {
+    /// The landing's `u` (eq. ddws; the generator's `slip_motor` makes it a motor command): the
+    /// constant `u` that brings the slip to its target as its rate reaches the arrival rate,
+    /// re-planned from this sample's estimates; at or past the target the rate is held at the
+    /// arrival rate (`u = Γ/theta_m`).
+    pub fn landing_u(&self, k: &Constants, s: &Sample) -> f64 {
         let a = self.approach(k, s);
         let y = a.landing_rate().unwrap_or(a.gamma);
-        slip_motor(k, act, s, self.on, self.sigma * y / k.theta_m, caps)
+        self.sigma * y / k.theta_m
     }
 }
 
 /// The motor torque that holds the slip of `on` (module doc) \[N·m\].
 fn hold_torque(k: &Constants, s: &Sample, on: Gear) -> f64 {
     s.clutch_torque() + k.j_m * (k.ratio[on.index()] * s.accel_v - s.motor_dist)
+}
+
+/// The slip travel of the landing engagement in `state`, `on` the oncoming gear: the oncoming
+/// slip falling to [`c::LANDING_SLIP_RAD_S`] at `Γ2,2` in the bang and the landing after a
+/// handover (the forced phase then holds `Γ2,2` through zero, so that a lock-up the estimator
+/// is not yet sure of holds a command that keeps the rate, as in the paper); clutch 1's slip
+/// rising to `Ω2,1` at `Γ2,1` in the downshift's P0 fast phase and P1. `None` in the states the
+/// landing leaves to the paper's laws (the forced phase included: a stalled landing falls back
+/// on its loop).
+pub(super) fn travel(k: &Constants, state: &Normal, on: Gear) -> Option<Travel> {
+    match state {
+        Normal::InertiaFast | Normal::InertiaSmooth | Normal::P2Fast | Normal::P3SecondSmooth => {
+            Some(Travel {
+                on,
+                target: c::LANDING_SLIP_RAD_S,
+                sigma: 1.0,
+                arrival: k.gamma_22,
+            })
+        }
+        Normal::P0Fast | Normal::P1FirstSmooth => Some(Travel {
+            on,
+            target: c::CROSS_SHIFT_SLIP_RAD_S,
+            sigma: -1.0,
+            arrival: k.gamma_21,
+        }),
+        _ => None,
+    }
 }

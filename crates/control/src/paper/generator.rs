@@ -14,7 +14,7 @@
 //!
 //! Each law is a function of its own; [`commands`] picks the one of the state.
 
-use super::engage::Travel;
+use super::engage::travel;
 use super::sample::{Sample, sgn};
 use super::state::{CrossShift, Forced, Handover, Normal};
 use super::{Constants, ShiftTimes, constants as c};
@@ -62,7 +62,7 @@ pub(super) fn commands(
                 if matches!(state, Normal::P0Fast) {
                     t.bang_motor(s)
                 } else {
-                    t.landing_motor(k, act, s, caps)
+                    slip_motor(k, act, s, on, t.landing_u(k, s), caps)
                 }
             }
             _ => {
@@ -70,7 +70,7 @@ pub(super) fn commands(
                 if matches!(state, Normal::InertiaFast | Normal::P2Fast) {
                     t.bang_motor(s)
                 } else {
-                    t.landing_motor(k, act, s, caps)
+                    slip_motor(k, act, s, on, t.landing_u(k, s), caps)
                 }
             }
         };
@@ -142,32 +142,6 @@ pub(super) fn commands(
         motor_torque_nm: motor,
         capacity_nm: caps,
         brake_nm: 0.0,
-    }
-}
-
-/// The slip travel of the landing engagement in `state` ([`super::engage`]), `on` the oncoming
-/// gear: the oncoming slip falling to `Ω_f` at `Γ2,2` in the bang and the landing after a
-/// handover (the forced phase then holds `Γ2,2` through zero, so that a lock-up the estimator
-/// is not yet sure of holds a command that keeps the rate, as in the paper); clutch 1's slip rising to `Ω2,1` at `Γ2,1` in the downshift's P0 fast phase and
-/// P1. `None` in the states the landing leaves to the paper's laws (the forced phase included:
-/// a stalled landing falls back on its loop).
-pub(super) fn travel(k: &Constants, state: &Normal, on: Gear) -> Option<Travel> {
-    match state {
-        Normal::InertiaFast | Normal::InertiaSmooth | Normal::P2Fast | Normal::P3SecondSmooth => {
-            Some(Travel {
-                on,
-                target: c::LANDING_SLIP_RAD_S,
-                sigma: 1.0,
-                arrival: k.gamma_22,
-            })
-        }
-        Normal::P0Fast | Normal::P1FirstSmooth => Some(Travel {
-            on,
-            target: c::CROSS_SHIFT_SLIP_RAD_S,
-            sigma: -1.0,
-            arrival: k.gamma_21,
-        }),
-        _ => None,
     }
 }
 

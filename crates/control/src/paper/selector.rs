@@ -112,8 +112,7 @@ pub(super) fn next(
         in_phase_s > c::STALL_THETA_M * k.theta_m && measured_rate_on > 0.5 * k.gamma_22;
     // The landing engagement's bang ends where its landing must start (`paper/engage.rs`).
     let landing = k.engagement == Engagement::Landing;
-    let land_now =
-        landing && super::generator::travel(k, &n, on).is_some_and(|t| t.must_land(k, s));
+    let land_now = landing && super::engage::travel(k, &n, on).is_some_and(|t| t.must_land(k, s));
     let abort = |to: Normal, reason: Reason| Some(Transition::Abort { to, reason });
     let go = |to: Normal| Some(Transition::Next(to));
     match n {
@@ -158,7 +157,7 @@ pub(super) fn next(
         // over.
         Normal::InertiaSmooth | Normal::P3SecondSmooth if landing => {
             let target =
-                super::generator::travel(k, &n, on).map_or(c::LANDING_SLIP_RAD_S, |t| t.target(s));
+                super::engage::travel(k, &n, on).map_or(c::LANDING_SLIP_RAD_S, |t| t.target(s));
             (s_on <= target || stalled_smooth).then(|| Transition::Next(forced_after(n)))
         }
         Normal::P0Fast if landing => (land_now || s_on >= c::CROSS_SHIFT_SLIP_RAD_S)
