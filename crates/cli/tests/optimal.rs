@@ -225,3 +225,57 @@ fn sweep_draws_the_optimums_front_and_rejects_a_malformed_one() {
         "a bad --optimum writes nothing"
     );
 }
+
+#[test]
+fn sweep_draws_a_compared_sweeps_front_and_rejects_a_malformed_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = |out: &Path, extra: &[&str]| {
+        powershift()
+            .args([
+                "sweep",
+                "scenarios/upshift.toml",
+                "--grid",
+                "controller.gamma_22=-10:-30:2",
+            ])
+            .args(COARSE)
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .assert()
+    };
+    let paper = tmp.path().join("paper");
+    sweep(&paper, &[]).success();
+    let csv = paper.join("pareto.csv");
+    let landing = tmp.path().join("landing");
+    let compare = format!("paper={}", csv.display());
+    sweep(
+        &landing,
+        &[
+            "--set",
+            "controller.engagement=\"landing\"",
+            "--compare",
+            &compare,
+        ],
+    )
+    .success();
+    let svg = std::fs::read_to_string(landing.join("pareto.svg")).unwrap();
+    assert!(svg.contains("paper: front"), "no compared front");
+    assert!(svg.contains("this sweep&apos;s front") || svg.contains("this sweep's front"));
+    // A malformed argument or file is refused before anything is written, naming it.
+    std::fs::write(
+        tmp.path().join("bad.csv"),
+        "front,point,shift_duration_s,y\nstep,0,x,1\n",
+    )
+    .unwrap();
+    let bad_file = format!("paper={}", tmp.path().join("bad.csv").display());
+    for (arg, says) in [("paper", "LABEL=PARETO_CSV"), (bad_file.as_str(), "line 2")] {
+        let out = tmp.path().join("bad");
+        let a = sweep(&out, &["--compare", arg]).failure();
+        let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        assert!(
+            stderr.contains("--compare") && stderr.contains(says),
+            "{stderr}"
+        );
+        assert!(!out.exists(), "a bad --compare writes nothing");
+    }
+}
