@@ -156,6 +156,19 @@ fn unknown_controller_kind_lists_the_kinds() {
 }
 
 #[test]
+fn unknown_engagement_lists_the_variants() {
+    let e = err(
+        UPHILL,
+        &["controller.kind=paper", "controller.engagement=\"fast\""],
+    );
+    assert!(
+        e.starts_with("`controller.engagement`: unknown engagement \"fast\"")
+            && e.contains("paper, landing"),
+        "{e}"
+    );
+}
+
+#[test]
 fn set_overrides_get_the_same_checks() {
     let e = err(UPHILL, &["machine.eta=2"]);
     assert_eq!(e, "`machine.eta` = 2 is outside the allowed range (0, 1]");
