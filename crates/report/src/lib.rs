@@ -9,8 +9,8 @@
 //! text goes where it meets no other ([`layout`]), in an embedded font ([`font`]).
 
 pub mod cycle;
-pub mod estimate;
 pub mod envelope;
+pub mod estimate;
 pub mod figure;
 pub mod font;
 pub mod histogram;

@@ -14,11 +14,13 @@
 //!
 //! Each law is a function of its own; [`commands`] picks the one of the state.
 
+use super::engage::travel;
 use super::sample::{Sample, sgn};
 use super::state::{CrossShift, Forced, Handover, Normal};
 use super::{Constants, ShiftTimes, constants as c};
 use crate::actuators::ActuatorModel;
 use crate::damping::DriveShaft;
+use crate::landing::Engagement;
 use crate::laws::{critically_damped, critically_damped_at};
 use crate::{Command, Gear};
 
@@ -50,6 +52,33 @@ pub(super) fn commands(
         && let Some(sh) = shaft.take()
     {
         sh.release();
+    }
+    if k.engagement == Engagement::Landing
+        && let Some(t) = travel(k, state, on)
+    {
+        let motor = match state {
+            Normal::P0Fast | Normal::P1FirstSmooth => {
+                caps[off.index()] = deadbeat(off, c_off);
+                if matches!(state, Normal::P0Fast) {
+                    t.bang_motor(s)
+                } else {
+                    slip_motor(k, act, s, on, t.landing_u(k, s), caps)
+                }
+            }
+            _ => {
+                caps = complement(k, act, s, off, 0.0, tracked);
+                if matches!(state, Normal::InertiaFast | Normal::P2Fast) {
+                    t.bang_motor(s)
+                } else {
+                    slip_motor(k, act, s, on, t.landing_u(k, s), caps)
+                }
+            }
+        };
+        return Command {
+            motor_torque_nm: motor,
+            capacity_nm: caps,
+            brake_nm: 0.0,
+        };
     }
     let motor = match state {
         Normal::Drive => {
