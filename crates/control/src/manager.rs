@@ -316,11 +316,31 @@ impl ShiftManager {
             {
                 held(Decision::HeldBrakingDownhill)
             }
+            // Only what the driver asks for, or what the motor's speed limit forces, goes into a
+            // gear that cannot carry the demand.
+            Some((to, decision))
+                if !matches!(decision, Decision::Requested | Decision::UpshiftMotorSpeed)
+                    && !self.can_carry(to, omega_v_rad_s, demand_nm) =>
+            {
+                held(Decision::HeldTargetCannotCarry)
+            }
             Some((to, decision)) => Wish {
                 to: Some(to),
                 decision,
             },
         }
+    }
+
+    /// Whether gear `to` can carry `demand_nm` at wheel speed `omega_v_rad_s`
+    /// ([`crate::feasibility::of`] for staying in it); an unknown answer does not hold a shift.
+    pub fn can_carry(&self, to: Gear, omega_v_rad_s: f64, demand_nm: f64) -> bool {
+        let f = crate::feasibility::of(
+            &self.cfg.model,
+            omega_v_rad_s,
+            crate::feasibility::Manoeuvre::Stay(to),
+            demand_nm,
+        );
+        f.trackable || !f.is_known()
     }
 
     /// How long an interrupted shift into `to` would take the traction away at these speeds
@@ -484,6 +504,29 @@ mod tests {
             .to,
             None
         );
+    }
+
+    #[test]
+    fn no_shift_into_a_gear_that_cannot_carry_the_demand_unless_asked() {
+        // Gear 1's static capacity is its motor torque through the gear, eta R_1 T_max
+        // (0.9 * 57.7 * 1000 N m, some 52 kN m), below the motor's power bound at this low
+        // speed (eta P_max / w_v, some 60 kN m at 1.8 rad/s): a demand just above it cannot be
+        // carried, one just below it can.
+        let p = MachineParams::wheel_loader_10t();
+        let limit = p.eta * p.total_ratio(Gear::First) * p.motor_torque_max_nm;
+        let mut m = mgr();
+        let w_v = 0.9 * m.config().downshift_speed_m_s / p.wheel_radius_m;
+        let w_m = p.total_ratio(Gear::Second) * w_v;
+        let wish = m.decide(0.0, Gear::Second, w_m, w_v, 1.01 * limit, None);
+        assert_eq!(wish.to, None);
+        assert_eq!(wish.decision, Decision::HeldTargetCannotCarry);
+        let wish = m.decide(0.0, Gear::Second, w_m, w_v, 0.99 * limit, None);
+        assert_eq!(wish.to, Some(Gear::First));
+        assert_eq!(wish.decision, Decision::DownshiftSpeed);
+        // The driver may still ask for it.
+        let wish = m.decide(0.0, Gear::Second, w_m, w_v, 1.01 * limit, Some(Gear::First));
+        assert_eq!(wish.to, Some(Gear::First));
+        assert_eq!(wish.decision, Decision::Requested);
     }
 
     #[test]
