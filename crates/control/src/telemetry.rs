@@ -131,7 +131,7 @@ named_enum! {
         /// Braking downhill: an interruption would take the only brake away.
         HeldBrakingDownhill => "held-braking-downhill",
         /// A shift is wanted, but the gear it would go into cannot carry the demand at this
-        /// speed ([`crate::feasibility`]: its motor torque or power, its clutch or the motor's
+        /// speed (`control::feasibility`: its motor torque or power, its clutch or the motor's
         /// speed limit), and the driver did not ask for it.
         HeldTargetCannotCarry => "held-target-gear-cannot-carry",
     }

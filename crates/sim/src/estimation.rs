@@ -27,19 +27,80 @@ pub const CLEAR_SAMPLES: usize = 2;
 pub struct ErrorStats {
     /// Root mean square.
     pub rms: f64,
-    /// 95th percentile of the magnitude.
+    /// 95th percentile of the magnitude, to [`P95_RESOLUTION`] of itself.
     pub p95: f64,
 }
 
-impl ErrorStats {
-    fn of(e: &mut [f64]) -> Option<ErrorStats> {
-        if e.is_empty() {
+/// Bins a decade of the magnitudes' histogram has.
+const BINS_PER_DECADE: usize = 100;
+/// The histogram spans these decades of magnitude, from `10^LOWEST_DECADE`.
+const DECADES: usize = 12;
+const LOWEST_DECADE: i32 = -6;
+/// The p95 is the geometric middle of its bin: within this fraction of the exact order
+/// statistic (half a bin, `10^(1/200) - 1`) for magnitudes inside the histogram's span.
+pub const P95_RESOLUTION: f64 = 0.0116;
+
+/// One error's running sums and a logarithmic histogram of its magnitudes: fixed memory
+/// however long the run (an hour-long cycle shifts hundreds of times).
+#[derive(Debug, Clone)]
+struct Accumulator {
+    n: u64,
+    sum_sq: f64,
+    /// Magnitudes below the histogram, in it (by bin) and above it.
+    below: u64,
+    bins: Vec<u64>,
+    above: u64,
+}
+
+impl Accumulator {
+    fn new() -> Self {
+        Self {
+            n: 0,
+            sum_sq: 0.0,
+            below: 0,
+            bins: vec![0; BINS_PER_DECADE * DECADES],
+            above: 0,
+        }
+    }
+
+    fn add(&mut self, e: f64) {
+        self.n += 1;
+        self.sum_sq += e * e;
+        let a = e.abs();
+        let x = (a.log10() - f64::from(LOWEST_DECADE)) * BINS_PER_DECADE as f64;
+        if x < 0.0 {
+            self.below += 1;
+        } else if x >= self.bins.len() as f64 {
+            self.above += 1;
+        } else {
+            self.bins[x as usize] += 1;
+        }
+    }
+
+    fn stats(&self) -> Option<ErrorStats> {
+        if self.n == 0 {
             return None;
         }
-        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-        e.iter_mut().for_each(|x| *x = x.abs());
-        e.sort_by(f64::total_cmp);
-        let p95 = e[(0.95 * (e.len() - 1) as f64).round() as usize];
+        let rms = (self.sum_sq / self.n as f64).sqrt();
+        // The order statistic the sorted magnitudes would give at 95 %.
+        let rank = (0.95 * (self.n - 1) as f64).round() as u64 + 1;
+        let bin_value = |i: usize| {
+            10f64.powf(f64::from(LOWEST_DECADE) + (i as f64 + 0.5) / BINS_PER_DECADE as f64)
+        };
+        let mut seen = self.below;
+        let p95 = if seen >= rank {
+            10f64.powi(LOWEST_DECADE)
+        } else {
+            let mut p = f64::INFINITY;
+            for (i, c) in self.bins.iter().enumerate() {
+                seen += c;
+                if seen >= rank {
+                    p = bin_value(i);
+                    break;
+                }
+            }
+            p
+        };
         Some(ErrorStats { rms, p95 })
     }
 }
@@ -66,7 +127,7 @@ pub struct EstimatorTracker {
     /// The last rows, the one judged in the middle (its neighbours decide whether it counts).
     window: Vec<(TraceRow, [f64; 2])>,
     shift_start_s: Option<f64>,
-    errors: [Vec<f64>; 4],
+    errors: [Accumulator; 4],
     seen_estimate: bool,
 }
 
@@ -83,7 +144,12 @@ impl EstimatorTracker {
             filters: [RateEstimator::new(DIFFERENCE_TAU_S); 2],
             window: Vec::with_capacity(2 * CLEAR_SAMPLES + 1),
             shift_start_s: None,
-            errors: Default::default(),
+            errors: [
+                Accumulator::new(),
+                Accumulator::new(),
+                Accumulator::new(),
+                Accumulator::new(),
+            ],
             seen_estimate: false,
         }
     }
@@ -126,26 +192,54 @@ impl EstimatorTracker {
             ];
             // A reading lost to a fault has no error to count.
             if values.iter().all(|v| v.is_finite()) {
-                for (list, v) in self.errors.iter_mut().zip(values) {
-                    list.push(v);
+                for (acc, v) in self.errors.iter_mut().zip(values) {
+                    acc.add(v);
                 }
             }
         }
     }
 
     /// The errors, if the controller reported estimates and a clutch slipped in a shift.
-    pub fn finish(mut self) -> Option<EstimatorErrors> {
+    pub fn finish(self) -> Option<EstimatorErrors> {
         if !self.seen_estimate {
             return None;
         }
-        let samples = self.errors[0].len();
-        let [a, b, c, d] = &mut self.errors;
+        let [a, b, c, d] = &self.errors;
         Some(EstimatorErrors {
-            samples,
-            slip_rad_s: ErrorStats::of(a)?,
-            measured_slip_rad_s: ErrorStats::of(b)?,
-            slip_rate_rad_s2: ErrorStats::of(c)?,
-            difference_slip_rate_rad_s2: ErrorStats::of(d)?,
+            samples: a.n as usize,
+            slip_rad_s: a.stats()?,
+            measured_slip_rad_s: b.stats()?,
+            slip_rate_rad_s2: c.stats()?,
+            difference_slip_rate_rad_s2: d.stats()?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_p95_is_the_order_statistic_to_its_resolution() {
+        // Magnitudes 1, 2, ..., 1000 (signs alternating): the 95 % order statistic is 950, the
+        // RMS sqrt((n + 1)(2n + 1) / 6).
+        let mut a = Accumulator::new();
+        for k in 1..=1000 {
+            a.add(if k % 2 == 0 { k as f64 } else { -(k as f64) });
+        }
+        let s = a.stats().unwrap();
+        assert!((s.p95 / 950.0 - 1.0).abs() <= P95_RESOLUTION, "{}", s.p95);
+        let rms = (1001.0 * 2001.0 / 6.0_f64).sqrt();
+        assert!((s.rms - rms).abs() < 1e-9 * rms);
+        // A constant error: both are it.
+        let mut a = Accumulator::new();
+        (0..10).for_each(|_| a.add(0.5));
+        let s = a.stats().unwrap();
+        assert!((s.p95 / 0.5 - 1.0).abs() <= P95_RESOLUTION && (s.rms - 0.5).abs() < 1e-12);
+        // Zero errors sit below the histogram; nothing is lost.
+        let mut a = Accumulator::new();
+        (0..10).for_each(|_| a.add(0.0));
+        assert_eq!(a.stats().unwrap().rms, 0.0);
+        assert!(a.stats().unwrap().p95 <= 1e-6);
     }
 }

@@ -134,7 +134,8 @@ fn the_tracker_reports_a_known_error() {
         t.observe(&r);
     }
     let e = t.finish().unwrap();
-    assert!((e.slip_rad_s.rms - 0.5).abs() < 1e-9 && (e.slip_rad_s.p95 - 0.5).abs() < 1e-9);
+    let res = powershift_sim::estimation::P95_RESOLUTION;
+    assert!((e.slip_rad_s.rms - 0.5).abs() < 1e-9 && (e.slip_rad_s.p95 / 0.5 - 1.0).abs() <= res);
     assert!((e.slip_rate_rad_s2.rms - 2.0).abs() < 1e-9);
     // Ideal readings: the measured slip is the true one.
     assert!(

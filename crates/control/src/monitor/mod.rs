@@ -29,8 +29,9 @@
 //!   not checked: the motor is brought to its speed on purpose, and may linger there). While the measured slip of that clutch
 //!   stays within the cross-check's absolute tolerance, the slip the model predicts is integrated from
 //!   it (the motor's predicted acceleration, less the gear's share of the measured wheel
-//!   acceleration); the prediction beyond [`HOLD_TOL_FACTOR`] times that tolerance for
-//!   [`HOLD_SUSTAIN_S`], while the measured slip stays inside it, latches
+//!   acceleration); the prediction beyond [`HOLD_TOL_FACTOR`] times that tolerance, plus its
+//!   own accumulated doubt (three of the model's standard deviation), for [`HOLD_SUSTAIN_S`]
+//!   from its first sample out, while the measured slip stays inside it, latches
 //!   [`Fault::ClutchHolds`]: the clutch is stuck closed, or drags.
 //!   A clutch that truly opened lets the slip follow the prediction out of the band long
 //!   before, whatever the model's error. A motor sensor stuck near the gear's speed shows as

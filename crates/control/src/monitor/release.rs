@@ -1,8 +1,9 @@
 //! The release check (module doc of [`super`]): in a shift, the off-going clutch, once the
 //! model has it open, must let the motor move away from its gear's speed as the modelled
-//! torques make it move; a predicted slip beyond [`HOLD_TOL_FACTOR`] times the band for
-//! [`HOLD_SUSTAIN_S`], while the measured slip stays in it, latches [`Fault::ClutchHolds`] (or
-//! [`Fault::MotorSensor`] if the motor's reading has not changed at all).
+//! torques make it move; a predicted slip beyond [`HOLD_TOL_FACTOR`] times the band, plus the
+//! prediction's own accumulated doubt, for [`HOLD_SUSTAIN_S`] from its first sample out, while
+//! the measured slip stays in it, latches [`Fault::ClutchHolds`] (or [`Fault::MotorSensor`] if
+//! the motor's reading has not changed at all).
 
 use super::{CROSS_TOL_RAD_S, Fault, HOLD_SUSTAIN_S, HOLD_TOL_FACTOR, ResponseModel};
 use powershift_plant::Gear;
@@ -10,13 +11,19 @@ use powershift_plant::Gear;
 /// The release check of one clutch: the window's start, the predicted slip, windows missed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct HoldWindow {
-    /// Since when the prediction has been out of the band (or the last sample it was in).
-    t0_s: f64,
+    /// The first sample of the prediction's present stretch out of the band, if it is out:
+    /// the stretch is timed from its own first sample, so that at a long period one sample out
+    /// is not yet a held clutch.
+    out_since_s: Option<f64>,
     predicted_slip_rad_s: f64,
     /// The motor reading when the slip entered the band, and whether it has not changed
     /// since, to the bit: a frozen reading is a stuck sensor, not a clutch that holds.
     omega_m0: f64,
     frozen: bool,
+    /// The prediction's own uncertainty accumulated since the slip entered the band, three of
+    /// the model's standard deviation (the clutches' gains while the estimator learns them),
+    /// as the response check has it \[rad/s\].
+    doubt_rad_s: f64,
 }
 
 /// The release check of both clutches.
@@ -64,10 +71,11 @@ impl Release {
             }
             let Some(w) = self.hold[k].as_mut() else {
                 self.hold[k] = Some(HoldWindow {
-                    t0_s: t_s,
+                    out_since_s: None,
                     predicted_slip_rad_s: slip,
                     omega_m0: omega_m,
                     frozen: true,
+                    doubt_rad_s: 0.0,
                 });
                 continue;
             };
@@ -76,12 +84,14 @@ impl Release {
                 let dt = (t_s - t_last).max(0.0);
                 w.predicted_slip_rad_s +=
                     model.motor_accel_rad_s2 * dt - self.ratio[k] * (omega_v - wv_last);
+                // A gain error persists: its share adds up, not in quadrature.
+                w.doubt_rad_s += 3.0 * model.motor_accel_sd_rad_s2 * dt;
             }
             // Out of the band by the prediction while the measurement stays in it, for a
             // whole window: the clutch holds.
-            if libm::fabs(w.predicted_slip_rad_s) <= HOLD_TOL_FACTOR * tol {
-                w.t0_s = t_s;
-            } else if t_s - w.t0_s >= HOLD_SUSTAIN_S {
+            if libm::fabs(w.predicted_slip_rad_s) <= HOLD_TOL_FACTOR * tol + w.doubt_rad_s {
+                w.out_since_s = None;
+            } else if t_s - *w.out_since_s.get_or_insert(t_s) >= HOLD_SUSTAIN_S {
                 return Some(if w.frozen {
                     // The motor's reading has not moved at all: its sensor is stuck (the
                     // wheels' speed, and with it a held gear's, always moves a little).
