@@ -26,6 +26,7 @@ pub mod actuators;
 pub mod adaptation;
 pub mod auto;
 pub mod brake;
+pub mod calibration;
 pub mod damping;
 pub mod detect;
 pub mod driver;
@@ -59,6 +60,8 @@ pub enum ConfigError {
     Model(ParamError),
     /// A setting of the controller (its field named as in the config struct).
     OutOfRange(RangeError),
+    /// A calibration map of the controller ([`calibration`]).
+    Map(calibration::MapError),
 }
 
 impl core::fmt::Display for ConfigError {
@@ -66,6 +69,7 @@ impl core::fmt::Display for ConfigError {
         match self {
             ConfigError::Model(e) => write!(f, "model: {e}"),
             ConfigError::OutOfRange(e) => e.fmt(f),
+            ConfigError::Map(e) => e.fmt(f),
         }
     }
 }
@@ -75,6 +79,7 @@ impl core::error::Error for ConfigError {
         match self {
             ConfigError::Model(e) => Some(e),
             ConfigError::OutOfRange(e) => Some(e),
+            ConfigError::Map(e) => Some(e),
         }
     }
 }
@@ -82,6 +87,12 @@ impl core::error::Error for ConfigError {
 impl From<RangeError> for ConfigError {
     fn from(e: RangeError) -> Self {
         ConfigError::OutOfRange(e)
+    }
+}
+
+impl From<calibration::MapError> for ConfigError {
+    fn from(e: calibration::MapError) -> Self {
+        ConfigError::Map(e)
     }
 }
 

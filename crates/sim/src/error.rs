@@ -116,6 +116,10 @@ impl ScenarioError {
         match e {
             ConfigError::OutOfRange(e) => ScenarioError::out_of_range(prefix, e),
             ConfigError::Model(e) => ScenarioError::of_machine(e),
+            ConfigError::Map(e) => ScenarioError::Form {
+                path: format!("{prefix}{}", e.field),
+                message: e.to_string(),
+            },
             e => ScenarioError::Form {
                 path: prefix.trim_end_matches('.').to_string(),
                 message: e.to_string(),

@@ -24,11 +24,13 @@ mod faults;
 mod file;
 mod json;
 mod machine;
+mod map;
 mod sensors;
 mod text;
 
 pub use crate::error::ScenarioError;
 pub use controller::{ControllerKind, ControllerSpec, controller_model};
+pub use map::map_json;
 pub use cycle::{Axis, DriverSpec, ManagerSpec, Profile};
 
 use crate::signal::Signal;

@@ -7,6 +7,7 @@ use super::{
 use crate::actuators::ActuatorModel;
 use crate::adaptation::{AdaptationConfig, Adapted};
 use crate::brake::{BrakeModel, ServiceBrake};
+use crate::calibration::{CalibrationMap, MapFields};
 use crate::damping::{DriveShaft, ShaftDamping};
 use crate::estimator::{Coupling, Estimate, Estimator, EstimatorConfig};
 use crate::landing::Engagement;
@@ -23,6 +24,18 @@ pub const DEFAULT_GAMMA_22: f64 = -10.0;
 pub const GAMMA_21_RANGE: Range = Range::closed(1.0, 200.0);
 /// Allowed `Γ2,2` \[rad/s²\].
 pub const GAMMA_22_RANGE: Range = Range::closed(-200.0, -1.0);
+/// How `PaperConfig::validate` names the `Γ2,1` map's fields.
+pub const GAMMA_21_MAP_FIELDS: MapFields = MapFields {
+    demand_nm: "gamma_21_map.demand_nm",
+    speed_m_s: "gamma_21_map.speed_m_s",
+    values: "gamma_21_map.values",
+};
+/// How `PaperConfig::validate` names the `Γ2,2` map's fields.
+pub const GAMMA_22_MAP_FIELDS: MapFields = MapFields {
+    demand_nm: "gamma_22_map.demand_nm",
+    speed_m_s: "gamma_22_map.speed_m_s",
+    values: "gamma_22_map.values",
+};
 /// Allowed controller period \[s\].
 pub const PERIOD_RANGE: Range = Range::closed(1e-4, 0.1);
 pub use crate::adaptation::GAIN_ERROR_RANGE;
@@ -60,6 +73,12 @@ pub struct PaperConfig {
     pub gamma_21: f64,
     /// `Γ2,2` \[rad/s²\], < 0.
     pub gamma_22: f64,
+    /// `Γ2,1` as a map over the demand and the vehicle speed at the shift's request
+    /// ([`crate::calibration`]); `None`: the flat map of [`Self::gamma_21`].
+    pub gamma_21_map: Option<CalibrationMap>,
+    /// `Γ2,2` as a map over the demand and the vehicle speed at the shift's request; `None`:
+    /// the flat map of [`Self::gamma_22`].
+    pub gamma_22_map: Option<CalibrationMap>,
     /// The estimator: the speed sensors as the controller knows them, and its tuning. Default:
     /// ideal sensors ([`EstimatorConfig::IDEAL`]).
     pub estimator: EstimatorConfig,
@@ -86,6 +105,8 @@ impl PaperConfig {
             period_s,
             gamma_21: DEFAULT_GAMMA_21,
             gamma_22: DEFAULT_GAMMA_22,
+            gamma_21_map: None,
+            gamma_22_map: None,
             estimator: EstimatorConfig::IDEAL,
             gain_error: [0.0; 2],
             adaptation: AdaptationConfig::DEFAULT,
@@ -105,8 +126,24 @@ impl PaperConfig {
         cfg
     }
 
+    /// The `Γ2,1` and `Γ2,2` maps in force: the given maps, or the scalars' flat ones.
+    pub fn gamma_maps(&self) -> [CalibrationMap; 2] {
+        [
+            self.gamma_21_map
+                .unwrap_or(CalibrationMap::flat(self.gamma_21)),
+            self.gamma_22_map
+                .unwrap_or(CalibrationMap::flat(self.gamma_22)),
+        ]
+    }
+
     /// Checks every setting against its range, and the model.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(m) = &self.gamma_21_map {
+            m.check(GAMMA_21_RANGE, GAMMA_21_MAP_FIELDS)?;
+        }
+        if let Some(m) = &self.gamma_22_map {
+            m.check(GAMMA_22_RANGE, GAMMA_22_MAP_FIELDS)?;
+        }
         let [motor, output] = &self.estimator.sensors;
         let m = motor.settings(&MOTOR_SENSOR_FIELDS);
         let o = output.settings(&OUTPUT_SENSOR_FIELDS);
@@ -152,7 +189,11 @@ impl PaperConfig {
         self.validate()?;
         let p = &self.model;
         let theta_m = p.theta_m_s;
+        let maps = self.gamma_maps();
+        // Until a shift's request reads the maps, the lightest demand's at the lowest speed.
+        let (gamma_21, gamma_22) = (maps[0].at(0.0, 0.0), maps[1].at(0.0, 0.0));
         Ok(PaperController {
+            maps,
             k: Constants {
                 ratio: [p.total_ratio(Gear::First), p.total_ratio(Gear::Second)],
                 eta: p.eta,
@@ -164,12 +205,13 @@ impl PaperConfig {
                 wheel_radius_m: p.wheel_radius_m,
                 limits: MotorLimits::of(p),
                 period_s: self.period_s,
-                gamma_21: self.gamma_21,
-                gamma_22: self.gamma_22,
+                gamma_21,
+                gamma_22,
                 engagement: self.engagement,
-                omega0_first: constants::CROSS_SHIFT_SLIP_RAD_S + 2.0 * theta_m * self.gamma_21,
-                omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * theta_m * self.gamma_22,
-            },
+                omega0_first: 0.0,
+                omega0_second: 0.0,
+            }
+            .with_gammas(gamma_21, gamma_22),
             act: ActuatorModel::new(p, self.period_s),
             compliant_model: p.is_compliant(),
             shaft: DriveShaft::new(
@@ -231,8 +273,10 @@ pub(super) struct Constants {
     pub(super) wheel_radius_m: f64,
     pub(super) limits: MotorLimits,
     pub(super) period_s: f64,
-    /// `Γ2,1` \[rad/s²\]: the landing's arrival rate at the cross-shift slip.
+    /// `Γ2,1` \[rad/s²\]: the landing's arrival rate at the cross-shift slip (the present
+    /// shift's, read from its map at the request).
     pub(super) gamma_21: f64,
+    /// `Γ2,2` \[rad/s²\]: the slip rate at lock-up (the present shift's).
     pub(super) gamma_22: f64,
     /// The inertia phases' law.
     pub(super) engagement: Engagement,
@@ -240,4 +284,18 @@ pub(super) struct Constants {
     pub(super) omega0_first: f64,
     /// `Ω0` of the second smooth phase, `Ω_f + 2 theta_m Γ2,2`.
     pub(super) omega0_second: f64,
+}
+
+impl Constants {
+    /// These constants with `Γ2,1` and `Γ2,2` set (the maps' values at a shift's request) and
+    /// the smooth phases' `Ω0` that follow from them.
+    pub(super) fn with_gammas(self, gamma_21: f64, gamma_22: f64) -> Self {
+        Self {
+            gamma_21,
+            gamma_22,
+            omega0_first: constants::CROSS_SHIFT_SLIP_RAD_S + 2.0 * self.theta_m * gamma_21,
+            omega0_second: constants::FORCED_SLIP_RAD_S + 2.0 * self.theta_m * gamma_22,
+            ..self
+        }
+    }
 }

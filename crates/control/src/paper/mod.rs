@@ -95,7 +95,8 @@ use crate::{Command, Controller, Demand, Gear, Measurement, Phase, Reason, Telem
 use config::Constants;
 pub use config::{
     ADAPTATION_STEP_RANGE, ADAPTATION_TRUST_RANGE, DEFAULT_GAMMA_21, DEFAULT_GAMMA_22,
-    GAIN_ERROR_RANGE, GAMMA_21_RANGE, GAMMA_22_RANGE, PERIOD_RANGE, PaperConfig,
+    GAIN_ERROR_RANGE, GAMMA_21_MAP_FIELDS, GAMMA_21_RANGE, GAMMA_22_MAP_FIELDS, GAMMA_22_RANGE,
+    PERIOD_RANGE, PaperConfig,
 };
 use demand::Tracking;
 use drag::DragCheck;
@@ -134,6 +135,8 @@ pub(crate) struct BrakeControl {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperController {
     k: Constants,
+    /// The `Γ2,1` and `Γ2,2` maps, read into `k` at each shift's request.
+    maps: [crate::calibration::CalibrationMap; 2],
     act: ActuatorModel,
     /// The model has a compliant drive shaft (treated or not).
     compliant_model: bool,
@@ -261,6 +264,13 @@ impl PaperController {
                 demand_nm,
             } => {
                 self.times.request_s = t_s;
+                // The shift's calibration: the maps at the demand and the estimated vehicle
+                // speed of its request, for the whole shift.
+                let v_m_s = self.now.omega_v_rad_s * self.k.wheel_radius_m;
+                self.k = self.k.with_gammas(
+                    self.maps[0].at(demand_nm, v_m_s),
+                    self.maps[1].at(demand_nm, v_m_s),
+                );
                 self.shift_clean = true;
                 self.drag.shift_requested(load_nm, demand_nm);
                 self.tracking.last_nm = demand_nm;
@@ -546,7 +556,7 @@ impl PaperController {
     /// One sample of driving and shifting: the selector's transitions, the tracked demand,
     /// the generator's commands.
     fn shift(&mut self, m: &Measurement, d: &Demand, accel_v: f64, tel: &mut Telemetry) -> Command {
-        let k = self.k;
+        let mut k = self.k;
         // The gear whose speed the governor also watches: after the handover the oncoming
         // gear, which carries the drive and whose speed the motor is being brought to (the
         // off-going gear's speed is no bound any more: after an upshift's handover the motor
@@ -585,6 +595,8 @@ impl PaperController {
         }
         if let Some(t) = selector::request(self, m, d, &s, tel) {
             self.apply(t, m.t_s);
+            // The request read the shift's calibration maps.
+            k = self.k;
         }
         let State::Normal(n) = self.state else {
             return self.last;

@@ -8,14 +8,18 @@
 //! the scenario's shift manager, `ManagerSpec::auto`).
 
 use super::PERIOD_RANGE;
+use super::map::MapSection;
 use crate::error::{ScenarioError, check};
 use crate::sensors::SensorsSpec;
 use powershift_control::ConfigError;
+use powershift_control::calibration::CalibrationMap;
 use powershift_control::damping::ShaftDamping;
 use powershift_control::hold::HoldConfig;
 use powershift_control::landing::Engagement;
 use powershift_control::openloop::OpenLoopConfig;
-use powershift_control::paper::PaperConfig;
+use powershift_control::paper::{
+    GAMMA_21_MAP_FIELDS, GAMMA_21_RANGE, GAMMA_22_MAP_FIELDS, GAMMA_22_RANGE, PaperConfig,
+};
 use powershift_plant::{Gear, MachineParams};
 use serde::Deserialize;
 
@@ -57,6 +61,8 @@ impl ControllerKind {
             ControllerKind::Paper => &[
                 "gamma_21",
                 "gamma_22",
+                "gamma_21_map",
+                "gamma_22_map",
                 "gain_error",
                 "shaft_damping",
                 "engagement",
@@ -66,6 +72,8 @@ impl ControllerKind {
             ControllerKind::Auto => &[
                 "gamma_21",
                 "gamma_22",
+                "gamma_21_map",
+                "gamma_22_map",
                 "gain_error",
                 "shaft_damping",
                 "engagement",
@@ -91,6 +99,11 @@ pub struct ControllerSpec {
     pub gamma_21: f64,
     /// Paper controller: `Γ2,2` \[rad/s²\].
     pub gamma_22: f64,
+    /// Paper controller: `Γ2,1` as a map over the demand and the vehicle speed at the
+    /// request (`[controller.gamma_21_map]`); `None`: the flat map of `gamma_21`.
+    pub gamma_21_map: Option<CalibrationMap>,
+    /// Paper controller: `Γ2,2` as a map (`[controller.gamma_22_map]`); `None`: flat.
+    pub gamma_22_map: Option<CalibrationMap>,
     /// Paper controller: each clutch's adapted friction-gain error at power-up \[-\], what
     /// a TCU keeps in non-volatile memory ([`powershift_control::adaptation`]).
     pub gain_error: [f64; 2],
@@ -123,6 +136,8 @@ impl ControllerSpec {
         PaperConfig {
             gamma_21: self.gamma_21,
             gamma_22: self.gamma_22,
+            gamma_21_map: self.gamma_21_map,
+            gamma_22_map: self.gamma_22_map,
             estimator: sensors.estimator_config(&model),
             gain_error: self.gain_error,
             shaft_damping: self.shaft_damping,
@@ -213,6 +228,8 @@ pub(super) struct ControllerSection {
     inertia_compensation: Option<bool>,
     gamma_21: Option<f64>,
     gamma_22: Option<f64>,
+    gamma_21_map: Option<MapSection>,
+    gamma_22_map: Option<MapSection>,
     gain_error: Option<[f64; 2]>,
     shaft_damping: Option<String>,
     engagement: Option<String>,
@@ -236,6 +253,8 @@ impl Default for ControllerSection {
             inertia_compensation: None,
             gamma_21: None,
             gamma_22: None,
+            gamma_21_map: None,
+            gamma_22_map: None,
             gain_error: None,
             shaft_damping: None,
             engagement: None,
@@ -272,7 +291,9 @@ impl ControllerSection {
             self.jitter_s,
             powershift_plant::Range::closed(0.0, self.period_s),
         )?;
-        let given: [(&str, bool); 8] = [
+        let given: [(&str, bool); 10] = [
+            ("gamma_21_map", self.gamma_21_map.is_some()),
+            ("gamma_22_map", self.gamma_22_map.is_some()),
             ("engagement", self.engagement.is_some()),
             ("gain_error", self.gain_error.is_some()),
             ("inertia_compensation", self.inertia_compensation.is_some()),
@@ -320,7 +341,41 @@ impl ControllerSection {
                 ),
             })?,
         };
+        for (scalar, map, given_both) in [
+            (
+                "gamma_21",
+                "gamma_21_map",
+                self.gamma_21.is_some() && self.gamma_21_map.is_some(),
+            ),
+            (
+                "gamma_22",
+                "gamma_22_map",
+                self.gamma_22.is_some() && self.gamma_22_map.is_some(),
+            ),
+        ] {
+            if given_both {
+                return Err(ScenarioError::Form {
+                    path: format!("controller.{map}"),
+                    message: format!(
+                        "both controller.{scalar} and controller.{map} are given; give one (a \
+                         scalar is a flat map), or unset the scalar with --set controller.{scalar}="
+                    ),
+                });
+            }
+        }
+        let gamma_21_map = self
+            .gamma_21_map
+            .as_ref()
+            .map(|m| m.resolve("gamma_21_map", GAMMA_21_RANGE, GAMMA_21_MAP_FIELDS))
+            .transpose()?;
+        let gamma_22_map = self
+            .gamma_22_map
+            .as_ref()
+            .map(|m| m.resolve("gamma_22_map", GAMMA_22_RANGE, GAMMA_22_MAP_FIELDS))
+            .transpose()?;
         let spec = ControllerSpec {
+            gamma_21_map,
+            gamma_22_map,
             kind,
             period_s: self.period_s,
             jitter_s: self.jitter_s,

@@ -56,8 +56,7 @@ impl Scenario {
         m.insert("jitter_s".into(), c.jitter_s.into());
         match c.kind {
             ControllerKind::Paper => {
-                m.insert("gamma_21".into(), c.gamma_21.into());
-                m.insert("gamma_22".into(), c.gamma_22.into());
+                c.insert_gammas(&mut m);
                 m.insert("gain_error".into(), serde_json::json!(c.gain_error));
                 if c.shaft_damping != Default::default() {
                     m.insert("shaft_damping".into(), c.shaft_damping.name().into());
@@ -74,8 +73,7 @@ impl Scenario {
                 m.insert("inertia_compensation".into(), c.inertia_compensation.into());
             }
             ControllerKind::Auto => {
-                m.insert("gamma_21".into(), c.gamma_21.into());
-                m.insert("gamma_22".into(), c.gamma_22.into());
+                c.insert_gammas(&mut m);
                 m.insert("gain_error".into(), serde_json::json!(c.gain_error));
                 if c.shaft_damping != Default::default() {
                     m.insert("shaft_damping".into(), c.shaft_damping.name().into());
@@ -87,5 +85,24 @@ impl Scenario {
             }
         }
         serde_json::Value::Object(m)
+    }
+}
+
+impl crate::scenario::ControllerSpec {
+    /// `Γ2,1` and `Γ2,2` as the scenario resolves them: each scalar, or its map.
+    fn insert_gammas(&self, m: &mut serde_json::Map<String, serde_json::Value>) {
+        for (key, scalar, map) in [
+            ("gamma_21", self.gamma_21, &self.gamma_21_map),
+            ("gamma_22", self.gamma_22, &self.gamma_22_map),
+        ] {
+            match map {
+                None => {
+                    m.insert(key.into(), scalar.into());
+                }
+                Some(map) => {
+                    m.insert(format!("{key}_map"), super::map::map_json(map));
+                }
+            }
+        }
     }
 }
