@@ -386,12 +386,22 @@ impl Instance {
             .filter_map(|(v, x)| match (v.role, v.ty) {
                 (Role::Setting("controller.gain_error_1" | "controller.gain_error_2"), _) => None,
                 (Role::Setting("controller.engagement"), _) => None,
+                // The scalars go with their maps (`map_vars::sets`).
+                (Role::Setting("controller.gamma_21" | "controller.gamma_22"), _) => None,
                 (Role::Machine(name), _) => Some(format!("machine.{name}={x:?}")),
                 (Role::Setting(key), Type::Integer) => Some(format!("{key}={}", *x as i64)),
                 (Role::Setting(key), Type::Real) => Some(format!("{key}={x:?}")),
                 _ => None,
             })
             .collect();
+        let map_param = |e| {
+            self.vars
+                .iter()
+                .zip(&self.values)
+                .find(|(v, _)| matches!(v.role, Role::Map(m) if m == e))
+                .map_or(0.0, |(_, x)| *x)
+        };
+        sets.extend(crate::map_vars::sets(map_param, param));
         if gain_error != [0.0; 2] {
             sets.push(format!(
                 "controller.gain_error=[{:?}, {:?}]",
@@ -545,6 +555,7 @@ fn start_value(v: &Var, sc: &Scenario) -> f64 {
         },
         Role::Demand => sc.demand.value(0.0),
         Role::Grade => sc.road.grade_percent,
+        Role::Map(mv) => crate::map_vars::start_value(mv, sc),
         Role::TargetGear | Role::OmegaM | Role::OmegaV | Role::Trace(_) => 0.0,
     }
 }

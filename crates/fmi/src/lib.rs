@@ -16,6 +16,7 @@
 
 pub mod engine;
 pub mod instance;
+pub mod map_vars;
 pub mod vars;
 pub mod xml;
 

@@ -82,6 +82,8 @@ pub enum Role {
     OmegaV,
     /// An output read from the present [`TraceRow`].
     Trace(fn(&TraceRow) -> f64),
+    /// An entry of a calibration map ([`crate::map_vars`]).
+    Map(crate::map_vars::MapVar),
 }
 
 /// One variable.
@@ -205,6 +207,15 @@ fn common_parameters() -> Vec<Var> {
         powershift_control::paper::GAMMA_22_RANGE,
         "calibration Γ2,2: slip-rate target at lock-up of the oncoming clutch [-200, -1]",
     ));
+    v.extend(crate::map_vars::map_parameters().into_iter().map(|p| Var {
+        name: p.name,
+        ty: if p.integer { Type::Integer } else { Type::Real },
+        causality: Causality::Parameter,
+        unit: p.unit,
+        range: p.range,
+        description: p.description,
+        role: Role::Map(p.entry),
+    }));
     for (name, k) in [
         ("controller.gain_error_1", 1),
         ("controller.gain_error_2", 2),
