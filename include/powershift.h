@@ -10,6 +10,11 @@
 #include <stdlib.h>
 
 /**
+ * The most breakpoints a [`PsMap`] has on each axis (the control crate's `MAP_MAX`).
+ */
+#define PS_MAP_MAX 8
+
+/**
  * Result of a call.
  */
 typedef enum PsStatus {
@@ -89,6 +94,33 @@ typedef struct PsMachine {
 } PsMachine;
 
 /**
+ * A calibration map: the first `n_demand` × `n_speed` entries are read; `n_demand = 0` means
+ * no map (the scalar applies).
+ */
+typedef struct PsMap {
+  /**
+   * Demand breakpoints in use, 0 to 8; 0: no map.
+   */
+  uint8_t n_demand;
+  /**
+   * Speed breakpoints in use, 1 to 8.
+   */
+  uint8_t n_speed;
+  /**
+   * Demand breakpoints (drive torque at the request) \[N·m\], strictly increasing.
+   */
+  double demand_nm[PS_MAP_MAX];
+  /**
+   * Speed breakpoints (vehicle speed at the request) \[m/s\], strictly increasing.
+   */
+  double speed_m_s[PS_MAP_MAX];
+  /**
+   * `values[i][j]` at `demand_nm[i]` and `speed_m_s[j]` \[rad/s²\].
+   */
+  double values[PS_MAP_MAX][PS_MAP_MAX];
+} PsMap;
+
+/**
  * A speed sensor as the controller knows it ([`powershift_control::estimator::SensorModel`]).
  */
 typedef struct PsSensor {
@@ -143,6 +175,15 @@ typedef struct PsCalibration {
    * `Γ2,2` \[rad/s²\], in [-200, -1].
    */
   double gamma_22;
+  /**
+   * `Γ2,1` as a map over the demand and the vehicle speed at a shift's request;
+   * `n_demand = 0`: none, `gamma_21` applies.
+   */
+  struct PsMap gamma_21_map;
+  /**
+   * `Γ2,2` as a map; `n_demand = 0`: none, `gamma_22` applies.
+   */
+  struct PsMap gamma_22_map;
   /**
    * The speed sensors as the controller's estimator knows them: the motor's, and the
    * output's referred to the wheels (pulses per wheel revolution).

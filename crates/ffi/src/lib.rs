@@ -15,13 +15,18 @@
 
 use powershift_control::estimator::{EstimatorConfig, Method, SensorModel};
 use powershift_control::landing::Engagement;
-use powershift_control::paper::PaperConfig;
+use powershift_control::paper::{
+    GAMMA_21_MAP_FIELDS, GAMMA_21_RANGE, GAMMA_22_MAP_FIELDS, GAMMA_22_RANGE, PaperConfig,
+};
 use powershift_control::{Command, Controller, Demand, Gear, Measurement, Reason};
 use powershift_plant::MachineParams;
 use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+mod map;
 mod plant;
+pub use map::{PS_MAP_MAX, PsMap};
+use map::MapRefusal;
 pub use plant::*;
 
 /// Result of a call.
@@ -133,6 +138,11 @@ pub struct PsCalibration {
     pub gamma_21: f64,
     /// `Γ2,2` \[rad/s²\], in [-200, -1].
     pub gamma_22: f64,
+    /// `Γ2,1` as a map over the demand and the vehicle speed at a shift's request;
+    /// `n_demand = 0`: none, `gamma_21` applies.
+    pub gamma_21_map: PsMap,
+    /// `Γ2,2` as a map; `n_demand = 0`: none, `gamma_22` applies.
+    pub gamma_22_map: PsMap,
     /// The speed sensors as the controller's estimator knows them: the motor's, and the
     /// output's referred to the wheels (pulses per wheel revolution).
     pub sensors: [PsSensor; 2],
@@ -300,6 +310,8 @@ pub extern "C" fn ps_calibration_default(model: PsMachine) -> PsCalibration {
         period_s: c.period_s,
         gamma_21: c.gamma_21,
         gamma_22: c.gamma_22,
+        gamma_21_map: PsMap::NONE,
+        gamma_22_map: PsMap::NONE,
         sensors: [PsSensor::IDEAL; 2],
         gain_error: [0.0; 2],
         engagement: 0,
@@ -333,9 +345,22 @@ pub unsafe extern "C" fn ps_controller_new(
             1 => Engagement::Landing,
             _ => return PsStatus::OutOfRange,
         };
+        let maps = (
+            cal.gamma_21_map.map(GAMMA_21_RANGE, GAMMA_21_MAP_FIELDS),
+            cal.gamma_22_map.map(GAMMA_22_RANGE, GAMMA_22_MAP_FIELDS),
+        );
+        let (gamma_21_map, gamma_22_map) = match maps {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(MapRefusal::NotFinite), _) | (_, Err(MapRefusal::NotFinite)) => {
+                return PsStatus::NotFinite;
+            }
+            _ => return PsStatus::OutOfRange,
+        };
         let cfg = PaperConfig {
             gamma_21: cal.gamma_21,
             gamma_22: cal.gamma_22,
+            gamma_21_map,
+            gamma_22_map,
             estimator: EstimatorConfig {
                 sensors: [motor, output],
                 ..EstimatorConfig::IDEAL
@@ -556,7 +581,37 @@ mod tests {
         let status = unsafe { ps_controller_new(&cal, &mut out) };
         assert_eq!(status, PsStatus::NotFinite);
         assert!(out.is_null());
+        // A Γ2,2 map: a value out of range, a breakpoint out of order, NaN in use, a count.
         cal.gamma_22 = -3.0;
+        cal.gamma_22_map.n_demand = 2;
+        cal.gamma_22_map.demand_nm[..2].copy_from_slice(&[1725.0, 17250.0]);
+        cal.gamma_22_map.values[0][0] = -1.0;
+        cal.gamma_22_map.values[1][0] = 3.0;
+        for (fix, want) in [
+            (None, PsStatus::OutOfRange),
+            (Some((1, 0, -10.0, 1000.0)), PsStatus::OutOfRange),
+            (Some((1, 0, f64::NAN, 17250.0)), PsStatus::NotFinite),
+        ] {
+            if let Some((i, j, v, d)) = fix {
+                cal.gamma_22_map.values[i][j] = v;
+                cal.gamma_22_map.demand_nm[1] = d;
+            }
+            // SAFETY: as above.
+            let status = unsafe { ps_controller_new(&cal, &mut out) };
+            assert_eq!(status, want);
+            assert!(out.is_null());
+        }
+        cal.gamma_22_map.values[1][0] = -10.0;
+        cal.gamma_22_map.n_demand = 9;
+        // SAFETY: as above.
+        assert_eq!(unsafe { ps_controller_new(&cal, &mut out) }, PsStatus::OutOfRange);
+        cal.gamma_22_map.n_demand = 2;
+        // SAFETY: as above.
+        assert_eq!(unsafe { ps_controller_new(&cal, &mut out) }, PsStatus::Ok);
+        // SAFETY: `out` came from ps_controller_new.
+        unsafe { ps_controller_free(out) };
+        out = std::ptr::null_mut();
+        cal.gamma_22_map.n_demand = 0;
         cal.engagement = 2;
         // SAFETY: as above.
         let status = unsafe { ps_controller_new(&cal, &mut out) };
