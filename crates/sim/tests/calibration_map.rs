@@ -153,3 +153,51 @@ fn a_scalar_and_a_map_together_or_a_bad_map_are_refused_naming_the_key() {
         assert!(e.contains(key) && e.contains(words), "{set}: {e}");
     }
 }
+
+/// The largest lock-up step over the demand at the feasible points of the default envelope
+/// grid (docs/envelope.md), and how many points miss the 3 % target.
+fn envelope_steps(name: &str) -> (f64, usize, usize) {
+    use powershift_sim::envelope::{EnvelopeGrid, Flags, run_point};
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    let text = std::fs::read_to_string(&p).unwrap();
+    let sc = Scenario::load(&p, &[]).unwrap();
+    let flags = Flags {
+        grade: Flags::GRADE.into(),
+        demand: None,
+        demand_nm: None,
+        speed: Flags::SPEED.into(),
+    };
+    let grid = EnvelopeGrid::new(&sc, &flags).unwrap();
+    let (mut worst, mut misses, mut feasible) = (0.0_f64, 0, 0);
+    for i in 0..grid.len() {
+        let point = grid.point(i);
+        let run = run_point(&text, name, &[], &point);
+        let Ok((m, _)) = run.outcome else { continue };
+        if !m.feasibility.is_some_and(|f| f.trackable) {
+            continue;
+        }
+        feasible += 1;
+        if let Some(step) = m.lockup_torque_step_nm {
+            let rel = step.abs() / point.demand_nm;
+            worst = worst.max(rel);
+            misses += usize::from(rel > 0.03);
+        }
+    }
+    (worst, misses, feasible)
+}
+
+#[test]
+fn over_the_envelope_the_derived_maps_keep_every_feasible_lock_up_step_within_3_percent() {
+    for (scalar, mapped) in [
+        ("upshift.toml", "upshift-gamma-map.toml"),
+        ("downshift.toml", "downshift-gamma-map.toml"),
+    ] {
+        let (_, before, n) = envelope_steps(scalar);
+        let (worst, after, n_after) = envelope_steps(mapped);
+        assert_eq!(n, n_after, "the map changes no point's feasibility");
+        assert!(before > 0, "{scalar}: the scalar default already meets the step target");
+        assert_eq!(after, 0, "{mapped}: {after} feasible points miss 3 % (worst {worst})");
+    }
+}
