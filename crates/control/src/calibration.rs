@@ -211,7 +211,8 @@ impl CalibrationMap {
         let (i0, i1, t) = locate(self.demand_nm(), demand_nm);
         let (j0, j1, u) = locate(self.speed_m_s(), speed_m_s);
         let v = |i: usize, j: usize| self.values.get(i).and_then(|r| r.get(j)).copied();
-        let (Some(v00), Some(v01), Some(v10), Some(v11)) = (v(i0, j0), v(i0, j1), v(i1, j0), v(i1, j1))
+        let (Some(v00), Some(v01), Some(v10), Some(v11)) =
+            (v(i0, j0), v(i0, j1), v(i1, j0), v(i1, j1))
         else {
             return self.values[0][0];
         };

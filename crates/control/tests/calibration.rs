@@ -43,7 +43,10 @@ fn between_breakpoints_a_map_is_bilinear() {
         for l in 0..=20 {
             let v = 0.5 + 2.0 * l as f64 / 20.0;
             let want = bilinear(t, v);
-            assert!((m.at(t, v) - want).abs() <= 1e-12 * want.abs().max(1.0), "{t} {v}");
+            assert!(
+                (m.at(t, v) - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "{t} {v}"
+            );
         }
     }
     // Along one axis, the midpoint is the mean of its neighbours.
@@ -66,14 +69,8 @@ fn outside_its_breakpoints_a_map_holds_the_edge() {
 fn a_flat_map_is_its_scalar_bit_for_bit() {
     for g in [-10.0, -3.3, -1.0 / 3.0, 0.1 + 0.2] {
         let one = CalibrationMap::flat(g);
-        let wide = CalibrationMap::new(
-            &[1000.0, 3000.0, 7000.0],
-            &[0.1, 2.0],
-            &[g; 6],
-            ANY,
-            F,
-        )
-        .unwrap();
+        let wide =
+            CalibrationMap::new(&[1000.0, 3000.0, 7000.0], &[0.1, 2.0], &[g; 6], ANY, F).unwrap();
         assert!(one.is_flat() && wide.is_flat());
         for t in [-1.0, 0.0, 1234.5, 2999.999, 5e4] {
             for v in [0.0, 0.77, 1.9, 9.0] {
@@ -97,7 +94,10 @@ fn bad_maps_are_refused_naming_the_field_the_entry_and_the_range() {
     assert!(text.contains("demand_nm[1] = 1000") && text.contains("strictly increasing"));
 
     let e = err(&[1000.0], &[0.0, f64::NAN], &[-1.0, -2.0]);
-    assert_eq!((e.field, e.index, e.problem), ("gamma_22_map.speed_m_s", 1, MapProblem::NotFinite));
+    assert_eq!(
+        (e.field, e.index, e.problem),
+        ("gamma_22_map.speed_m_s", 1, MapProblem::NotFinite)
+    );
     assert!(e.to_string().contains("not a finite number"));
 
     let e = err(&[1000.0, 2000.0], &[0.0], &[-1.0, 5.0]);
@@ -121,12 +121,12 @@ fn bad_maps_are_refused_naming_the_field_the_entry_and_the_range() {
 #[test]
 fn a_paper_config_refuses_a_map_outside_its_range() {
     let model = powershift_plant::MachineParams::wheel_loader_10t();
-    let mut cfg = powershift_control::paper::PaperConfig::new(
-        model,
-        powershift_plant::Gear::First,
-        1e-3,
-    );
-    cfg.gamma_22_map = Some(CalibrationMap::new(&[1.0, 2.0], &[0.0], &[-3.0, 4.0], ANY, F).unwrap());
+    let mut cfg =
+        powershift_control::paper::PaperConfig::new(model, powershift_plant::Gear::First, 1e-3);
+    cfg.gamma_22_map =
+        Some(CalibrationMap::new(&[1.0, 2.0], &[0.0], &[-3.0, 4.0], ANY, F).unwrap());
     let e = cfg.validate().unwrap_err();
-    assert!(matches!(e, powershift_control::ConfigError::Map(m) if m.field == "gamma_22_map.values" && m.index == 1));
+    assert!(
+        matches!(e, powershift_control::ConfigError::Map(m) if m.field == "gamma_22_map.values" && m.index == 1)
+    );
 }

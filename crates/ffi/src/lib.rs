@@ -25,8 +25,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 mod map;
 mod plant;
-pub use map::{PS_MAP_MAX, PsMap};
 use map::MapRefusal;
+pub use map::{PS_MAP_MAX, PsMap};
 pub use plant::*;
 
 /// Result of a call.
@@ -604,10 +604,12 @@ mod tests {
         cal.gamma_22_map.values[1][0] = -10.0;
         cal.gamma_22_map.n_demand = 9;
         // SAFETY: as above.
-        assert_eq!(unsafe { ps_controller_new(&cal, &mut out) }, PsStatus::OutOfRange);
+        let status = unsafe { ps_controller_new(&cal, &mut out) };
+        assert_eq!(status, PsStatus::OutOfRange);
         cal.gamma_22_map.n_demand = 2;
         // SAFETY: as above.
-        assert_eq!(unsafe { ps_controller_new(&cal, &mut out) }, PsStatus::Ok);
+        let status = unsafe { ps_controller_new(&cal, &mut out) };
+        assert_eq!(status, PsStatus::Ok);
         // SAFETY: `out` came from ps_controller_new.
         unsafe { ps_controller_free(out) };
         out = std::ptr::null_mut();

@@ -86,7 +86,9 @@ pub fn map_parameters() -> Vec<MapParam> {
             true,
             "",
             Some(Range::closed(0.0, max)),
-            format!("demand breakpoints of the map in use [0, {MAP_MAX}]; 0: no map, the scalar applies"),
+            format!(
+                "demand breakpoints of the map in use [0, {MAP_MAX}]; 0: no map, the scalar applies"
+            ),
             mv(MapEntry::NDemand),
         ));
         v.push(var(
@@ -181,7 +183,12 @@ pub fn sets(param: impl Fn(MapVar) -> f64, scalar: impl Fn(&str) -> f64) -> Vec<
         let demand = list((0..n_d).map(|i| get(MapEntry::Demand(i))).collect());
         let speed = list((0..n_s).map(|j| get(MapEntry::Speed(j))).collect());
         let rows: Vec<String> = (0..n_d)
-            .map(|i| format!("[{}]", list((0..n_s).map(|j| get(MapEntry::Value(i, j))).collect())))
+            .map(|i| {
+                format!(
+                    "[{}]",
+                    list((0..n_s).map(|j| get(MapEntry::Value(i, j))).collect())
+                )
+            })
             .collect();
         out.push(format!(
             "{m_key}={{demand_nm = [{demand}], speed_m_s = [{speed}], values = [{}]}}",

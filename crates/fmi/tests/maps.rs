@@ -39,16 +39,26 @@ fn a_map_set_through_the_parameters_is_the_scenario_s_and_n_demand_0_is_the_scal
     i.set(p(&i, "demand_nm_1"), Type::Real, 17250.0).unwrap();
     i.set(p(&i, "value_0_0"), Type::Real, -1.0).unwrap();
     i.set(p(&i, "value_1_0"), Type::Real, -10.0).unwrap();
-    let from_file = powershift_sim::Scenario::from_toml_str(&text("downshift-gamma-map.toml"), "x", &[]).unwrap();
+    let from_file =
+        powershift_sim::Scenario::from_toml_str(&text("downshift-gamma-map.toml"), "x", &[])
+            .unwrap();
     assert_eq!(i.scenario().unwrap().controller, from_file.controller);
 
     // A value outside Γ2,2's range is refused naming the map's entry.
     i.set(p(&i, "value_1_0"), Type::Real, 3.0).unwrap();
     let e = i.scenario().unwrap_err();
-    assert!(e.0.contains("gamma_22_map.values") && e.0.contains("[-200, -1]"), "{}", e.0);
+    assert!(
+        e.0.contains("gamma_22_map.values") && e.0.contains("[-200, -1]"),
+        "{}",
+        e.0
+    );
 
     i.set(p(&i, "n_demand"), Type::Integer, 0.0).unwrap();
-    i.set(vr(&i, "controller.gamma_22"), Type::Real, -4.0).unwrap();
+    i.set(vr(&i, "controller.gamma_22"), Type::Real, -4.0)
+        .unwrap();
     let sc = i.scenario().unwrap();
-    assert_eq!((sc.controller.gamma_22, sc.controller.gamma_22_map), (-4.0, None));
+    assert_eq!(
+        (sc.controller.gamma_22, sc.controller.gamma_22_map),
+        (-4.0, None)
+    );
 }

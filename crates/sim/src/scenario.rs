@@ -30,8 +30,8 @@ mod text;
 
 pub use crate::error::ScenarioError;
 pub use controller::{ControllerKind, ControllerSpec, controller_model};
-pub use map::map_json;
 pub use cycle::{Axis, DriverSpec, ManagerSpec, Profile};
+pub use map::map_json;
 
 use crate::signal::Signal;
 use file::File;

@@ -61,10 +61,18 @@ fn a_flat_map_runs_the_same_trace_as_its_scalar() {
 #[test]
 fn the_map_is_read_at_the_request_s_demand_and_sets_the_step_by_eq_torque_drop() {
     // Γ2,2 = -T/1725 between 1725 and 17250 N m, -1 and -10 outside: at 4.4 kN·m, -2.55.
-    for (sensors, period) in [("ideal", "0.001"), ("ideal", "0.01"), ("realistic", "0.001")] {
+    for (sensors, period) in [
+        ("ideal", "0.001"),
+        ("ideal", "0.01"),
+        ("realistic", "0.001"),
+    ] {
         let s = format!("sensors.preset=\"{sensors}\"");
         let p = format!("controller.period_s={period}");
-        let sets: Vec<&str> = LIGHT.iter().copied().chain([s.as_str(), p.as_str()]).collect();
+        let sets: Vec<&str> = LIGHT
+            .iter()
+            .copied()
+            .chain([s.as_str(), p.as_str()])
+            .collect();
         let sc = shipped("downshift-gamma-map.toml", &sets).unwrap();
         let (m, _) = run(&sc);
         assert!(m.completed, "{sets:?}: {m:?}");
@@ -81,14 +89,20 @@ fn the_map_is_read_at_the_request_s_demand_and_sets_the_step_by_eq_torque_drop()
         // the realistic sensors' doubt about the lock-up instant)...
         let gamma = -4400.0 / 1725.0;
         let tol = if sensors == "ideal" { 0.1 } else { 0.5 };
-        assert!((rate - gamma).abs() <= tol * gamma.abs(), "{sets:?}: rate {rate} vs map {gamma}");
+        assert!(
+            (rate - gamma).abs() <= tol * gamma.abs(),
+            "{sets:?}: rate {rate} vs map {gamma}"
+        );
         // ...and the step is within the 3 % target, where Γ2,2 = -10 gives 7.8 %.
         assert!(step.abs() <= 0.03 * 4400.0, "{sets:?}: step {step} N m");
     }
     let sc = shipped("downshift.toml", &LIGHT).unwrap();
     let (m, _) = run(&sc);
     let step = m.lockup_torque_step_nm.unwrap();
-    assert!(step.abs() > 0.03 * 4400.0, "the scalar default misses the target: {step}");
+    assert!(
+        step.abs() > 0.03 * 4400.0,
+        "the scalar default misses the target: {step}"
+    );
 }
 
 #[test]
@@ -103,7 +117,10 @@ fn the_derived_maps_hold_the_step_at_the_design_fraction_of_the_demand() {
         let map = sc.controller.gamma_22_map.unwrap();
         for t in [lo, 0.5 * (lo + hi), hi] {
             let frac = k * map.at(t, 1.0) / t;
-            assert!((frac + 0.02).abs() < 5e-4, "{name} at {t} N m: step {frac} of the demand");
+            assert!(
+                (frac + 0.02).abs() < 5e-4,
+                "{name} at {t} N m: step {frac} of the demand"
+            );
         }
         assert_eq!(map.at(0.5 * lo, 1.0), -1.0);
         assert_eq!(map.at(2.0 * hi, 1.0), -10.0);
@@ -197,7 +214,13 @@ fn over_the_envelope_the_derived_maps_keep_every_feasible_lock_up_step_within_3_
         let (_, before, n) = envelope_steps(scalar);
         let (worst, after, n_after) = envelope_steps(mapped);
         assert_eq!(n, n_after, "the map changes no point's feasibility");
-        assert!(before > 0, "{scalar}: the scalar default already meets the step target");
-        assert_eq!(after, 0, "{mapped}: {after} feasible points miss 3 % (worst {worst})");
+        assert!(
+            before > 0,
+            "{scalar}: the scalar default already meets the step target"
+        );
+        assert_eq!(
+            after, 0,
+            "{mapped}: {after} feasible points miss 3 % (worst {worst})"
+        );
     }
 }

@@ -56,7 +56,9 @@ impl MapSection {
 
 /// The map as a scenario file writes it (`powershift check`, the summary).
 pub fn map_json(m: &CalibrationMap) -> serde_json::Value {
-    let rows: Vec<Vec<f64>> = (0..m.demand_nm().len()).map(|i| m.row(i).to_vec()).collect();
+    let rows: Vec<Vec<f64>> = (0..m.demand_nm().len())
+        .map(|i| m.row(i).to_vec())
+        .collect();
     serde_json::json!({
         "demand_nm": m.demand_nm(),
         "speed_m_s": m.speed_m_s(),
