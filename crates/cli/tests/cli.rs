@@ -158,6 +158,42 @@ fn every_shipped_scenario_runs_and_closes_its_energy_books() {
 }
 
 #[test]
+fn check_prints_the_resolved_calibration_map_in_place_of_the_scalar() {
+    let out = powershift()
+        .args(["check", "scenarios/downshift-gamma-map.toml"])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let c = &v["controller"];
+    assert!(c.get("gamma_22").is_none(), "{c}");
+    assert_eq!(
+        c["gamma_22_map"]["demand_nm"],
+        serde_json::json!([1725.0, 17250.0])
+    );
+    assert_eq!(c["gamma_22_map"]["speed_m_s"], serde_json::json!([0.0]));
+    assert_eq!(
+        c["gamma_22_map"]["values"],
+        serde_json::json!([[-1.0], [-10.0]])
+    );
+    assert_eq!(c["gamma_21"], 20.0);
+    // Both keys at once are refused naming both.
+    let out = powershift()
+        .args([
+            "check",
+            "scenarios/downshift-gamma-map.toml",
+            "--set",
+            "controller.gamma_22=-5",
+        ])
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(
+        stderr.contains("controller.gamma_22 and controller.gamma_22_map"),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn check_prints_the_resolved_scenario() {
     let out = powershift()
         .args([

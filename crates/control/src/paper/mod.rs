@@ -130,8 +130,9 @@ pub(crate) struct BrakeControl {
     pub(crate) model: BrakeModel,
 }
 
-/// Runtime form of the paper's controller. Its state is a few hundred bytes and its `step`
-/// has no loop whose count depends on data.
+/// Runtime form of the paper's controller. Its state is a few kilobytes (its two calibration
+/// maps, `MAP_MAX²` values each, among it) and its `step` has no loop whose count depends on
+/// data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperController {
     k: Constants,
