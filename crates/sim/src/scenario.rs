@@ -24,12 +24,14 @@ mod faults;
 mod file;
 mod json;
 mod machine;
+mod map;
 mod sensors;
 mod text;
 
 pub use crate::error::ScenarioError;
 pub use controller::{ControllerKind, ControllerSpec, controller_model};
 pub use cycle::{Axis, DriverSpec, ManagerSpec, Profile};
+pub use map::map_json;
 
 use crate::signal::Signal;
 use file::File;
