@@ -206,11 +206,17 @@ fn study(st: &Study) -> Result<()> {
             let (svg, png) = powershift_report::write_figures(dir)?;
             say!("        {}", svg.display());
             say!("        {}", png.display());
-            let estimate = dir.join(powershift_report::estimate::PNG_FILE);
+            say!(
+                "        {} (the data the figure plots)",
+                dir.join(powershift_report::PLOT_CSV_FILE).display()
+            );
+            let estimate = dir.join(powershift_report::estimate::SVG_FILE);
             if estimate.exists() {
                 say!(
-                    "        {} (the estimator against the true and measured slips)",
-                    estimate.display()
+                    "        {}, {} and {} (the estimator's slips and slip rates against the true and measured ones)",
+                    estimate.display(),
+                    dir.join(powershift_report::estimate::PNG_FILE).display(),
+                    dir.join(powershift_report::estimate::CSV_FILE).display()
                 );
             }
         }

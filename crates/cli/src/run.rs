@@ -286,11 +286,13 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles, every: u64) {
     }
     if let Some(e) = &r.estimator {
         say!(
-            "  estimator in the shift: slip-rate error RMS {:.1} rad/s², p95 {:.1} (a 20 ms filtered difference of the readings: {:.1}, {:.1})",
+            "  estimator in the shift: slip-rate error RMS {:.1} rad/s², p95 {:.1}, max {:.0} (a 20 ms filtered difference of the readings: {:.1}, {:.1}, {:.0})",
             e.slip_rate_rad_s2.rms,
             e.slip_rate_rad_s2.p95,
+            e.slip_rate_rad_s2.max,
             e.difference_slip_rate_rad_s2.rms,
-            e.difference_slip_rate_rad_s2.p95
+            e.difference_slip_rate_rad_s2.p95,
+            e.difference_slip_rate_rad_s2.max
         );
     }
     for reason in &r.reasons {

@@ -2,8 +2,8 @@
 //! believed against what was, and what it read.
 //!
 //! Three panels over time: the slip of clutch 1 and the slip of clutch 2, each true (the
-//! plant's), measured (the controller's readings, `w_m - R_k w_v` through its pickups) and
-//! estimated \[rad/s\]; and both slip rates, true and estimated \[rad/s²\], the rates the
+//! plant's), estimated and measured (the controller's readings, `w_m - R_k w_v` through its
+//! pickups, drawn thin on top so that their noise shows) \[rad/s\]; and both slip rates, true and estimated \[rad/s²\], the rates the
 //! paper's laws close their loops on. The controller's phases are shaded as in the run figure,
 //! an injected fault is a red strip at the foot of each panel. The data it plots is written
 //! beside it as `estimate.csv`.
@@ -27,13 +27,6 @@ const TITLE_H: i32 = 40;
 
 /// The figure's lines: (legend name, trace column, panel, colour, stroke width).
 pub const LINES: [(&str, &str, u8, RGBColor, u32); 10] = [
-    (
-        "s_1 measured",
-        "measured_slip1_rad_s",
-        0,
-        RGBColor(170, 170, 170),
-        1,
-    ),
     ("s_1 true", "slip1_rad_s", 0, RGBColor(0, 0, 0), 2),
     (
         "s_1 estimated",
@@ -43,10 +36,10 @@ pub const LINES: [(&str, &str, u8, RGBColor, u32); 10] = [
         2,
     ),
     (
-        "s_2 measured",
-        "measured_slip2_rad_s",
-        1,
-        RGBColor(170, 170, 170),
+        "s_1 measured",
+        "measured_slip1_rad_s",
+        0,
+        RGBColor(255, 160, 60),
         1,
     ),
     ("s_2 true", "slip2_rad_s", 1, RGBColor(0, 0, 0), 2),
@@ -56,6 +49,13 @@ pub const LINES: [(&str, &str, u8, RGBColor, u32); 10] = [
         1,
         RGBColor(214, 39, 40),
         2,
+    ),
+    (
+        "s_2 measured",
+        "measured_slip2_rad_s",
+        1,
+        RGBColor(255, 160, 60),
+        1,
     ),
     ("ds_1/dt true", "slip1_rate_rad_s2", 2, RGBColor(0, 0, 0), 2),
     (
@@ -69,7 +69,7 @@ pub const LINES: [(&str, &str, u8, RGBColor, u32); 10] = [
         "ds_2/dt true",
         "slip2_rate_rad_s2",
         2,
-        RGBColor(120, 120, 120),
+        RGBColor(140, 86, 75),
         2,
     ),
     (

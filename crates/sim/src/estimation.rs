@@ -27,8 +27,12 @@ pub const CLEAR_SAMPLES: usize = 2;
 pub struct ErrorStats {
     /// Root mean square.
     pub rms: f64,
-    /// 95th percentile of the magnitude, to [`P95_RESOLUTION`] of itself.
+    /// 95th percentile of the magnitude, to [`P95_RESOLUTION`] of itself (0 when it is below
+    /// the histogram's lowest bin, 1e-6). With a heavy tail (a few spikes) it may be below the
+    /// RMS.
     pub p95: f64,
+    /// Largest magnitude.
+    pub max: f64,
 }
 
 /// Bins a decade of the magnitudes' histogram has.
@@ -46,6 +50,7 @@ pub const P95_RESOLUTION: f64 = 0.0116;
 struct Accumulator {
     n: u64,
     sum_sq: f64,
+    max: f64,
     /// Magnitudes below the histogram, in it (by bin) and above it.
     below: u64,
     bins: Vec<u64>,
@@ -57,6 +62,7 @@ impl Accumulator {
         Self {
             n: 0,
             sum_sq: 0.0,
+            max: 0.0,
             below: 0,
             bins: vec![0; BINS_PER_DECADE * DECADES],
             above: 0,
@@ -67,6 +73,7 @@ impl Accumulator {
         self.n += 1;
         self.sum_sq += e * e;
         let a = e.abs();
+        self.max = self.max.max(a);
         let x = (a.log10() - f64::from(LOWEST_DECADE)) * BINS_PER_DECADE as f64;
         if x < 0.0 {
             self.below += 1;
@@ -89,7 +96,7 @@ impl Accumulator {
         };
         let mut seen = self.below;
         let p95 = if seen >= rank {
-            10f64.powi(LOWEST_DECADE)
+            0.0
         } else {
             let mut p = f64::INFINITY;
             for (i, c) in self.bins.iter().enumerate() {
@@ -101,7 +108,11 @@ impl Accumulator {
             }
             p
         };
-        Some(ErrorStats { rms, p95 })
+        Some(ErrorStats {
+            rms,
+            p95,
+            max: self.max,
+        })
     }
 }
 
@@ -231,6 +242,7 @@ mod tests {
         assert!((s.p95 / 950.0 - 1.0).abs() <= P95_RESOLUTION, "{}", s.p95);
         let rms = (1001.0 * 2001.0 / 6.0_f64).sqrt();
         assert!((s.rms - rms).abs() < 1e-9 * rms);
+        assert_eq!(s.max, 1000.0);
         // A constant error: both are it.
         let mut a = Accumulator::new();
         (0..10).for_each(|_| a.add(0.5));
@@ -240,6 +252,7 @@ mod tests {
         let mut a = Accumulator::new();
         (0..10).for_each(|_| a.add(0.0));
         assert_eq!(a.stats().unwrap().rms, 0.0);
-        assert!(a.stats().unwrap().p95 <= 1e-6);
+        assert_eq!(a.stats().unwrap().p95, 0.0);
+        assert_eq!(a.stats().unwrap().max, 0.0);
     }
 }

@@ -155,13 +155,13 @@ pub const COLUMNS: &[Column] = &[
     real(
         "slip1_rad_s",
         "rad/s",
-        "slip of clutch 1, omega_m - i_1 i_final omega_v",
+        "slip of clutch 1, omega_m - i_1 i_final w_g, w_g the gear side of the drive shaft at the wheels (omega_v in the rigid driveline)",
         |r| Real(r.slip_rad_s[0]),
     ),
     real(
         "slip2_rad_s",
         "rad/s",
-        "slip of clutch 2, omega_m - i_2 i_final omega_v",
+        "slip of clutch 2, omega_m - i_2 i_final w_g, w_g the gear side of the drive shaft at the wheels (omega_v in the rigid driveline)",
         |r| Real(r.slip_rad_s[1]),
     ),
     real(
@@ -323,13 +323,13 @@ pub const COLUMNS: &[Column] = &[
     real(
         "slip1_rate_rad_s2",
         "rad/s²",
-        "slip rate of clutch 1, dw_m/dt - i_1 i_final dw_g/dt",
+        "slip rate of clutch 1, the time derivative of slip1_rad_s (dw_m/dt - i_1 i_final dw_g/dt)",
         |r| Real(r.slip_rate_rad_s2[0]),
     ),
     real(
         "slip2_rate_rad_s2",
         "rad/s²",
-        "slip rate of clutch 2, dw_m/dt - i_2 i_final dw_g/dt",
+        "slip rate of clutch 2, the time derivative of slip2_rad_s (dw_m/dt - i_2 i_final dw_g/dt)",
         |r| Real(r.slip_rate_rad_s2[1]),
     ),
     real(
@@ -341,19 +341,19 @@ pub const COLUMNS: &[Column] = &[
     real(
         "measured_omega_v_rad_s",
         "rad/s",
-        "wheel speed as the controller read it (the output pickup over the final drive)",
+        "wheel speed as the controller read it: the output pickup over the final drive (the gear side of a compliant drive shaft)",
         |r| Real(r.measured_rad_s[1]),
     ),
     real(
         "measured_slip1_rad_s",
         "rad/s",
-        "slip of clutch 1 as the controller's readings give it, w_m - i_1 i_final w_v",
+        "slip of clutch 1 as the controller's readings give it: the motor reading less i_1 i_final times the output reading",
         |r| Real(r.measured_slip_rad_s[0]),
     ),
     real(
         "measured_slip2_rad_s",
         "rad/s",
-        "slip of clutch 2 as the controller's readings give it, w_m - i_2 i_final w_v",
+        "slip of clutch 2 as the controller's readings give it: the motor reading less i_2 i_final times the output reading",
         |r| Real(r.measured_slip_rad_s[1]),
     ),
     real(
