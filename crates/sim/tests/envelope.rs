@@ -125,6 +125,10 @@ fn bad_ranges_name_the_flag_the_value_and_the_range() {
     );
     let e = err(flags("5:30:0", None, None, Flags::SPEED));
     assert!(e.contains("--grade") && e.contains("N must be"), "{e}");
+    // The same end twice with N > 1 would run one point N times.
+    let e = err(flags("5:5:3", None, None, Flags::SPEED));
+    assert!(e.contains("--grade") && e.contains("both 5"), "{e}");
+    assert!(EnvelopeGrid::new(&sc, &flags("5:5:1", None, None, Flags::SPEED)).is_ok());
     let e = err(flags(Flags::GRADE, None, None, "1:nan:2"));
     assert!(e.contains("--speed") && e.contains("finite"), "{e}");
     assert!(matches!(

@@ -55,6 +55,12 @@ pub fn parse_axis(flag: &str, spec: &str, allowed: Range) -> Result<Vec<f64>, En
             return Err(bad(format!("{v} is outside {allowed}")));
         }
     }
+    if n > 1 && a == b {
+        // The same point N times would only repeat one run.
+        return Err(bad(format!(
+            "START and STOP are both {a}: give N = 1 for one value, or two different ends"
+        )));
+    }
     Ok((0..n)
         .map(|i| {
             if n == 1 {

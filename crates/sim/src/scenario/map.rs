@@ -29,7 +29,7 @@ impl MapSection {
             return Err(ScenarioError::Form {
                 path: format!("controller.{key}.values"),
                 message: format!(
-                    "{} rows; the table needs one a demand breakpoint, {} (demand_nm)",
+                    "{} rows; the table needs one row per demand breakpoint, and demand_nm has {}",
                     self.values.len(),
                     self.demand_nm.len()
                 ),
@@ -39,7 +39,7 @@ impl MapSection {
             return Err(ScenarioError::Form {
                 path: format!("controller.{key}.values[{i}]"),
                 message: format!(
-                    "{} values; a row needs one a speed breakpoint, {n} (speed_m_s)",
+                    "{} values; a row needs one value per speed breakpoint, and speed_m_s has {n}",
                     row.len()
                 ),
             });
