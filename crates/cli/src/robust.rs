@@ -204,21 +204,7 @@ fn study(st: &Study) -> Result<()> {
             say!("        {}", files.summary.display());
             // Its figures, as `powershift run` draws them, so that a failure can be looked at.
             let (svg, png) = powershift_report::write_figures(dir)?;
-            say!("        {}", svg.display());
-            say!("        {}", png.display());
-            say!(
-                "        {} (the data the figure plots)",
-                dir.join(powershift_report::PLOT_CSV_FILE).display()
-            );
-            let estimate = dir.join(powershift_report::estimate::SVG_FILE);
-            if estimate.exists() {
-                say!(
-                    "        {}, {} and {} (the estimator's slips and slip rates against the true and measured ones)",
-                    estimate.display(),
-                    dir.join(powershift_report::estimate::PNG_FILE).display(),
-                    dir.join(powershift_report::estimate::CSV_FILE).display()
-                );
-            }
+            crate::run::say_figures(dir, &svg, &png);
         }
         return Ok(());
     }

@@ -147,33 +147,37 @@ pub fn run(a: &Args) -> Result<()> {
         Some(t) => {
             let summary = powershift_sim::output::summary_json(&sc, &files.result);
             let (svg, png) = powershift_report::write_figures_of(&dir, &t.finish(), &summary)?;
-            say!("        {}", svg.display());
-            say!("        {}", png.display());
-            say!(
-                "        {} (the data the figure plots)",
-                dir.join(powershift_report::PLOT_CSV_FILE).display()
-            );
-            let cycle = dir.join(powershift_report::cycle::SVG_FILE);
-            if cycle.exists() {
-                say!(
-                    "        {}, {} and {} (gear and shifts over the cycle)",
-                    cycle.display(),
-                    dir.join(powershift_report::cycle::PNG_FILE).display(),
-                    dir.join(powershift_report::cycle::CSV_FILE).display()
-                );
-            }
-            let estimate = dir.join(powershift_report::estimate::SVG_FILE);
-            if estimate.exists() {
-                say!(
-                    "        {}, {} and {} (the estimator's slips and slip rates against the true and measured ones)",
-                    estimate.display(),
-                    dir.join(powershift_report::estimate::PNG_FILE).display(),
-                    dir.join(powershift_report::estimate::CSV_FILE).display()
-                );
-            }
+            say_figures(&dir, &svg, &png);
         }
     }
     Ok(())
+}
+
+/// Names the figure files written into `dir` (`svg`, `png`, their data, and the cycle and
+/// estimator figures when the run has them), a line each, under the trace's line.
+pub(crate) fn say_figures(dir: &Path, svg: &Path, png: &Path) {
+    say!("        {}", svg.display());
+    say!("        {}", png.display());
+    say!(
+        "        {} (the data the figure plots)",
+        dir.join(powershift_report::PLOT_CSV_FILE).display()
+    );
+    use powershift_report::{cycle, estimate};
+    for (files, what) in [
+        (
+            [cycle::SVG_FILE, cycle::PNG_FILE, cycle::CSV_FILE],
+            "gear and shifts over the cycle",
+        ),
+        (
+            [estimate::SVG_FILE, estimate::PNG_FILE, estimate::CSV_FILE],
+            "the estimator's slips and slip rates against the true and measured ones",
+        ),
+    ] {
+        if dir.join(files[0]).exists() {
+            let [a, b, c] = files.map(|f| dir.join(f).display().to_string());
+            say!("        {a}, {b} and {c} ({what})");
+        }
+    }
 }
 
 /// What the run did, in a few lines: the machine and controller, the end state, the heat and

@@ -330,31 +330,20 @@ where
 
 /// The data the cycle figure plots, as CSV: `t_s` and one column per line, with its unit.
 pub fn to_csv(t: &TraceTable) -> String {
-    let time = t.col("t_s").unwrap_or(&[]);
     let v: Vec<Vec<f64>> = LINES.iter().map(|l| values(t, l.1, l.4)).collect();
-    let mut out = String::from("t_s");
-    for l in &LINES {
-        let unit = match l.2 {
-            0 => "m/s",
-            1 => "%",
-            2 => "kN m",
-            _ => "-",
-        };
-        out.push_str(&format!(",{} [{unit}]", l.0));
-    }
-    out.push('\n');
-    for (i, ti) in time.iter().enumerate() {
-        out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
-        for x in &v {
-            out.push(',');
-            let y = x.get(i).copied().unwrap_or(f64::NAN);
-            if y.is_finite() {
-                out.push_str(&powershift_sim::recorder::fmt_f64(y));
-            }
-        }
-        out.push('\n');
-    }
-    out
+    let headers: Vec<String> = LINES
+        .iter()
+        .map(|l| {
+            let unit = match l.2 {
+                0 => "m/s",
+                1 => "%",
+                2 => "kN m",
+                _ => "-",
+            };
+            format!("{} [{unit}]", l.0)
+        })
+        .collect();
+    crate::table::plotted_csv(t.col("t_s").unwrap_or(&[]), &headers, &v)
 }
 
 /// The title line: the scenario and the shift counts.

@@ -247,26 +247,15 @@ where
 
 /// The data the estimator figure plots, as CSV: `t_s` and one column per line, with its unit.
 pub fn to_csv(t: &TraceTable) -> String {
-    let time = t.col("t_s").unwrap_or(&[]);
     let v: Vec<Vec<f64>> = LINES.iter().map(|l| values(t, l.1)).collect();
-    let mut out = String::from("t_s");
-    for l in &LINES {
-        let unit = if l.2 == 2 { "rad/s²" } else { "rad/s" };
-        out.push_str(&format!(",{} [{unit}]", l.0));
-    }
-    out.push('\n');
-    for (i, ti) in time.iter().enumerate() {
-        out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
-        for x in &v {
-            out.push(',');
-            let y = x.get(i).copied().unwrap_or(f64::NAN);
-            if y.is_finite() {
-                out.push_str(&powershift_sim::recorder::fmt_f64(y));
-            }
-        }
-        out.push('\n');
-    }
-    out
+    let headers: Vec<String> = LINES
+        .iter()
+        .map(|l| {
+            let unit = if l.2 == 2 { "rad/s²" } else { "rad/s" };
+            format!("{} [{unit}]", l.0)
+        })
+        .collect();
+    crate::table::plotted_csv(t.col("t_s").unwrap_or(&[]), &headers, &v)
 }
 
 /// The title line.

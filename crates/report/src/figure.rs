@@ -822,35 +822,23 @@ where
 /// legend with its unit, at the table's kept samples. It is written beside the figure as
 /// `plot.csv`.
 pub fn to_csv(t: &TraceTable, info: &FigureInfo) -> String {
-    let time = t.col("t_s").unwrap_or(&[]);
-    let series = plotted(t);
+    let series: Vec<&Series> = plotted(t)
+        .into_iter()
+        .filter(|s| !s.column.is_empty())
+        .collect();
     let values: Vec<Vec<f64>> = series.iter().map(|s| series_values(t, s, info)).collect();
-    let mut out = String::from("t_s");
-    for s in series.iter().filter(|s| !s.column.is_empty()) {
-        let unit = match s.panel {
-            0 => "N m",
-            1 => "kN m",
-            _ => "rad/s",
-        };
-        out.push_str(&format!(",{} [{unit}]", s.name));
-    }
-    out.push('\n');
-    for (i, ti) in time.iter().enumerate() {
-        out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
-        for (_, v) in series
-            .iter()
-            .zip(&values)
-            .filter(|(s, _)| !s.column.is_empty())
-        {
-            out.push(',');
-            let y = v.get(i).copied().unwrap_or(f64::NAN);
-            if y.is_finite() {
-                out.push_str(&powershift_sim::recorder::fmt_f64(y));
-            }
-        }
-        out.push('\n');
-    }
-    out
+    let headers: Vec<String> = series
+        .iter()
+        .map(|s| {
+            let unit = match s.panel {
+                0 => "N m",
+                1 => "kN m",
+                _ => "rad/s",
+            };
+            format!("{} [{unit}]", s.name)
+        })
+        .collect();
+    crate::table::plotted_csv(t.col("t_s").unwrap_or(&[]), &headers, &values)
 }
 
 /// Writes the figure as SVG text.

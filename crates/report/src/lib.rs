@@ -181,55 +181,72 @@ pub fn write_figures_of(
     Ok((svg_path, png_path))
 }
 
-/// Draws `estimate.svg`, `estimate.png` and `estimate.csv` ([`estimate`]) for a run whose
-/// controller reported estimates, each through a temporary name; for any other run, removes
-/// those of an earlier run so that they cannot be taken for this one's.
-fn write_estimate_figures(
-    dir: &Path,
-    table: &TraceTable,
-    summary: &serde_json::Value,
-) -> Result<(), ReportError> {
-    let files = [estimate::SVG_FILE, estimate::PNG_FILE, estimate::CSV_FILE];
-    if !estimate::has_estimate(table) {
-        for f in files {
-            let _ = std::fs::remove_file(dir.join(f));
-        }
-        return Ok(());
-    }
-    let draw_err = |p: &Path, e: Box<dyn std::error::Error>| ReportError::Draw {
-        path: p.to_path_buf(),
-        message: e.to_string(),
-    };
-    let svg_path = dir.join(estimate::SVG_FILE);
-    let svg = estimate::to_svg(table, summary).map_err(|e| draw_err(&svg_path, e))?;
-    let svg_tmp = dir.join(".estimate.svg.tmp");
-    std::fs::write(&svg_tmp, svg).map_err(|e| io_words(&svg_tmp, &e))?;
-    let png_path = dir.join(estimate::PNG_FILE);
-    let png_tmp = dir.join(".estimate.tmp.png");
-    estimate::to_png(table, summary, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
-    let csv_tmp = dir.join(".estimate.csv.tmp");
-    std::fs::write(&csv_tmp, estimate::to_csv(table)).map_err(|e| io_words(&csv_tmp, &e))?;
-    for (tmp, name) in [
-        (csv_tmp, estimate::CSV_FILE),
-        (svg_tmp, estimate::SVG_FILE),
-        (png_tmp, estimate::PNG_FILE),
-    ] {
-        std::fs::rename(&tmp, dir.join(name)).map_err(|e| io_words(&dir.join(name), &e))?;
-    }
-    Ok(())
+/// A figure drawn beside the run figure for some runs only: its three files (SVG, PNG, the CSV
+/// of what it plots) and how to draw them.
+struct SideFigure {
+    files: [&'static str; 3],
+    svg: fn(&TraceTable, &serde_json::Value) -> Drawn<String>,
+    png: fn(&TraceTable, &serde_json::Value, &Path) -> Drawn<()>,
+    csv: fn(&TraceTable) -> String,
 }
 
-/// Draws `cycle.svg`, `cycle.png` and `cycle.csv` ([`cycle`]) for a run with shift management,
-/// each through a temporary name; for any other run, removes those of an earlier run so that
-/// they cannot be taken for this one's.
+/// What a drawing gives.
+type Drawn<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// The cycle figure ([`cycle`]), for a run with shift management.
+const CYCLE_FIGURE: SideFigure = SideFigure {
+    files: [cycle::SVG_FILE, cycle::PNG_FILE, cycle::CSV_FILE],
+    svg: cycle::to_svg,
+    png: cycle::to_png,
+    csv: cycle::to_csv,
+};
+
+/// The estimator figure ([`estimate`]), for a run whose controller reported estimates.
+const ESTIMATE_FIGURE: SideFigure = SideFigure {
+    files: [estimate::SVG_FILE, estimate::PNG_FILE, estimate::CSV_FILE],
+    svg: estimate::to_svg,
+    png: estimate::to_png,
+    csv: estimate::to_csv,
+};
+
+/// Draws `cycle.svg`, `cycle.png` and `cycle.csv` for a run with shift management.
 fn write_cycle_figures(
     dir: &Path,
     table: &TraceTable,
     summary: &serde_json::Value,
 ) -> Result<(), ReportError> {
-    let files = [cycle::SVG_FILE, cycle::PNG_FILE, cycle::CSV_FILE];
-    if !cycle::has_cycle(summary) {
-        for f in files {
+    write_side_figure(
+        dir,
+        table,
+        summary,
+        cycle::has_cycle(summary),
+        &CYCLE_FIGURE,
+    )
+}
+
+/// Draws `estimate.svg`, `estimate.png` and `estimate.csv` for a run whose controller
+/// reported estimates.
+fn write_estimate_figures(
+    dir: &Path,
+    table: &TraceTable,
+    summary: &serde_json::Value,
+) -> Result<(), ReportError> {
+    let present = estimate::has_estimate(table);
+    write_side_figure(dir, table, summary, present, &ESTIMATE_FIGURE)
+}
+
+/// Draws `fig`'s files when the run has it (`present`), each through a temporary name; for any
+/// other run, removes those of an earlier run so that they cannot be taken for this one's.
+fn write_side_figure(
+    dir: &Path,
+    table: &TraceTable,
+    summary: &serde_json::Value,
+    present: bool,
+    fig: &SideFigure,
+) -> Result<(), ReportError> {
+    let [svg_file, png_file, csv_file] = fig.files;
+    if !present {
+        for f in fig.files {
             let _ = std::fs::remove_file(dir.join(f));
         }
         return Ok(());
@@ -238,19 +255,21 @@ fn write_cycle_figures(
         path: p.to_path_buf(),
         message: e.to_string(),
     };
-    let svg_path = dir.join(cycle::SVG_FILE);
-    let svg = cycle::to_svg(table, summary).map_err(|e| draw_err(&svg_path, e))?;
-    let svg_tmp = dir.join(".cycle.svg.tmp");
+    let stem = |f: &str| f.rsplit_once('.').map_or(f, |(s, _)| s).to_string();
+    let svg_path = dir.join(svg_file);
+    let svg = (fig.svg)(table, summary).map_err(|e| draw_err(&svg_path, e))?;
+    let svg_tmp = dir.join(format!(".{}.svg.tmp", stem(svg_file)));
     std::fs::write(&svg_tmp, svg).map_err(|e| io_words(&svg_tmp, &e))?;
-    let png_path = dir.join(cycle::PNG_FILE);
-    let png_tmp = dir.join(".cycle.tmp.png");
-    cycle::to_png(table, summary, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
-    let csv_tmp = dir.join(".cycle.csv.tmp");
-    std::fs::write(&csv_tmp, cycle::to_csv(table)).map_err(|e| io_words(&csv_tmp, &e))?;
+    // The bitmap backend picks its encoder from the file name, so the temporary keeps `.png`.
+    let png_path = dir.join(png_file);
+    let png_tmp = dir.join(format!(".{}.tmp.png", stem(png_file)));
+    (fig.png)(table, summary, &png_tmp).map_err(|e| draw_err(&png_path, e))?;
+    let csv_tmp = dir.join(format!(".{}.csv.tmp", stem(csv_file)));
+    std::fs::write(&csv_tmp, (fig.csv)(table)).map_err(|e| io_words(&csv_tmp, &e))?;
     for (tmp, name) in [
-        (csv_tmp, cycle::CSV_FILE),
-        (svg_tmp, cycle::SVG_FILE),
-        (png_tmp, cycle::PNG_FILE),
+        (csv_tmp, csv_file),
+        (svg_tmp, svg_file),
+        (png_tmp, png_file),
     ] {
         std::fs::rename(&tmp, dir.join(name)).map_err(|e| io_words(&dir.join(name), &e))?;
     }

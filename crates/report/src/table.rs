@@ -394,6 +394,30 @@ impl TraceTable {
     }
 }
 
+/// A figure's plotted data as CSV: `t_s`, then one column a header of `headers` (name and unit)
+/// with its values, a value that is not finite left empty. The figures write it beside
+/// themselves, so that what they draw can be read back exactly.
+pub fn plotted_csv(time: &[f64], headers: &[String], values: &[Vec<f64>]) -> String {
+    let mut out = String::from("t_s");
+    for h in headers {
+        out.push(',');
+        out.push_str(h);
+    }
+    out.push('\n');
+    for (i, ti) in time.iter().enumerate() {
+        out.push_str(&powershift_sim::recorder::fmt_f64(*ti));
+        for x in values {
+            out.push(',');
+            let y = x.get(i).copied().unwrap_or(f64::NAN);
+            if y.is_finite() {
+                out.push_str(&powershift_sim::recorder::fmt_f64(y));
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

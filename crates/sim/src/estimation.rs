@@ -136,7 +136,7 @@ pub struct EstimatorErrors {
 pub struct EstimatorTracker {
     filters: [RateEstimator; 2],
     /// The last rows, the one judged in the middle (its neighbours decide whether it counts).
-    window: Vec<(TraceRow, [f64; 2])>,
+    window: std::collections::VecDeque<(TraceRow, [f64; 2])>,
     shift_start_s: Option<f64>,
     errors: [Accumulator; 4],
     seen_estimate: bool,
@@ -153,7 +153,7 @@ impl EstimatorTracker {
     pub fn new() -> Self {
         Self {
             filters: [RateEstimator::new(DIFFERENCE_TAU_S); 2],
-            window: Vec::with_capacity(2 * CLEAR_SAMPLES + 1),
+            window: std::collections::VecDeque::with_capacity(2 * CLEAR_SAMPLES + 1),
             shift_start_s: None,
             errors: [
                 Accumulator::new(),
@@ -170,9 +170,9 @@ impl EstimatorTracker {
         let rates = [0, 1].map(|c| self.filters[c].update(row.t_s, row.measured_slip_rad_s[c]));
         self.seen_estimate |= row.estimate.is_some();
         if self.window.len() == 2 * CLEAR_SAMPLES + 1 {
-            self.window.remove(0);
+            self.window.pop_front();
         }
-        self.window.push((*row, rates));
+        self.window.push_back((*row, rates));
         if self.window.len() == 2 * CLEAR_SAMPLES + 1 {
             self.judge();
         }

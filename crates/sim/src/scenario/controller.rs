@@ -321,26 +321,22 @@ impl ControllerSection {
                 });
             }
         }
-        let shaft_damping = match &self.shaft_damping {
-            None => ShaftDamping::default(),
-            Some(name) => ShaftDamping::from_name(name).ok_or_else(|| ScenarioError::Form {
-                path: "controller.shaft_damping".into(),
-                message: format!(
-                    "unknown shaft damping {name:?}; the variants are: {}",
-                    ShaftDamping::ALL.map(|d| d.name()).join(", ")
-                ),
-            })?,
-        };
-        let engagement = match &self.engagement {
-            None => Engagement::default(),
-            Some(name) => Engagement::from_name(name).ok_or_else(|| ScenarioError::Form {
-                path: "controller.engagement".into(),
-                message: format!(
-                    "unknown engagement {name:?}; the variants are: {}",
-                    Engagement::ALL.map(|e| e.name()).join(", ")
-                ),
-            })?,
-        };
+        let shaft_damping = variant(
+            "controller.shaft_damping",
+            "shaft damping",
+            self.shaft_damping.as_deref(),
+            &ShaftDamping::ALL,
+            ShaftDamping::name,
+            ShaftDamping::from_name,
+        )?;
+        let engagement = variant(
+            "controller.engagement",
+            "engagement",
+            self.engagement.as_deref(),
+            &Engagement::ALL,
+            Engagement::name,
+            Engagement::from_name,
+        )?;
         for (scalar, map, given_both) in [
             (
                 "gamma_21",
@@ -400,4 +396,26 @@ impl ControllerSection {
             .map_err(|e| ScenarioError::of_config("controller.", e))?;
         Ok(spec)
     }
+}
+
+/// The variant named `given` at `path` (the default when not given), or an error naming the
+/// unknown name and every variant.
+fn variant<T: Copy + Default>(
+    path: &str,
+    what: &str,
+    given: Option<&str>,
+    all: &[T],
+    name: fn(T) -> &'static str,
+    from_name: fn(&str) -> Option<T>,
+) -> Result<T, ScenarioError> {
+    let Some(given) = given else {
+        return Ok(T::default());
+    };
+    from_name(given).ok_or_else(|| ScenarioError::Form {
+        path: path.into(),
+        message: format!(
+            "unknown {what} {given:?}; the variants are: {}",
+            all.iter().map(|v| name(*v)).collect::<Vec<_>>().join(", ")
+        ),
+    })
 }
