@@ -148,6 +148,8 @@ pub const BREAKAWAY_TAU_S: f64 = 0.02;
 pub const BREAKAWAY_SIGMAS: f64 = 5.0;
 /// ...and beyond this \[rad/s\], is a clutch that has broken away.
 pub const BREAKAWAY_SLIP_RAD_S: f64 = 0.5;
+/// A reading unchanged to the bit for this long is no evidence of a break-away \[s\].
+pub const FROZEN_READING_S: f64 = 0.05;
 
 /// A lock-up the estimate finds is in doubt for as long as this many of its slip's standard
 /// deviations take to close at the slip's rate.
@@ -272,6 +274,8 @@ pub struct Estimator {
     accel: [f64; 2],
     /// Break-away test in a stuck mode: the measured slip's exponential mean.
     slip_mean_rad_s: f64,
+    /// Each reading as it came (motor, output), and when it last changed \[rad/s, s\].
+    changed: [(f64, f64); 2],
     /// What the output reading carries that the rigid model does not, as a variance added to
     /// the reading's ([`Estimator::set_output_model_error`]).
     output_model_variance: f64,
@@ -343,6 +347,7 @@ impl Estimator {
             primed: false,
             accel: [0.0; 2],
             slip_mean_rad_s: 0.0,
+            changed: [(f64::NAN, f64::NEG_INFINITY); 2],
             output_model_variance: 0.0,
             last_capacity: [0.0; 2],
             capacity_rate: [0.0; 2],
@@ -446,6 +451,13 @@ impl Estimator {
             }
             self.predict(dt, u);
             self.t_s = t_s;
+        }
+        for (i, y) in [omega_m, omega_v].into_iter().enumerate() {
+            if let Some(y) = y
+                && y != self.changed[i].0
+            {
+                self.changed[i] = (y, t_s);
+            }
         }
         let period = self.period_s;
         // Each reading corrected for its delay, with its variance.
@@ -554,6 +566,12 @@ impl Estimator {
     /// In a stuck mode, the measured slip `y_m - R_k y_v` averaged over [`BREAKAWAY_TAU_S`]:
     /// beyond [`BREAKAWAY_SIGMAS`] of its own spread and [`BREAKAWAY_SLIP_RAD_S`], the clutch
     /// has broken away, and the model slips from here on, the motor's reading taken as it is.
+    /// A reading that has not changed at all, to the bit, for [`FROZEN_READING_S`] is no
+    /// evidence of a break-away: a live reading always moves a little, and a stuck one is the
+    /// monitor's frozen-reading check's to find. (Taken as a break-away, an output reading
+    /// stuck in drive set the model slipping on it, its road load jumped by 2 kN·m, and the
+    /// drive law's motor torque from 290 to 845 N·m, 1.37 times the demand at the wheels,
+    /// until the frozen-reading check found the sensor 45 ms later.)
     fn breakaway_test(&mut self, g: Gear, (ym, rm): (f64, f64), (yv, rv): (f64, f64), dt: f64) {
         let r = self.k.ratio[g.index()];
         let z = ym - r * yv;
@@ -561,7 +579,11 @@ impl Estimator {
         self.slip_mean_rad_s += alpha * (z - self.slip_mean_rad_s);
         let var = (rm + r * r * rv) * alpha / (2.0 - alpha).max(1e-9);
         let bound = (BREAKAWAY_SIGMAS * libm::sqrt(var)).max(BREAKAWAY_SLIP_RAD_S);
-        if libm::fabs(self.slip_mean_rad_s) > bound {
+        let live = self
+            .changed
+            .iter()
+            .all(|&(_, since)| self.t_s - since < FROZEN_READING_S);
+        if live && libm::fabs(self.slip_mean_rad_s) > bound {
             self.dir[g.index()] = if self.slip_mean_rad_s < 0.0 {
                 -1.0
             } else {

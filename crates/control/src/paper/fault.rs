@@ -3,8 +3,8 @@
 //! | fault | when detected | reaction (phase) |
 //! | --- | --- | --- |
 //! | one speed sensor lost (range, rate) | in drive, or in a shift before the torque handover | `fault-limp`: back to (or stay in) the off-going gear, its clutch clamped, the other open; the lost speed is substituted from the other through that gear's ratio; the demand is tracked; no more shifts |
-//! | one speed sensor lost | in a shift after the handover | `fault-neutral`: motor torque to zero, both clutch capacities ramped to zero over [`FAULT_RAMP_S`]: a controlled neutral |
-//! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: stay in gear, clutch clamped, the motor torque ramped to zero over [`FAULT_RAMP_S`]; no more shifts |
+//! | one speed sensor lost | in a shift after the handover | `fault-neutral`: motor torque to zero, both clutch capacities ramped to zero over [`FAULT_RAMP_S`] (the carrying gear's from the torque it carries): a controlled neutral |
+//! | speeds disagree with the clamped gear | in drive | `fault-torque-off`: the motor torque ramped to zero over [`FAULT_RAMP_S`], the gear's clutch declutched, its capacity ramped to zero from the torque it carries over the same time; no more shifts |
 //! | the motor does not respond as modelled | in a shift before the handover | `fault-limp`, the motor speed taken from the output speed through the off-going gear |
 //! | the motor does not respond as modelled | in a shift after the handover | `fault-neutral` |
 //! | a clutch the model has open holds (stuck closed, dragging) | in a shift ([`crate::monitor`]'s release check), or just after its lock-up (`paper/drag.rs`) | `fault-limp` in that clutch's gear, which is never commanded closed beyond what it must carry |
@@ -37,16 +37,24 @@ pub(super) fn enter(ctl: &mut PaperController, f: Fault, t_s: f64) {
         ctl.fault_load_nm = Some(ctl.now.load_nm);
     }
     let (to, gear) = match f {
-        Fault::Mismatch => (Reaction::TorqueOff { from: ctl.last }, ctl.gear),
+        Fault::Mismatch => (
+            Reaction::TorqueOff {
+                from: torque_off(ctl),
+            },
+            ctl.gear,
+        ),
         // The machine is in the gear whose clutch holds, whatever was commanded: drive in it
         // (before or after the handover alike); taking the torque away would leave that clutch
         // braking the wheels. That clutch is not commanded closed: if it is stuck, the command
         // changes nothing; if it is not (a motor far slower than modelled looks the same at
         // first), it must not grab while the motor still lags.
         Fault::ClutchHolds(g) => (Reaction::Limp(Limp::start(true, false)), g),
-        _ if ctl.state.after_handover() || ctl.state.is(Normal::Clamp) => {
-            (Reaction::Neutral { from: ctl.last }, ctl.gear)
-        }
+        _ if ctl.state.after_handover() || ctl.state.is(Normal::Clamp) => (
+            Reaction::Neutral {
+                from: declutched(ctl),
+            },
+            ctl.gear,
+        ),
         _ => (
             Reaction::Limp(Limp::start(false, ctl.state.clamped())),
             ctl.gear,
@@ -76,7 +84,8 @@ pub(super) fn step(
         },
         State::Reaction(Reaction::TorqueOff { from }) => {
             let mut caps = [0.0; 2];
-            caps[ctl.gear.index()] = ctl.k.clamp_nm;
+            let k = ctl.gear.index();
+            caps[k] = from.capacity_nm[k] * (1.0 - x);
             Command {
                 motor_torque_nm: governed(ctl, m, from.motor_torque_nm * (1.0 - x)),
                 capacity_nm: caps,
@@ -119,13 +128,55 @@ fn governed(ctl: &PaperController, m: &Measurement, motor_nm: f64) -> f64 {
 /// Escalates the limp reaction to `fault-torque-off` at `t_s`: the ramp to zero starts from
 /// the command in force, the limp gear's clutch clamped.
 fn torque_off_from_now(ctl: &mut PaperController, t_s: f64) -> Command {
-    let to = Reaction::TorqueOff { from: ctl.last };
+    let from = torque_off(ctl);
+    let to = Reaction::TorqueOff { from };
     ctl.apply(Transition::React { to, gear: ctl.gear }, t_s);
-    let mut caps = [0.0; 2];
-    caps[ctl.gear.index()] = ctl.k.clamp_nm;
-    Command {
-        motor_torque_nm: ctl.last.motor_torque_nm,
-        capacity_nm: caps,
-        brake_nm: 0.0,
+    from
+}
+
+/// `fault-torque-off` from the command in force, in the gear that carries the drive: the
+/// motor's torque ramps to zero from it, and the gear's clutch declutches, its capacity
+/// ramped to zero from the torque it carries ([`carried_nm`]). A clutch left clamped while
+/// the service brake stops the machine couples the motor's inertia to the wheels: its torque
+/// `eta R_k J_m R_k |a|` drives them against the brake, in gear 1 of the 10 t machine twice the
+/// demand through most of the stop (`eta J_m R_1²` exceeds the vehicle's inertia), with the
+/// brake's load doubled. Declutched, the drive torque falls from what it was to zero over the
+/// ramp, as wheel loaders declutch under hard braking.
+/// Returns the command the ramps start from.
+fn torque_off(ctl: &PaperController) -> Command {
+    let mut from = declutched(ctl);
+    from.capacity_nm[ctl.gear.other().index()] = 0.0;
+    from
+}
+
+/// The command in force with the capacity of the gear that carries the drive brought down to
+/// the torque its clutch carries ([`carried_nm`]): the ramps of `fault-torque-off` and
+/// `fault-neutral` start from it, so that they let go of the wheels at once (a ramp from the
+/// clamp would leave the clutch stuck, and the motor's inertia coupled, for most of it).
+fn declutched(ctl: &PaperController) -> Command {
+    let mut from = ctl.last;
+    let k = ctl.gear.index();
+    from.capacity_nm[k] = carried_nm(ctl).min(from.capacity_nm[k]).min(ctl.k.clamp_nm);
+    from
+}
+
+/// The torque the clutch of the gear that carries the drive transmits, from the modelled
+/// motor torque and the estimated acceleration, `|T_m - J_m R_k a_v|`, or its modelled
+/// capacity if that is less (a clutch that slips carries its capacity) \[N·m\].
+fn carried_nm(ctl: &PaperController) -> f64 {
+    let k = ctl.gear.index();
+    let r = ctl.k.ratio[k];
+    let a = if ctl.now.accel_v_rad_s2.is_finite() {
+        ctl.now.accel_v_rad_s2
+    } else {
+        0.0
+    };
+    let t_m = ctl.act.motor_nm(ctl.t_last_s.unwrap_or(0.0));
+    let carried = libm::fabs(t_m - ctl.k.j_m * r * a);
+    let cap = ctl.act.capacity_nm(k, ctl.t_last_s.unwrap_or(0.0));
+    if carried.is_finite() {
+        carried.min(cap)
+    } else {
+        cap
     }
 }
