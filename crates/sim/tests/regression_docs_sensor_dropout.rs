@@ -36,7 +36,6 @@ fn the_limp_gives_the_wheels_no_more_than_the_demand() {
 }
 
 #[test]
-#[ignore = "issue 16: the limp's engagement accelerates the machine beyond the nominal upshift's peak plus 1 m/s²"]
 fn the_limp_does_not_jolt_the_machine() {
     case().assert_accel_bounded();
 }

@@ -27,13 +27,11 @@ fn the_strict_invariants_hold() {
 }
 
 #[test]
-#[ignore = "issue 16: the dragging clutch is not found, and the tracking is lost for some 0.9 s with no reason"]
 fn the_drag_does_not_leave_the_tracking_lost_unexplained() {
     case().assert_no_unexplained_tracking_loss();
 }
 
 #[test]
-#[ignore = "issue 16: the dragging clutch moves the drive torque and is never named"]
 fn the_dragging_clutch_is_named() {
     let r = case();
     let f = r.fault();

@@ -27,7 +27,6 @@ fn the_strict_invariants_hold() {
 }
 
 #[test]
-#[ignore = "issue 16: with clutch 1 weak, the drive torque stays some 50 % over the demand for a quarter of a second"]
 fn the_drive_torque_stays_within_the_demand() {
     for t0 in STARTS {
         case(t0).assert_no_surge();
@@ -35,7 +34,7 @@ fn the_drive_torque_stays_within_the_demand() {
 }
 
 #[test]
-#[ignore = "issue 16: the surge accelerates the machine beyond the nominal downshift's peak plus 1 m/s²"]
+#[ignore = "issue 16: no surge any more, but the reaction still accelerates the machine at up to 1.12 m/s², against the nominal downshift's peak plus 1 m/s² (1.06)"]
 fn the_machine_is_not_jolted() {
     for t0 in STARTS {
         case(t0).assert_accel_bounded();

@@ -38,7 +38,6 @@ fn the_wrong_motor_speed_is_found_and_the_strict_invariants_hold() {
 }
 
 #[test]
-#[ignore = "issue 16: the limp clamps clutch 1 while it slips, and the wheels get several times the demand"]
 fn the_limp_gives_the_wheels_no_more_than_the_demand() {
     for f in FAULTS {
         case(f).assert_no_surge();
@@ -46,7 +45,6 @@ fn the_limp_gives_the_wheels_no_more_than_the_demand() {
 }
 
 #[test]
-#[ignore = "issue 16: the limp's clamp accelerates the machine at several m/s²"]
 fn the_limp_does_not_jolt_the_machine() {
     for f in FAULTS {
         case(f).assert_accel_bounded();

@@ -31,7 +31,6 @@ fn the_lost_output_speed_is_found_at_once_and_the_strict_invariants_hold() {
 }
 
 #[test]
-#[ignore = "issue 16: the limp clamps clutch 1 while it slips, and the wheels get several times the demand"]
 fn the_limp_gives_the_wheels_no_more_than_the_demand() {
     for t0 in STARTS {
         case(t0).assert_no_surge();
@@ -39,7 +38,6 @@ fn the_limp_gives_the_wheels_no_more_than_the_demand() {
 }
 
 #[test]
-#[ignore = "issue 16: the limp's clamp accelerates the machine at several m/s²"]
 fn the_limp_does_not_jolt_the_machine() {
     for t0 in STARTS {
         case(t0).assert_accel_bounded();

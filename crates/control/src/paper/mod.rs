@@ -413,6 +413,17 @@ impl PaperController {
             brake_nm: self.brake.model.torque_nm(t),
         };
         self.now = self.est.estimate(&now);
+        if self.monitor.fault().is_some() {
+            // Once a fault is latched the gains learnt are suspect (an actuator slower than
+            // modelled reads as low friction), and a reaction must never give the wheels more
+            // than the demand: none is used below its nominal 1, so that a clutch commanded
+            // for a torque transmits at most that, at its nominal friction or less.
+            // (At the gain 0.84 learnt from a clutch three times slower, a limp gave the
+            // wheels 1.2 times the demand for 0.55 s: `regression_limp_learnt_gain.rs`.)
+            for g in &mut self.now.gain {
+                *g = g.max(1.0);
+            }
+        }
         if motor.is_none() {
             self.now.motor_disturbance_rad_s2 = 0.0;
         }
