@@ -44,3 +44,33 @@ fn a_stuck_output_reading_in_drive_leaves_the_drive_torque_at_the_demand() {
         "drive torque {worst} times the demand in drive"
     );
 }
+
+/// The other side of the rule: a clutch released in a shift breaks away whatever the readings.
+/// With the output reading stuck from the paper's upshift's request (0.5 s), a rule that took
+/// no break-away on a frozen reading kept the model's clutch 1 stuck through the torque phase:
+/// the motor, let go, ran up to its speed limit (406 of 419 rad/s) while the controller waited
+/// for a slip it could not see, the watchdog clamped clutch 1 on 400 rad/s of slip at 3.5 s
+/// (7.8 times the demand, 12 m/s²), and the sensor was named only at 3.78 s.
+#[test]
+fn a_stuck_output_reading_does_not_hide_a_released_clutch_in_a_shift() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let text = std::fs::read_to_string(dir.join("upshift.toml")).unwrap();
+    let text = format!(
+        "{text}\n[[faults]]\nkind = \"sensor-stuck\"\nsensor = \"output\"\nstart_s = 0.5\n"
+    );
+    let sc = Scenario::from_toml_str(&text, "upshift", &["sim.duration_s=6".to_string()]).unwrap();
+    let (r, _) = run(&sc);
+    assert!(r.invariants.strict_hold(), "{:?}", r.invariants);
+    let f = r.fault_response.expect("a fault response");
+    assert!(
+        f.detected_s.is_some_and(|t| t < 1.5),
+        "named {:?} at {:?} s",
+        f.detected_as,
+        f.detected_s
+    );
+    assert!(
+        r.max_motor_speed_rad_s < 0.9 * sc.machine.motor_speed_max_rad_s,
+        "the motor ran up to {} rad/s",
+        r.max_motor_speed_rad_s
+    );
+}

@@ -478,7 +478,7 @@ impl Estimator {
         if let (Coupling::Locked(g), Some((ym, rm)), Some((yv, rv))) =
             (self.coupling, readings[W_M], readings[W_V])
         {
-            self.breakaway_test(g, (ym, rm), (yv, rv), dt.max(0.0));
+            self.breakaway_test(g, u, (ym, rm), (yv, rv), dt.max(0.0));
         }
         let ratio = match self.coupling {
             Coupling::Locked(g) => Some(self.k.ratio[g.index()]),
@@ -566,13 +566,25 @@ impl Estimator {
     /// In a stuck mode, the measured slip `y_m - R_k y_v` averaged over [`BREAKAWAY_TAU_S`]:
     /// beyond [`BREAKAWAY_SIGMAS`] of its own spread and [`BREAKAWAY_SLIP_RAD_S`], the clutch
     /// has broken away, and the model slips from here on, the motor's reading taken as it is.
-    /// A reading that has not changed at all, to the bit, for [`FROZEN_READING_S`] is no
-    /// evidence of a break-away: a live reading always moves a little, and a stuck one is the
-    /// monitor's frozen-reading check's to find. (Taken as a break-away, an output reading
-    /// stuck in drive set the model slipping on it, its road load jumped by 2 kN·m, and the
-    /// drive law's motor torque from 290 to 845 N·m, 1.37 times the demand at the wheels,
-    /// until the frozen-reading check found the sensor 45 ms later.)
-    fn breakaway_test(&mut self, g: Gear, (ym, rm): (f64, f64), (yv, rv): (f64, f64), dt: f64) {
+    /// A clutch clamped far beyond what it carries (below the lowest friction gain's share of
+    /// its modelled capacity, `1 +` [`GAIN_ERROR_RANGE`]`.0`: in drive) whose slip is measured
+    /// against a reading that has not changed at all, to the bit, for [`FROZEN_READING_S`] has
+    /// not broken away: a live reading always moves a little, and a stuck one is the monitor's
+    /// frozen-reading check's to find. (Taken as a break-away, an output reading stuck in drive
+    /// set the model slipping on it, its road load jumped by 2 kN·m, and the drive law's motor
+    /// torque from 290 to 845 N·m, 1.37 times the demand at the wheels, until the
+    /// frozen-reading check found the sensor 45 ms later.) Either alone is no such evidence:
+    /// a clutch whose capacity is lost breaks away from its clamp on live readings, and one
+    /// released in a shift breaks away whatever the readings, its slip then the monitor's to
+    /// check.
+    fn breakaway_test(
+        &mut self,
+        g: Gear,
+        u: &Inputs,
+        (ym, rm): (f64, f64),
+        (yv, rv): (f64, f64),
+        dt: f64,
+    ) {
         let r = self.k.ratio[g.index()];
         let z = ym - r * yv;
         let alpha = (dt / BREAKAWAY_TAU_S).min(1.0);
@@ -583,7 +595,9 @@ impl Estimator {
             .changed
             .iter()
             .all(|&(_, since)| self.t_s - since < FROZEN_READING_S);
-        if live && libm::fabs(self.slip_mean_rad_s) > bound {
+        let carried = libm::fabs(self.dynamics(u, 0.0).clutch_nm[g.index()]);
+        let clamped = carried < (1.0 + GAIN_ERROR_RANGE.0) * u.capacity_nm[g.index()];
+        if (live || !clamped) && libm::fabs(self.slip_mean_rad_s) > bound {
             self.dir[g.index()] = if self.slip_mean_rad_s < 0.0 {
                 -1.0
             } else {

@@ -260,7 +260,17 @@ fn holding(
         dir * f64::INFINITY
     } else {
         if !hold_open {
-            caps[l] = (1.2 * libm::fabs(t_cl) + OPEN_MARGIN_NM).min(k.clamp_nm);
+            // Held (the estimator has it stuck), a margin keeps it held; slipping ahead it
+            // transmits its capacity at its gain, so it gets what the demand needs and no more (with the margin, a derated
+            // motor's limp on a clutch that was not stuck gave the wheels 1.3 times the demand
+            // for 0.24 s while the motor came down to its speed).
+            let held = ctl.est.stuck().is_some_and(|x| x.gear == ctl.gear);
+            caps[l] = if !held && ahead > 0.0 {
+                libm::fabs(t_cl) / s.gain[l].max(1.0)
+            } else {
+                1.2 * libm::fabs(t_cl) + OPEN_MARGIN_NM
+            }
+            .min(k.clamp_nm);
         }
         // While the other clutch still lets go, the motor's inertia is fed forward only where
         // the wheels speed up: a deceleration may then be the braking of the two clutches
