@@ -22,7 +22,7 @@ fn the_limp_on_a_slipping_clutch_gives_the_wheels_the_demand_and_no_more() {
         let run = FaultRun::new("upshift.toml", &[(DERATE_50, t0)]);
         run.assert_strict();
         assert_eq!(
-            run.fault().detected_as.as_deref(),
+            run.fault().detected_as,
             Some("fault-clutch-not-released"),
             "from {t0} s"
         );
