@@ -26,7 +26,9 @@
 //! * **release**: in a shift, the off-going clutch, once the model has it open (its modelled
 //!   capacity below [`OPEN_FRACTION`] of the motor's torque limit), must let the motor move
 //!   away from its gear's speed as the modelled torques make it move (the oncoming clutch is
-//!   not checked: the motor is brought to its speed on purpose, and may linger there). While the measured slip of that clutch
+//!   not checked: the motor is brought to its speed on purpose, and may linger there). In the
+//!   upshift's torque slip, where the off-going clutch may still hold by design, it runs once
+//!   the model has that clutch let go ([`ResponseModel::open`]). While the measured slip of that clutch
 //!   stays within the cross-check's absolute tolerance, the slip the model predicts is integrated from
 //!   it (the motor's predicted acceleration, less the gear's share of the measured wheel
 //!   acceleration); the prediction beyond [`HOLD_TOL_FACTOR`] times that tolerance, plus its
@@ -213,8 +215,16 @@ impl Monitor {
         }
         if model.frozen_only {
             self.response.anchor(t_s, omega_m);
-            self.release = release::Release::new(self.release.ratio());
-            return None;
+            // Once the model has the off-going clutch open, the torque phase has let it go as
+            // much as any release: one that still holds then is stuck (at its clamp from
+            // before the shift, the torque slip waited for a slip that never came while the
+            // motor, pushing for it, gave the wheels 1.55 times the demand for 1.9 s).
+            if model.open.iter().any(|&o| o) && omega_v.is_finite() {
+                self.fault = self.release.check(t_s, omega_m, omega_v, &model);
+            } else {
+                self.release = release::Release::new(self.release.ratio());
+            }
+            return self.fault;
         }
         if omega_v.is_finite() {
             self.fault = self.release.check(t_s, omega_m, omega_v, &model);

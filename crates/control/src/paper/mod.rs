@@ -807,6 +807,19 @@ impl PaperController {
             self.gear,
             crate::monitor::OPEN_FRACTION * self.k.limits.torque_max_nm,
         );
+        let mut model = model;
+        if frozen_only {
+            // In the torque slip the off-going clutch counts as let go once its modelled
+            // capacity, even at the highest friction gain the estimator allows, is less than
+            // the torque it would carry stuck, `T_m - J_m R_k a_v` (the oncoming clutch still
+            // open): then it cannot hold unless it is stuck.
+            let k = self.gear.index();
+            let most =
+                (1.0 + crate::estimator::GAIN_ERROR_RANGE.1) * self.act.capacity_nm(k, m.t_s);
+            let a_v = finite_or(self.now.accel_v_rad_s2, 0.0);
+            let carried = libm::fabs(self.act.motor_nm(m.t_s) - self.k.j_m * self.k.ratio[k] * a_v);
+            model.open[k] |= most < carried;
+        }
         Some(ResponseModel {
             frozen_only,
             ..model
