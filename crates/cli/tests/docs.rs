@@ -252,6 +252,75 @@ fn presets_table() -> String {
     s
 }
 
+/// docs/presets.md: the default envelope (108 points, 1 ms, ideal sensors) of each preset, with
+/// the shipped scalar `Γ2,2 = -10` and with the default map derived from eq. TorqueDrop for that
+/// machine (docs/controller.md, "Calibration maps"): breakpoints `K_R / 0.02` and
+/// `10 K_R / 0.02`, `K_R = R eta J_m J_v / (J_v + J_m R² eta)` of the oncoming gear.
+fn presets_envelope() -> String {
+    use powershift_plant::Gear;
+    use powershift_sim::envelope::{Record, Tally};
+    let mut s = String::from(
+        "| preset | shift | `K_R` N m per rad/s² | map breakpoints N m | feasible of 108 | meeting every target, Γ2,2 = -10 | meeting every target, the map |\n\
+         | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let tally = |scenario: &str, sets: &[String], out: &Path| -> Tally {
+        let o = out.display().to_string();
+        let mut args = vec!["envelope", scenario, "--jobs", "2", "--out", o.as_str()];
+        for x in sets {
+            args.push("--set");
+            args.push(x);
+        }
+        cli(&args);
+        let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
+        let mut t = Tally::default();
+        for line in csv.lines().skip(1) {
+            t.add(&Record::parse(line).unwrap());
+        }
+        t
+    };
+    let share = |t: &Tally| {
+        format!(
+            "{} ({:.0} %)",
+            t.feasible_success,
+            100.0 * t.feasible_success as f64 / t.feasible.max(1) as f64
+        )
+    };
+    for p in powershift_plant::PRESETS {
+        let m = p.params();
+        for (shift, on) in [("upshift", Gear::Second), ("downshift", Gear::First)] {
+            let r = m.total_ratio(on);
+            let (j_m, j_v) = (m.j_m_kg_m2, m.j_v_kg_m2());
+            let k_r = r * m.eta * j_m * j_v / (j_v + j_m * r * r * m.eta);
+            let (lo, hi) = (k_r / 0.02, 10.0 * k_r / 0.02);
+            let preset = format!("machine.preset=\"{}\"", p.name);
+            let dir = tmp.path().join(format!("{}-{shift}", p.name));
+            let flat = tally(
+                &format!("scenarios/{shift}.toml"),
+                std::slice::from_ref(&preset),
+                &dir.join("flat"),
+            );
+            let map = tally(
+                &format!("scenarios/{shift}-gamma-map.toml"),
+                &[
+                    preset.clone(),
+                    format!("controller.gamma_22_map.demand_nm=[{lo:.1}, {hi:.1}]"),
+                ],
+                &dir.join("map"),
+            );
+            assert_eq!(flat.feasible, map.feasible, "{} {shift}", p.name);
+            s += &format!(
+                "| {} | {shift} | {k_r:.2} | {lo:.0}, {hi:.0} | {} | {} | {} |\n",
+                p.name,
+                flat.feasible,
+                share(&flat),
+                share(&map)
+            );
+        }
+    }
+    s
+}
+
 /// docs/controller.md: the paper's controller against the issue's targets.
 fn controller_targets() -> String {
     let up = ("upshift.toml", 10_000.0);
@@ -571,12 +640,13 @@ fn make(id: &str) -> Option<String> {
     }
 }
 
-const ROBUST: [&str; 5] = [
+const ROBUST: [&str; 6] = [
     "robustness-success",
     "robustness-percentiles",
     "robustness-why",
     "robustness-adaptation",
     "robustness-readme",
+    "presets-envelope",
 ];
 
 #[test]
@@ -623,6 +693,10 @@ fn robustness(id: &str) -> Option<String> {
     };
     if !ROBUST.contains(&id) {
         return None;
+    }
+    // Not a Monte Carlo study, but as slow in a debug build: 16 envelopes of 108 points.
+    if id == "presets-envelope" {
+        return Some(presets_envelope());
     }
     let none = Spread::NONE;
     let all = Spread::default();
@@ -882,7 +956,7 @@ fn robustness(id: &str) -> Option<String> {
 }
 
 #[test]
-#[ignore = "26 studies of 1000 samples and 3600 adapting shifts: scripts/test runs it in release"]
+#[ignore = "26 studies of 1000 samples and 3600 adapting shifts, and the presets' 16 envelopes: scripts/test runs it in release"]
 fn the_robustness_figures_are_what_the_studies_give_today() {
     let n = check(&robustness);
     assert_eq!(n, ROBUST.len(), "robustness blocks checked");
