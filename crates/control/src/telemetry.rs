@@ -251,6 +251,11 @@ named_enum! {
         /// In gear, the drive torque is bounded by the motor's power at its speed:
         /// `|T_d| <= eta P_max / |w_v|` in steady state (above the corner speed `P_max / T_max`).
         DemandBoundedByMotorPower => "demand-bounded-by-motor-power",
+        /// After a bound in a shift, the tracked torque is still below the demand on its way
+        /// back: along a ramp while the slip falls fast, held while it nears zero (raising it
+        /// then would speed the slip through zero and enlarge the lock-up step), along a ramp
+        /// again after the lock-up.
+        DemandReturningAfterBound => "demand-returning-after-bound",
     }
 }
 

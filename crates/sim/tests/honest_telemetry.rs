@@ -146,3 +146,41 @@ fn below_the_power_limit_the_demand_is_tracked_and_no_bound_is_named() {
         summary.reasons
     );
 }
+
+/// Issue 19's power-bounded upshift (`upshift.toml` up 20 % at 1.7 m/s against 15 989 N·m): the
+/// torque phase bounds the tracked demand, and on its way back to the demand (held while the
+/// slip nears zero, then along a ramp after the lock-up) it stayed at 15.0 of 16.0 kN·m through
+/// the inertia phase with no reason given. Wherever the tracked demand is below the demand, a
+/// reason now says why.
+#[test]
+fn in_a_bounded_shift_a_tracked_demand_below_the_demand_always_has_a_reason() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let sets = [
+        "road.grade_percent=20".to_string(),
+        "demand.drive_torque_nm=15989".to_string(),
+        "start.speed_m_s=1.7".to_string(),
+    ];
+    let sc = powershift_sim::Scenario::load(&dir.join("upshift.toml"), &sets).unwrap();
+    let (r, rows) = run(&sc);
+    assert!(r.shift.as_ref().is_some_and(|s| s.completed));
+    let below: Vec<_> = rows
+        .iter()
+        .filter(|x| x.demand_tracked_nm < x.drive_torque_demand_nm - 1e-6)
+        .collect();
+    assert!(!below.is_empty(), "the torque phase bounds this demand");
+    for x in &below {
+        assert_ne!(
+            x.reason.name(),
+            "",
+            "at {} s: {} of {} N·m tracked with no reason",
+            x.t_s,
+            x.demand_tracked_nm,
+            x.drive_torque_demand_nm
+        );
+    }
+    assert!(
+        below
+            .iter()
+            .any(|x| x.reason.name() == "demand-returning-after-bound")
+    );
+}

@@ -95,6 +95,9 @@ impl Tracking {
                 t = t.min(self.last_nm);
             }
             self.recovering |= t < demand;
+            if t < demand && tel.reason == Reason::None {
+                tel.reason = Reason::DemandReturningAfterBound;
+            }
             t
         } else if self.recovering {
             self.bound_nm = None;
@@ -102,6 +105,9 @@ impl Tracking {
             let ramp = self.last_nm + c::BOUND_RECOVERY_PER_S * libm::fabs(demand_nm) * k.period_s;
             let t = demand_nm.min(ramp);
             self.recovering = t < demand_nm;
+            if self.recovering && tel.reason == Reason::None {
+                tel.reason = Reason::DemandReturningAfterBound;
+            }
             t
         } else {
             self.bound_nm = None;

@@ -55,6 +55,7 @@ pub fn is_fault(reason: Reason) -> bool {
         | Reason::ShiftRefusedRollingBack
         | Reason::ShiftRefusedEstimatorSettling
         | Reason::DemandBoundedByMotorPower
+        | Reason::DemandReturningAfterBound
         | Reason::ShiftAbortedRollingBack
         | Reason::BrakeSpeedGovernor
         | Reason::BrakeRollBackStop => false,
