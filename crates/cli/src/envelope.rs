@@ -17,19 +17,23 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Grades [%], START:STOP:N.
-    #[arg(long, value_name = "START:STOP:N", default_value = Flags::GRADE)]
+    /// Grades [%], START:STOP:N (a downhill range starts with a minus: `--grade -10:0:3`).
+    #[arg(long, value_name = "START:STOP:N", default_value = Flags::GRADE, allow_hyphen_values = true)]
     pub grade: String,
     /// Demands relative to each point's road: 0 is the road's resistance at the grade and start
     /// speed, 1 the shift's static limit (the least of η R_k T_max and the clutches'
     /// capacities), START:STOP:N [default: 0:1:6].
-    #[arg(long, value_name = "START:STOP:N")]
+    #[arg(long, value_name = "START:STOP:N", allow_hyphen_values = true)]
     pub demand: Option<String>,
     /// Demands in N m instead, the same at every grade, START:STOP:N.
-    #[arg(long = "demand-nm", value_name = "START:STOP:N")]
+    #[arg(
+        long = "demand-nm",
+        value_name = "START:STOP:N",
+        allow_hyphen_values = true
+    )]
     pub demand_nm: Option<String>,
     /// Start speeds [m/s], START:STOP:N.
-    #[arg(long, value_name = "START:STOP:N", default_value = Flags::SPEED)]
+    #[arg(long, value_name = "START:STOP:N", default_value = Flags::SPEED, allow_hyphen_values = true)]
     pub speed: String,
     /// Threads [default: all cores].
     #[arg(long)]

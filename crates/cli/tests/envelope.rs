@@ -136,3 +136,38 @@ fn a_bad_range_is_refused_naming_the_flag_value_and_range_and_writes_nothing() {
     );
     assert!(!out.exists());
 }
+
+/// A downhill range is typed as a user would, with its minus after a space: it is the range,
+/// not an unknown flag, and a negative start speed is the range's error, not clap's.
+#[test]
+fn a_negative_range_is_a_value_not_a_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |grade: &[&str], out: &Path| {
+        powershift()
+            .args(["envelope", "scenarios/downshift.toml"])
+            .args(grade)
+            .args(["--demand", "0.2:0.8:2", "--speed", "1:2:2", "--out"])
+            .arg(out)
+            .assert()
+            .success();
+        std::fs::read_to_string(out.join("envelope.csv")).unwrap()
+    };
+    let spaced = run(&["--grade", "-10:0:2"], &dir.path().join("spaced"));
+    let joined = run(&["--grade=-10:0:2"], &dir.path().join("joined"));
+    assert_eq!(spaced, joined);
+    assert!(spaced.lines().nth(1).unwrap().contains(",-10,") || spaced.contains(",-10.0,"));
+    let out = powershift()
+        .args([
+            "envelope",
+            "scenarios/downshift.toml",
+            "--speed",
+            "-1:2:2",
+            "--out",
+        ])
+        .arg(dir.path().join("bad"))
+        .assert()
+        .failure();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("--speed") && err.contains("-1"), "{err}");
+    assert!(!err.contains("unexpected argument"), "{err}");
+}
