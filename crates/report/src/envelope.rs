@@ -171,6 +171,19 @@ fn cells(records: &[&Record]) -> Vec<[(f64, f64); 2]> {
         .collect()
 }
 
+/// Every panel's cells, one start speed a panel: the axes' range is theirs. (Pooled over the
+/// speeds, a column held each demand level's few N·m apart, the air drag's share of the road's
+/// resistance, and the range left the panels' bottom and top cells half outside.)
+fn panel_cells(records: &[Record], speeds: &[f64]) -> Vec<[(f64, f64); 2]> {
+    speeds
+        .iter()
+        .flat_map(|v| {
+            let rows: Vec<&Record> = records.iter().filter(|r| r.speed_m_s == *v).collect();
+            cells(&rows)
+        })
+        .collect()
+}
+
 /// Draws the map of `metric` onto `root`; `title` names the study.
 pub fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -190,8 +203,7 @@ where
         ("sans-serif", 20).into_font().color(&BLACK),
     ))?;
     let speeds = speeds(records);
-    let all: Vec<&Record> = records.iter().collect();
-    let all_cells = cells(&all);
+    let all_cells = panel_cells(records, &speeds);
     let fold = |f: fn(&[(f64, f64); 2]) -> f64, min: bool| {
         all_cells.iter().map(f).fold(
             if min {
@@ -472,6 +484,27 @@ mod tests {
         assert_eq!(col[1][0].1, 6.0);
         assert_eq!(col[1][1].1, 12.0);
         assert_eq!(col[2][0].1, 12.0);
+    }
+
+    #[test]
+    fn the_axes_hold_every_panel_s_cells_whole() {
+        // Two speeds whose demands differ by a few N·m (the air drag): each panel's bottom
+        // cell reaches half its step below its lowest demand, and the range must hold it.
+        let mut rs = Vec::new();
+        for (v, extra) in [(1.0, 0.0), (2.0, 3.0)] {
+            for d in [4000.0, 8000.0, 12000.0] {
+                let mut r = record(10.0, d + extra);
+                r.speed_m_s = v;
+                rs.push(r);
+            }
+        }
+        let speeds = speeds(&rs);
+        let all = panel_cells(&rs, &speeds);
+        let lo = all.iter().map(|c| c[0].1).fold(f64::INFINITY, f64::min);
+        let hi = all.iter().map(|c| c[1].1).fold(f64::NEG_INFINITY, f64::max);
+        // Half of the 4 kN·m step below the lowest demand and above the highest.
+        assert!((lo - 2.0).abs() < 1e-9, "{lo}");
+        assert!((hi - 14.003).abs() < 1e-9, "{hi}");
     }
 
     #[test]
