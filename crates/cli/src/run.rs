@@ -180,6 +180,35 @@ pub(crate) fn say_figures(dir: &Path, svg: &Path, png: &Path) {
     }
 }
 
+/// The paper controller's calibration as the run uses it: each `Γ2,x` (its scalar, or the
+/// size of its map, read at each shift's request), the engagement and the shaft treatment;
+/// `None` for the controllers without one.
+fn calibration_line(sc: &Scenario) -> Option<String> {
+    use powershift_sim::scenario::ControllerKind;
+    let c = &sc.controller;
+    if !matches!(c.kind, ControllerKind::Paper | ControllerKind::Auto) {
+        return None;
+    }
+    let gamma = |name: &str, scalar: f64, map: Option<(usize, usize)>| match map {
+        Some((n, m)) => {
+            format!("{name} a {n} x {m} map over demand and speed (read at each request)")
+        }
+        None => format!("{name} = {scalar} rad/s²"),
+    };
+    let dims = |m: &Option<_>| {
+        m.as_ref()
+            .filter(|m: &&powershift_control::calibration::CalibrationMap| !m.is_flat())
+            .map(|m| (m.demand_nm().len(), m.speed_m_s().len()))
+    };
+    Some(format!(
+        "  calibration: {}, {}; engagement {}, shaft damping {}",
+        gamma("Γ2,1", c.gamma_21, dims(&c.gamma_21_map)),
+        gamma("Γ2,2", c.gamma_22, dims(&c.gamma_22_map)),
+        c.engagement.name(),
+        c.shaft_damping.name()
+    ))
+}
+
 /// What the run did, in a few lines: the machine and controller, the end state, the heat and
 /// the energy balance, the cycle's shifts or the requested shift, the controller's reasons.
 fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles, every: u64) {
@@ -195,6 +224,9 @@ fn print_summary(path: &Path, sc: &Scenario, files: &RunFiles, every: u64) {
         r.samples,
         r.event_count
     );
+    if let Some(line) = calibration_line(sc) {
+        say!("{line}");
+    }
     for f in &sc.faults {
         say!(
             "  injected fault: {} (the trace's fault_injected column names it while active)",
