@@ -17,6 +17,10 @@ use powershift_plant::Gear;
 use powershift_sim::Scenario;
 
 fn upshift_blind_at(start_s: f64) -> Scenario {
+    upshift_blind_with(start_s, &[])
+}
+
+fn upshift_blind_with(start_s: f64, sets: &[&str]) -> Scenario {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let text = std::fs::read_to_string(dir.join("upshift.toml")).unwrap();
     let mut text = format!("{text}\n");
@@ -25,7 +29,25 @@ fn upshift_blind_at(start_s: f64) -> Scenario {
             "[[faults]]\nkind = \"sensor-dropout\"\nsensor = \"{sensor}\"\nreading = \"nan\"\nstart_s = {start_s}\n"
         ));
     }
-    Scenario::from_toml_str(&text, "upshift", &["sim.duration_s=6".to_string()]).unwrap()
+    let mut sets: Vec<String> = sets.iter().map(|x| x.to_string()).collect();
+    sets.push("sim.duration_s=6".to_string());
+    Scenario::from_toml_str(&text, "upshift", &sets).unwrap()
+}
+
+/// Declutched, the motor is unloaded: were its torque to ramp down more slowly than the
+/// clutch's capacity, it would speed up. With both readings lost there is no speed to govern
+/// at: on a 25 % downhill from 3 m/s, a motor left at its 342 N·m against the clutch's 15 ran
+/// from 351 to 420 rad/s, past its 419 rad/s limit. Its ramp now starts no higher than the
+/// clutch's, and the brake stops and holds the machine on the grade.
+#[test]
+fn declutched_on_a_downhill_the_unloaded_motor_does_not_run_away() {
+    let sc = upshift_blind_with(0.3, &["road.grade_percent=-25", "start.speed_m_s=3.0"]);
+    let (r, rows) = run(&sc);
+    assert!(r.invariants.strict_hold(), "{:?}", r.invariants);
+    assert!(r.max_motor_speed_rad_s < sc.machine.motor_speed_max_rad_s);
+    let last = rows.last().unwrap();
+    assert_eq!(last.vehicle_speed_m_s, 0.0, "held on the grade");
+    assert!(last.brake_torque_nm > 0.0);
 }
 
 #[test]
@@ -34,7 +56,8 @@ fn a_safe_stop_in_gear_1_lets_go_of_the_wheels_and_stops_on_the_vehicles_inertia
     let (r, rows) = run(&sc);
     assert!(r.invariants.strict_hold(), "{:?}", r.invariants);
     assert!(rows.iter().any(|x| x.phase.name() == "fault-torque-off"));
-    // No drive torque above the demand: the surge check of issue 16.
+    // No surge (the check of issue 16), and no sample above the demand by its 10 %: the motor's
+    // torque comes down with the clutch's capacity while the clutch leaves its clamp.
     let s = r.drive_checks.surge;
     assert_eq!(s.episodes.count, 0, "{s:?}");
     let demand = 10_000.0; // upshift.toml's constant demand

@@ -140,12 +140,18 @@ fn torque_off_from_now(ctl: &mut PaperController, t_s: f64) -> Command {
 /// the service brake stops the machine couples the motor's inertia to the wheels: its torque
 /// `eta R_k J_m R_k |a|` drives them against the brake, in gear 1 of the 10 t machine twice the
 /// demand through most of the stop (`eta J_m R_1²` exceeds the vehicle's inertia), with the
-/// brake's load doubled. Declutched, the drive torque falls from what it was to zero over the
-/// ramp, as wheel loaders declutch under hard braking.
+/// brake's load doubled. Declutched, the drive torque falls to zero over the ramp (once the
+/// clutch's actuator has brought it down from its clamp), as wheel loaders declutch under hard
+/// braking; the motor's torque ramps down with the clutch's capacity, never above it.
 /// Returns the command the ramps start from.
 fn torque_off(ctl: &PaperController) -> Command {
     let mut from = declutched(ctl);
     from.capacity_nm[ctl.gear.other().index()] = 0.0;
+    // The motor's ramp starts no higher than the clutch's: a motor torque above what the
+    // declutching clutch transmits would speed the unloaded motor up (with both readings lost
+    // on a 25 % downhill, from 351 to 420 rad/s, past its limit, with no speed to govern at).
+    let c = from.capacity_nm[ctl.gear.index()];
+    from.motor_torque_nm = from.motor_torque_nm.clamp(-c, c);
     from
 }
 
