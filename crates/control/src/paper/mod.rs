@@ -453,9 +453,14 @@ impl Controller for PaperController {
         // Right after an aborted shift the clamped gear may still be closing a slip the shift
         // had opened (a downshift aborted with the motor far above the high gear's speed):
         // until it has, within the retry hold, the speeds are not cross-checked against it.
+        // The wait ends the cross-check's own hold (and two samples) before the retry may
+        // start, so that a slip that has not closed by then is checked before the next shift
+        // takes the clutch away again: a clutch lost in gear on a downhill was retried every
+        // 3.5 s and never named.
         let gear_slip = m.omega_m_rad_s - self.k.ratio[self.gear.index()] * m.omega_v_rad_s;
-        let closing = m.t_s < self.times.retry_after_s
-            && libm::fabs(gear_slip) > monitor::cross_tol(m.omega_m_rad_s);
+        let wait_until_s = self.times.retry_after_s - monitor::CROSS_HOLD_S - 2.0 * self.k.period_s;
+        let closing =
+            m.t_s < wait_until_s && libm::fabs(gear_slip) > monitor::cross_tol(m.omega_m_rad_s);
         let clamped = (self.state.is(Normal::Drive) && !closing).then_some(self.gear);
         let model = self.response_model(m);
         self.monitor
