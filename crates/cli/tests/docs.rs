@@ -258,26 +258,15 @@ fn presets_table() -> String {
 /// `10 K_R / 0.02`, `K_R = R eta J_m J_v / (J_v + J_m R² eta)` of the oncoming gear.
 fn presets_envelope() -> String {
     use powershift_plant::Gear;
-    use powershift_sim::envelope::{Record, Tally};
+    use powershift_sim::envelope::Tally;
     let mut s = String::from(
         "| preset | shift | `K_R` N m per rad/s² | map breakpoints N m | feasible of 108 | meeting every target, Γ2,2 = -10 | meeting every target, the map |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     let tmp = tempfile::tempdir().unwrap();
     let tally = |scenario: &str, sets: &[String], out: &Path| -> Tally {
-        let o = out.display().to_string();
-        let mut args = vec!["envelope", scenario, "--jobs", "2", "--out", o.as_str()];
-        for x in sets {
-            args.push("--set");
-            args.push(x);
-        }
-        cli(&args);
-        let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
-        let mut t = Tally::default();
-        for line in csv.lines().skip(1) {
-            t.add(&Record::parse(line).unwrap());
-        }
-        t
+        let extra: Vec<&str> = sets.iter().flat_map(|x| ["--set", x.as_str()]).collect();
+        envelope_tally(scenario, &extra, out)
     };
     let share = |t: &Tally| {
         format!(
@@ -460,9 +449,23 @@ const ENVELOPE_COARSE: [&str; 6] = [
     "0.8:2.5:2",
 ];
 
+/// `powershift envelope SCENARIO EXTRA... --out OUT` on two threads, its rows tallied.
+fn envelope_tally(scenario: &str, extra: &[&str], out: &Path) -> powershift_sim::envelope::Tally {
+    use powershift_sim::envelope::{Record, Tally};
+    let o = out.display().to_string();
+    let mut args = vec!["envelope", scenario, "--jobs", "2", "--out", o.as_str()];
+    args.extend(extra);
+    cli(&args);
+    let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
+    let mut t = Tally::default();
+    for line in csv.lines().skip(1) {
+        t.add(&Record::parse(line).unwrap());
+    }
+    t
+}
+
 /// docs/envelope.md: the shipped shifts on a coarse envelope, at 1 ms and 10 ms, ideal sensors.
 fn envelope_table() -> String {
-    use powershift_sim::envelope::{Record, Tally};
     let mut s = String::from(
         "| shift | period | points | feasible | feasible meeting every target | infeasible meeting them | worst feasible point (grade, demand, start speed): why |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",
@@ -474,18 +477,9 @@ fn envelope_table() -> String {
             ("10 ms", vec!["--set", "controller.period_s=0.01"]),
         ] {
             let out = tmp.path().join(format!("{shift}-{period}"));
-            let scenario = format!("scenarios/{shift}.toml");
-            let mut args = vec!["envelope", scenario.as_str(), "--jobs", "2", "--out"];
-            let o = out.display().to_string();
-            args.push(&o);
-            args.extend(ENVELOPE_COARSE);
-            args.extend(sets.iter());
-            cli(&args);
-            let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
-            let mut t = Tally::default();
-            for line in csv.lines().skip(1) {
-                t.add(&Record::parse(line).unwrap());
-            }
+            let mut extra: Vec<&str> = ENVELOPE_COARSE.to_vec();
+            extra.extend(sets.iter());
+            let t = envelope_tally(&format!("scenarios/{shift}.toml"), &extra, &out);
             let worst = t.worst.as_ref().map_or("none".to_string(), |w| {
                 format!(
                     "{} %, {:.0} N m, {} m/s: {}",

@@ -591,13 +591,7 @@ impl Estimator {
         self.slip_mean_rad_s += alpha * (z - self.slip_mean_rad_s);
         let var = (rm + r * r * rv) * alpha / (2.0 - alpha).max(1e-9);
         let bound = (BREAKAWAY_SIGMAS * libm::sqrt(var)).max(BREAKAWAY_SLIP_RAD_S);
-        let live = self
-            .changed
-            .iter()
-            .all(|&(_, since)| self.t_s - since < FROZEN_READING_S);
-        let carried = libm::fabs(self.dynamics(u, 0.0).clutch_nm[g.index()]);
-        let clamped = carried < (1.0 + GAIN_ERROR_RANGE.0) * u.capacity_nm[g.index()];
-        if (live || !clamped) && libm::fabs(self.slip_mean_rad_s) > bound {
+        if libm::fabs(self.slip_mean_rad_s) > bound && self.can_break_away(g, u) {
             self.dir[g.index()] = if self.slip_mean_rad_s < 0.0 {
                 -1.0
             } else {
@@ -609,6 +603,18 @@ impl Estimator {
             self.x[D_M] = 0.0;
             self.reset_state(D_M, PRIOR_DISTURBANCE_SD * PRIOR_DISTURBANCE_SD);
         }
+    }
+
+    /// Whether clutch `g`, its measured slip out of its band, may be taken to have broken away
+    /// ([`Self::breakaway_test`]): not while clamped far beyond what it carries against a
+    /// frozen reading.
+    fn can_break_away(&self, g: Gear, u: &Inputs) -> bool {
+        let live = self
+            .changed
+            .iter()
+            .all(|&(_, since)| self.t_s - since < FROZEN_READING_S);
+        let carried = libm::fabs(self.dynamics(u, 0.0).clutch_nm[g.index()]);
+        live || carried >= (1.0 + GAIN_ERROR_RANGE.0) * u.capacity_nm[g.index()]
     }
 
     /// The estimate with the present modelled torques `now` (the actuators' values at this

@@ -170,16 +170,9 @@ fn declutched(ctl: &PaperController) -> Command {
 /// motor torque and the estimated acceleration, `|T_m - J_m R_k a_v|`, or its modelled
 /// capacity if that is less (a clutch that slips carries its capacity) \[N·m\].
 fn carried_nm(ctl: &PaperController) -> f64 {
-    let k = ctl.gear.index();
-    let r = ctl.k.ratio[k];
-    let a = if ctl.now.accel_v_rad_s2.is_finite() {
-        ctl.now.accel_v_rad_s2
-    } else {
-        0.0
-    };
-    let t_m = ctl.act.motor_nm(ctl.t_last_s.unwrap_or(0.0));
-    let carried = libm::fabs(t_m - ctl.k.j_m * r * a);
-    let cap = ctl.act.capacity_nm(k, ctl.t_last_s.unwrap_or(0.0));
+    let t_s = ctl.t_last_s.unwrap_or(0.0);
+    let carried = ctl.carried_stuck_nm(t_s);
+    let cap = ctl.act.capacity_nm(ctl.gear.index(), t_s);
     if carried.is_finite() {
         carried.min(cap)
     } else {

@@ -261,9 +261,9 @@ fn holding(
     } else {
         if !hold_open {
             // Held (the estimator has it stuck), a margin keeps it held; slipping ahead it
-            // transmits its capacity at its gain, so it gets what the demand needs and no more (with the margin, a derated
-            // motor's limp on a clutch that was not stuck gave the wheels 1.3 times the demand
-            // for 0.24 s while the motor came down to its speed).
+            // transmits its capacity at its gain, so it gets what the demand needs and no
+            // more (with the margin, a derated motor's limp on a clutch that was not stuck
+            // gave the wheels 1.3 times the demand for 0.24 s while the motor came down).
             let held = ctl.est.stuck().is_some_and(|x| x.gear == ctl.gear);
             caps[l] = if !held && ahead > 0.0 {
                 libm::fabs(t_cl) / s.gain[l].max(1.0)

@@ -821,14 +821,23 @@ impl PaperController {
             let k = self.gear.index();
             let most =
                 (1.0 + crate::estimator::GAIN_ERROR_RANGE.1) * self.act.capacity_nm(k, m.t_s);
-            let a_v = finite_or(self.now.accel_v_rad_s2, 0.0);
-            let carried = libm::fabs(self.act.motor_nm(m.t_s) - self.k.j_m * self.k.ratio[k] * a_v);
-            model.open[k] |= most < carried;
+            model.open[k] |= most < self.carried_stuck_nm(m.t_s);
         }
         Some(ResponseModel {
             frozen_only,
             ..model
         })
+    }
+}
+
+impl PaperController {
+    /// The torque the clutch of the gear that carries the drive would transmit stuck at `t_s`,
+    /// `|T_m - J_m R_k a_v|` with the modelled motor torque and the estimated acceleration
+    /// (the other clutch open) \[N·m\].
+    fn carried_stuck_nm(&self, t_s: f64) -> f64 {
+        let a_v = finite_or(self.now.accel_v_rad_s2, 0.0);
+        let r = self.k.ratio[self.gear.index()];
+        libm::fabs(self.act.motor_nm(t_s) - self.k.j_m * r * a_v)
     }
 }
 
